@@ -1,0 +1,1 @@
+"""The `faststair bench ...` commands: speed and memory, measured, never asserted in tests."""

@@ -1,0 +1,19 @@
+"""FastStair's parallel DCM foothold planner (paper Sec. III-A): plain torch, no mjlab."""
+
+from faststair.planner.config import PlannerCfg, cell_centers
+from faststair.planner.dcm import nominal_offset, nominal_step, offset_error_gain, sigma
+from faststair.planner.search import Footholds, plan_footholds
+from faststair.planner.steepness import fill_unobserved, steepness_map
+
+__all__ = [
+  "Footholds",
+  "PlannerCfg",
+  "cell_centers",
+  "fill_unobserved",
+  "nominal_offset",
+  "nominal_step",
+  "offset_error_gain",
+  "plan_footholds",
+  "sigma",
+  "steepness_map",
+]
