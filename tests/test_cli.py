@@ -15,7 +15,9 @@ def test_plot_planner_through_the_cli(tmp_path):
 
 
 def test_unknown_command_names_it():
-  with pytest.raises(SystemExit, match="unknown command 'planer'; choose from \\['planner'\\]"):
+  with pytest.raises(
+    SystemExit, match="unknown command 'planer'; choose from \\['env', 'planner'\\]"
+  ):
     main(["bench", "planer"])
   with pytest.raises(SystemExit, match="unknown command group 'trian'"):
     main(["trian"])
@@ -24,7 +26,8 @@ def test_unknown_command_names_it():
 def test_usage_lists_every_command(capsys):
   main([])
   text = capsys.readouterr().out
-  assert "faststair bench planner" in text and "faststair plot planner" in text
+  for cmd in ("train pretrain", "bench planner", "bench env", "plot planner", "plot episode"):
+    assert f"faststair {cmd}" in text
 
 
 def test_console_script_is_installed():

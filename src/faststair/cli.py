@@ -10,12 +10,16 @@ import sys
 
 import tyro
 
+from faststair.bench.env import BenchEnvArgs
 from faststair.bench.planner import BenchPlannerArgs
+from faststair.rl.train import TrainPretrainArgs
+from faststair.viz.episode import PlotEpisodeArgs
 from faststair.viz.planner import PlotPlannerArgs
 
 COMMANDS: dict[str, dict[str, type]] = {
-  "bench": {"planner": BenchPlannerArgs},
-  "plot": {"planner": PlotPlannerArgs},
+  "train": {"pretrain": TrainPretrainArgs},
+  "bench": {"planner": BenchPlannerArgs, "env": BenchEnvArgs},
+  "plot": {"planner": PlotPlannerArgs, "episode": PlotEpisodeArgs},
 }
 
 
@@ -27,7 +31,7 @@ def _usage() -> str:
   for group, cmds in COMMANDS.items():
     for name, cls in cmds.items():
       doc = (cls.__doc__ or "").strip().splitlines()[0]
-      lines.append(f"  faststair {group} {name:<10} {doc}")
+      lines.append(f"  faststair {group + ' ' + name:<17} {doc}")
   return "\n".join(lines)
 
 

@@ -1,14 +1,17 @@
 """FastStair's parallel DCM foothold planner (paper Sec. III-A): plain torch, no mjlab."""
 
-from faststair.planner.config import PlannerCfg, cell_centers
+from faststair.planner.config import PlannerCfg, cell_centers, cell_index, height_at
 from faststair.planner.dcm import nominal_offset, nominal_step, offset_error_gain, sigma
 from faststair.planner.search import Footholds, plan_footholds
 from faststair.planner.steepness import fill_unobserved, steepness_map
+from faststair.planner.swing import bezier_swing, swing_apex
 
 __all__ = [
   "Footholds",
   "PlannerCfg",
   "cell_centers",
+  "cell_index",
+  "height_at",
   "fill_unobserved",
   "nominal_offset",
   "nominal_step",
@@ -16,4 +19,6 @@ __all__ = [
   "plan_footholds",
   "sigma",
   "steepness_map",
+  "bezier_swing",
+  "swing_apex",
 ]

@@ -98,3 +98,18 @@ def cell_centers(
   x = (torch.arange(h, device=device, dtype=torch.float32) - (h - 1) / 2) * cfg.resolution
   y = (torch.arange(w, device=device, dtype=torch.float32) - (w - 1) / 2) * cfg.resolution
   return x, y
+
+
+def cell_index(cfg: PlannerCfg, xy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+  """Nearest map cell (i, j) of map-frame points ``[..., 2]``, clamped into the map."""
+  h, w = cfg.map_shape
+  i = torch.round(xy[..., 0] / cfg.resolution + (h - 1) / 2).long().clamp(0, h - 1)
+  j = torch.round(xy[..., 1] / cfg.resolution + (w - 1) / 2).long().clamp(0, w - 1)
+  return i, j
+
+
+def height_at(cfg: PlannerCfg, heights: torch.Tensor, xy: torch.Tensor) -> torch.Tensor:
+  """Map height ``[B]`` at the cell nearest each map-frame point ``[B, 2]`` (NaN if unobserved)."""
+  i, j = cell_index(cfg, xy)
+  flat = (i * cfg.map_shape[1] + j)[:, None]
+  return heights.reshape(heights.shape[0], -1).gather(1, flat).squeeze(1)

@@ -1,0 +1,101 @@
+"""`faststair bench env`: env-steps/s of the stair task beside mjlab's own rough velocity task.
+
+Both tasks are built for the same robot, number of environments and device, and stepped with
+the same (zero, i.e. default-pose) actions, so the ratio isolates what FastStair adds per step:
+the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+
+
+@dataclass(kw_only=True)
+class BenchEnvArgs:
+  """Throughput of the FastStair task vs mjlab's rough velocity task (same robot, N, device)."""
+
+  num_envs: int = 64
+  """Parallel environments."""
+  device: str = "auto"
+  """cpu, cuda, cuda:N or auto."""
+  robot: str = "g1"
+  steps: int = 100
+  """Timed env steps per task (after warm-up)."""
+  warmup: int = 10
+  out: Path | None = None
+  """Write the results as JSON here."""
+
+  def run(self) -> dict:
+    return bench_env(self)
+
+
+def _throughput(cfg, device: str, steps: int, warmup: int) -> dict:
+  from mjlab.envs import ManagerBasedRlEnv
+
+  env = ManagerBasedRlEnv(cfg=cfg, device=device)
+  env.reset()
+  actions = torch.zeros(env.num_envs, env.action_manager.total_action_dim, device=device)
+  sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
+  for _ in range(warmup):
+    env.step(actions)
+  sync()
+  planner_ms = []
+  start = time.perf_counter()
+  for _ in range(steps):
+    env.step(actions)
+    if "foothold" in env.command_manager.active_terms:
+      planner_ms.append(env.command_manager.get_term("foothold").planner_ms)
+  sync()
+  elapsed = time.perf_counter() - start
+  env.close()
+  out = {"env_steps_per_s": env.num_envs * steps / elapsed, "ms_per_step": 1e3 * elapsed / steps}
+  if planner_ms:
+    out["planner_ms_per_step"] = sum(planner_ms) / len(planner_ms)
+  return out
+
+
+def bench_env(args: BenchEnvArgs) -> dict:
+  from faststair.rl.train import resolve_device
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  if args.num_envs < 1 or args.steps < 1:
+    raise SystemExit(f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}")
+  device = resolve_device(args.device)
+  robot = robot_spec(args.robot)
+  results = {}
+  for name, make in (
+    (robot.velocity_task_id, lambda: robot.velocity_env_cfg(False)),
+    (f"FastStair-Pretrain-{robot.name.upper()}", lambda: stairs_env_cfg(robot, "pretrain")),
+  ):
+    cfg = make()
+    cfg.scene.num_envs = args.num_envs
+    print(f"[bench env] {name}: building {args.num_envs} envs on {device} ...", flush=True)
+    results[name] = _throughput(cfg, device, args.steps, args.warmup)
+    r = results[name]
+    extra = f", planner {r['planner_ms_per_step']:.2f} ms" if "planner_ms_per_step" in r else ""
+    print(
+      f"[bench env] {name}: {r['env_steps_per_s']:.0f} env-steps/s "
+      f"({r['ms_per_step']:.2f} ms per step{extra})",
+      flush=True,
+    )
+  base, ours = (results[k]["env_steps_per_s"] for k in results)
+  summary = {
+    "device": device,
+    "num_envs": args.num_envs,
+    "robot": robot.name,
+    "tasks": results,
+    "ratio": ours / base,
+  }
+  if args.out is not None:
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(summary, indent=2) + "\n")
+  print(
+    f"ratio FastStair/{robot.velocity_task_id} env-steps/s at N={args.num_envs}: {ours / base:.3f}"
+  )
+  return summary

@@ -1,0 +1,5 @@
+"""Per-robot constants: what FastStair's task and planner need to know about a humanoid."""
+
+from faststair.robots.spec import RobotSpec, robot_spec
+
+__all__ = ["RobotSpec", "robot_spec"]

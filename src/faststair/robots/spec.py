@@ -1,0 +1,92 @@
+"""A humanoid as FastStair sees it: the mjlab entity plus the names and sizes the task needs.
+
+Another humanoid drops in as one more factory returning a `RobotSpec`; the task, planner and
+CLI read only these fields.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from faststair.planner import PlannerCfg
+
+if TYPE_CHECKING:  # mjlab is imported by the factories, see `faststair.tasks`
+  from mjlab.entity import EntityCfg
+  from mjlab.envs import ManagerBasedRlEnvCfg
+
+
+@dataclass(kw_only=True, frozen=True)
+class RobotSpec:
+  """Robot-specific names and constants of the stair task."""
+
+  name: str
+  """Short name used in task ids and on the command line (``--robot g1``)."""
+  entity_cfg: Callable[[], EntityCfg]
+  """Factory of the mjlab entity (articulation, actuators, initial state)."""
+  velocity_env_cfg: Callable[[bool], ManagerBasedRlEnvCfg]
+  """The robot's mjlab rough-terrain velocity task, ``(play) -> cfg``: FastStair's baseline
+  (its rewards, actions, sensors and events) and the reference of `faststair bench env`."""
+  velocity_task_id: str
+  """mjlab's registered id of that task."""
+  base_body: str
+  """Body the elevation map and base height hang from (the pelvis)."""
+  torso_body: str
+  """Body whose orientation the upright terms read."""
+  foot_sites: tuple[str, str]
+  """(left, right) sole sites: foot positions for the planner and the foothold reward."""
+  foot_bodies: tuple[str, str]
+  """(left, right) bodies whose subtrees make the feet for contact sensing."""
+  foot_geoms: tuple[str, ...]
+  """Sole collision geoms (friction randomisation)."""
+  planner: PlannerCfg
+  """Planner parameters derived from this robot's geometry (z0, step width, foot size)."""
+  base_height: float
+  """Nominal base height over the stance sole [m] (base-height reward target)."""
+  randomized_bodies: tuple[str, ...]
+  """Bodies (regexes) whose mass and inertia are randomised: base, waist, legs."""
+  swing_clearance: float = 0.08
+  """Swing apex clearance over the higher of lift-off and landing [m]."""
+
+
+def g1() -> RobotSpec:
+  """Unitree G1 (29 DoF) from mjlab's asset zoo.
+
+  Numbers read off the model in its knees-bent keyframe: CoM 0.672 m above the soles, sole
+  sites 0.237 m apart, sole capsules spanning ~0.19 m x 0.07 m, pelvis 0.76 m over the soles.
+  """
+  from mjlab.asset_zoo.robots import get_g1_robot_cfg
+  from mjlab.tasks.velocity.config.g1.env_cfgs import unitree_g1_rough_env_cfg
+
+  return RobotSpec(
+    name="g1",
+    entity_cfg=get_g1_robot_cfg,
+    velocity_env_cfg=unitree_g1_rough_env_cfg,
+    velocity_task_id="Mjlab-Velocity-Rough-Unitree-G1",
+    base_body="pelvis",
+    torso_body="torso_link",
+    foot_sites=("left_foot", "right_foot"),
+    foot_bodies=("left_ankle_roll_link", "right_ankle_roll_link"),
+    foot_geoms=tuple(f"{s}_foot{i}_collision" for s in ("left", "right") for i in range(1, 8)),
+    planner=PlannerCfg(z0=0.67, step_width=0.24, pelvis_width=0.24, foot_size=(0.20, 0.07)),
+    base_height=0.75,
+    randomized_bodies=(
+      "pelvis",
+      "torso_link",
+      "waist_.*_link",
+      ".*_hip_.*_link",
+      ".*_knee_link",
+      ".*_ankle_.*_link",
+    ),
+  )
+
+
+ROBOTS: dict[str, Callable[[], RobotSpec]] = {"g1": g1}
+
+
+def robot_spec(name: str) -> RobotSpec:
+  """The spec of robot `name`, or a ValueError listing the known robots."""
+  if name not in ROBOTS:
+    raise ValueError(f"unknown robot {name!r}; known robots: {sorted(ROBOTS)}")
+  return ROBOTS[name]()

@@ -1,0 +1,1 @@
+"""mjlab task configs and FastStair's own MDP terms."""

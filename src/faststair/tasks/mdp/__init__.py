@@ -1,0 +1,34 @@
+"""FastStair's mjlab MDP terms (the rest come from mjlab.envs.mdp and mjlab.tasks.velocity.mdp)."""
+
+from faststair.tasks.mdp.foothold_command import FootholdCommand, FootholdCommandCfg
+from faststair.tasks.mdp.observations import (
+  base_height,
+  elevation_map,
+  foothold_target_b,
+  joint_acc,
+  joint_torques,
+)
+from faststair.tasks.mdp.rewards import (
+  base_height_wrt_feet_exp,
+  base_lin_acc_l2,
+  feet_stumble,
+  foothold_tracking_exp,
+  joint_power_l1,
+  torque_rate_l2,
+)
+
+__all__ = [
+  "FootholdCommand",
+  "FootholdCommandCfg",
+  "base_height",
+  "base_height_wrt_feet_exp",
+  "base_lin_acc_l2",
+  "elevation_map",
+  "feet_stumble",
+  "foothold_target_b",
+  "foothold_tracking_exp",
+  "joint_acc",
+  "joint_power_l1",
+  "joint_torques",
+  "torque_rate_l2",
+]

@@ -1,0 +1,54 @@
+"""Registers FastStair's tasks with mjlab, so mjlab's own ``train``/``play``/``list_envs`` see
+them: ``FastStair-<Stage>-<Robot>`` and a ``-Play`` variant (no observation noise, pushes or
+curriculum).
+
+mjlab loads this module through its ``mjlab.tasks`` entry point whenever mjlab is imported.
+When that import is itself triggered from inside a FastStair module that is still being
+imported, registering now would re-enter that half-initialised module; the registration is
+then skipped (FastStair's own commands build their configs directly) and `register_all` can
+be called later by whoever wants mjlab's registry in such a process.
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+def task_id(stage: str, robot: str, play: bool = False) -> str:
+  """``FastStair-Pretrain-G1``, ``FastStair-ExpertLow-G1-Play``, ..."""
+  name = "".join(part.capitalize() for part in stage.split("-"))
+  return f"FastStair-{name}-{robot.upper()}" + ("-Play" if play else "")
+
+
+def register_all() -> None:
+  """Register every stage for every robot (idempotent)."""
+  from mjlab.tasks.registry import list_tasks, register_mjlab_task
+
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.rl.runner import FastStairRunner
+  from faststair.robots.spec import ROBOTS
+  from faststair.tasks.stages import STAGES
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  known = set(list_tasks())
+  for robot_name, make_robot in ROBOTS.items():
+    robot = make_robot()
+    for stage in STAGES:
+      if task_id(stage, robot_name) in known:
+        continue
+      train, play = stairs_env_cfg(robot, stage), stairs_env_cfg(robot, stage, play=True)
+      rl = stairs_ppo_cfg(stage, robot_name)
+      register_mjlab_task(task_id(stage, robot_name), train, play, rl, FastStairRunner)
+      register_mjlab_task(task_id(stage, robot_name, play=True), play, play, rl, FastStairRunner)
+
+
+def _faststair_mid_import() -> bool:
+  return any(
+    getattr(getattr(module, "__spec__", None), "_initializing", False)
+    for name, module in list(sys.modules.items())
+    if name.startswith("faststair") and name != __name__
+  )
+
+
+if not _faststair_mid_import():
+  register_all()

@@ -1,0 +1,81 @@
+"""The three training stages as one table: paper Table I's reward weights and the command bands.
+
+Read a row against the paper: ``TABLE_I["foothold"] == (0.6, 0.5, 0.4)`` is "Foothold: 0.6 /
+0.5 / 0.4" for stage 1 (pre-training), 2 (speed experts) and 3 (LoRA fine-tuning). Signs are
+the paper's (penalties negative); the reward functions themselves return positive kernels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+Stage = Literal["pretrain", "expert-low", "expert-high", "lora"]
+STAGES: tuple[Stage, ...] = ("pretrain", "expert-low", "expert-high", "lora")
+
+# reward term -> (stage 1, stage 2, stage 3) weights, in the paper's row order.
+TABLE_I: dict[str, tuple[float, float, float]] = {
+  "track_linear_velocity": (1.0, 1.35, 1.1),
+  "base_height_wrt_feet": (0.4, 0.3, 0.4),
+  "action_smoothness": (-2.5e-3, -2e-3, -2e-3),
+  "joint_acc_l2": (-5e-7, -4e-7, -4e-7),
+  "joint_torques_l2": (-4e-7, -3e-7, -3e-7),
+  "torque_rate_l2": (-1.5e-7, -2e-8, -2e-8),
+  "joint_power": (-2.5e-7, -2e-7, -2e-7),
+  "base_lin_acc_l2": (-2e-3, -1.5e-3, -1.5e-3),
+  "projected_gravity_l2": (-0.15, -0.1, -0.1),
+  "feet_stumble": (-1.5, -1.5, -2.0),
+  "foothold": (0.6, 0.5, 0.4),
+}
+
+
+@dataclass(kw_only=True, frozen=True)
+class StageSpec:
+  """What distinguishes one training stage from another."""
+
+  name: Stage
+  """Stage name; also the run sub-directory ``RUN_DIR/<name>/``."""
+  table_column: int
+  """0, 1 or 2: which column of `TABLE_I` sets the reward weights."""
+  lin_vel_x: tuple[float, float]
+  """Commanded forward-velocity band [m/s]."""
+  init_from: tuple[Stage, ...]
+  """Stages whose checkpoints initialise this one."""
+
+  def weights(self) -> dict[str, float]:
+    """Table I's weights for this stage."""
+    return {term: row[self.table_column] for term, row in TABLE_I.items()}
+
+
+# Stage 1's band is ours: the paper does not state it. [-0.3, 1.0] m/s covers the whole low
+# expert band and the start of the high one, so the safety-first policy meets running speeds
+# on stairs before the experts specialise, without the mode collapse the paper reports for
+# training one policy on the full [-0.3, 1.6] m/s.
+STAGE_SPECS: dict[Stage, StageSpec] = {
+  "pretrain": StageSpec(name="pretrain", table_column=0, lin_vel_x=(-0.3, 1.0), init_from=()),
+  "expert-low": StageSpec(
+    name="expert-low", table_column=1, lin_vel_x=(-0.3, 0.8), init_from=("pretrain",)
+  ),
+  "expert-high": StageSpec(
+    name="expert-high", table_column=1, lin_vel_x=(0.8, 1.6), init_from=("pretrain",)
+  ),
+  "lora": StageSpec(
+    name="lora", table_column=2, lin_vel_x=(-0.3, 1.6), init_from=("expert-low", "expert-high")
+  ),
+}
+
+LIN_VEL_Y = (-0.3, 0.3)
+"""Lateral command band for every stage [m/s] (paper Sec. IV-B)."""
+ANG_VEL_Z = (-1.0, 1.0)
+"""Yaw-rate command band for every stage [rad/s] (paper Sec. IV-B)."""
+COMMAND_RESAMPLE_S = 10.0
+"""Commands are resampled every 10 s (paper Sec. IV-B)."""
+LORA_SWITCH_VX = 0.8
+"""The rule switch: the high-speed branch acts when the commanded v_x > 0.8 m/s."""
+
+
+def stage_spec(stage: str) -> StageSpec:
+  """The spec of `stage`, or a ValueError that lists the stages."""
+  if stage not in STAGE_SPECS:
+    raise ValueError(f"unknown stage {stage!r}; the stages are {list(STAGES)}")
+  return STAGE_SPECS[stage]  # type: ignore[index]

@@ -1,0 +1,241 @@
+"""The FastStair stair-running task: one factory, `stairs_env_cfg(robot, stage, play)`.
+
+It starts from the robot's own mjlab velocity task (for the G1, mjlab's tuned
+``Mjlab-Velocity-Rough-Unitree-G1``: its reward set is the baseline) and adds what the paper
+adds: the stair curriculum, the planner's elevation map, the gait clock, the planner in the
+loop with the foothold reward, Table I's stage weights, the paper's command bands and
+observation split, and its domain randomisation.
+"""
+
+from __future__ import annotations
+
+import math
+
+from mjlab.envs import ManagerBasedRlEnvCfg
+from mjlab.envs import mdp as envs_mdp
+from mjlab.envs.mdp import dr
+from mjlab.managers.event_manager import EventTermCfg
+from mjlab.managers.observation_manager import ObservationGroupCfg, ObservationTermCfg
+from mjlab.managers.reward_manager import RewardTermCfg
+from mjlab.managers.scene_entity_config import SceneEntityCfg
+from mjlab.managers.termination_manager import TerminationTermCfg
+from mjlab.sensor import ContactMatch, ContactSensorCfg, ObjRef, RayCastSensorCfg
+from mjlab.tasks.velocity import mdp as vel_mdp
+from mjlab.tasks.velocity.mdp import UniformVelocityCommandCfg
+from mjlab.terrains import TerrainEntityCfg
+from mjlab.utils.noise import UniformNoiseCfg as Unoise
+
+from faststair.robots import RobotSpec
+from faststair.tasks import mdp
+from faststair.tasks.mdp.events import geom_restitution
+from faststair.tasks.mdp.sensors import RaisedGridPatternCfg
+from faststair.tasks.stages import (
+  ANG_VEL_Z,
+  COMMAND_RESAMPLE_S,
+  LIN_VEL_Y,
+  TABLE_I,
+  Stage,
+  stage_spec,
+)
+from faststair.tasks.terrains import stairs_terrain_cfg
+
+ELEVATION_MAP = "elevation_map"
+"""Name of the ray-cast sensor that feeds the planner and the actor."""
+
+ACTOR_TERMS = (
+  "command",
+  "base_ang_vel",
+  "projected_gravity",
+  "joint_pos",
+  "joint_vel",
+  "actions",
+  "gait_clock",
+  "elevation_map",
+)
+"""Actor observation layout, in order (paper Sec. III-B-1, deployable on the robot)."""
+CRITIC_EXTRA_TERMS = (
+  "base_lin_vel",
+  "base_height",
+  "foot_contact_forces",
+  "joint_acc",
+  "joint_torques",
+  "foothold_target",
+)
+"""Privileged terms the critic sees after the actor's (noise-free) ones."""
+
+
+def stairs_env_cfg(
+  robot: RobotSpec, stage: Stage = "pretrain", play: bool = False
+) -> ManagerBasedRlEnvCfg:
+  """The stair task for `robot` at training `stage` (`play`: no noise, pushes or curriculum)."""
+  spec = stage_spec(stage)
+  cfg = robot.velocity_env_cfg(play)
+  planner = robot.planner
+
+  # Terrain: the stair curriculum (play keeps mjlab's play grid settings).
+  terrain_gen = stairs_terrain_cfg()
+  if play:
+    terrain_gen.curriculum = False
+    terrain_gen.num_rows = terrain_gen.num_cols = 5
+  cfg.scene.terrain = TerrainEntityCfg(
+    terrain_type="generator", terrain_generator=terrain_gen, max_init_terrain_level=3
+  )
+
+  # Elevation map: the planner's 37 x 25 yaw-aligned grid, replacing mjlab's coarser scan.
+  elevation = RayCastSensorCfg(
+    name=ELEVATION_MAP,
+    frame=ObjRef(type="body", name=robot.base_body, entity="robot"),
+    ray_alignment="yaw",
+    pattern=RaisedGridPatternCfg(size=planner.map_size, resolution=planner.resolution),
+    max_distance=3.0,
+    exclude_parent_body=True,
+    include_geom_groups=(0,),
+  )
+  base_contact = ContactSensorCfg(
+    name="base_contact",
+    primary=ContactMatch(
+      mode="body", pattern=rf"^({robot.base_body}|{robot.torso_body})$", entity="robot"
+    ),
+    secondary=ContactMatch(mode="body", pattern="terrain"),
+    fields=("found",),
+    reduce="netforce",
+    num_slots=1,
+  )
+  others = tuple(s for s in (cfg.scene.sensors or ()) if s.name != "terrain_scan")
+  cfg.scene.sensors = (*others, elevation, base_contact)
+
+  # Commands: the paper's bands, resampled every 10 s; the gait clock + planner term.
+  twist = cfg.commands["twist"]
+  assert isinstance(twist, UniformVelocityCommandCfg)
+  twist.resampling_time_range = (COMMAND_RESAMPLE_S, COMMAND_RESAMPLE_S)
+  twist.ranges.lin_vel_x = spec.lin_vel_x
+  twist.ranges.lin_vel_y = LIN_VEL_Y
+  twist.ranges.ang_vel_z = ANG_VEL_Z
+  cfg.commands["foothold"] = mdp.FootholdCommandCfg(
+    planner=planner,
+    foot_sites=robot.foot_sites,
+    sensor_name=ELEVATION_MAP,
+    swing_clearance=robot.swing_clearance,
+    resampling_time_range=(COMMAND_RESAMPLE_S, COMMAND_RESAMPLE_S),
+  )
+  cfg.curriculum.pop("command_vel", None)  # the stage fixes the band
+
+  _observations(cfg, play)
+  _rewards(cfg, robot, spec.weights())
+  _events(cfg, robot, play)
+  cfg.terminations["base_contact"] = TerminationTermCfg(
+    func=vel_mdp.illegal_contact, params={"sensor_name": "base_contact"}
+  )
+  cfg.episode_length_s = int(1e9) if play else 20.0
+  return cfg
+
+
+def _observations(cfg: ManagerBasedRlEnvCfg, play: bool) -> None:
+  old = cfg.observations["actor"].terms
+  actor = {
+    "command": old["command"],
+    "base_ang_vel": old["base_ang_vel"],
+    "projected_gravity": old["projected_gravity"],
+    "joint_pos": old["joint_pos"],
+    "joint_vel": old["joint_vel"],
+    "actions": old["actions"],
+    "gait_clock": ObservationTermCfg(
+      func=envs_mdp.generated_commands, params={"command_name": "foothold"}
+    ),
+    "elevation_map": ObservationTermCfg(
+      func=mdp.elevation_map,
+      params={"drop_prob": 0.0 if play else 0.05},
+      noise=Unoise(n_min=-0.02, n_max=0.02),
+    ),
+  }
+  assert tuple(actor) == ACTOR_TERMS
+  critic = {
+    name: ObservationTermCfg(func=t.func, params=dict(t.params)) for name, t in actor.items()
+  }
+  critic["elevation_map"] = ObservationTermCfg(func=mdp.elevation_map)
+  critic["joint_pos"] = cfg.observations["critic"].terms["joint_pos"]  # unbiased
+  critic.update(
+    base_lin_vel=ObservationTermCfg(func=envs_mdp.base_lin_vel),
+    base_height=ObservationTermCfg(func=mdp.base_height),
+    foot_contact_forces=cfg.observations["critic"].terms["foot_contact_forces"],
+    joint_acc=ObservationTermCfg(func=mdp.joint_acc, scale=1e-3),
+    joint_torques=ObservationTermCfg(func=mdp.joint_torques, scale=1e-2),
+    foothold_target=ObservationTermCfg(func=mdp.foothold_target_b),
+  )
+  assert tuple(critic)[len(ACTOR_TERMS) :] == CRITIC_EXTRA_TERMS
+  cfg.observations = {
+    "actor": ObservationGroupCfg(terms=actor, concatenate_terms=True, enable_corruption=not play),
+    "critic": ObservationGroupCfg(terms=critic, concatenate_terms=True, enable_corruption=False),
+  }
+
+
+def _rewards(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, w: dict[str, float]) -> None:
+  """mjlab's velocity rewards stay as the baseline; Table I's terms get the stage's weights."""
+  r = cfg.rewards
+  r["track_linear_velocity"].weight = w["track_linear_velocity"]
+  terms = {
+    "base_height_wrt_feet": RewardTermCfg(
+      func=mdp.base_height_wrt_feet_exp,
+      weight=0.0,
+      params={"target": robot.base_height, "std": 0.1},
+    ),
+    "action_smoothness": RewardTermCfg(func=envs_mdp.action_acc_l2, weight=0.0),
+    "joint_acc_l2": RewardTermCfg(func=envs_mdp.joint_acc_l2, weight=0.0),
+    "joint_torques_l2": RewardTermCfg(func=envs_mdp.joint_torques_l2, weight=0.0),
+    "torque_rate_l2": RewardTermCfg(func=mdp.torque_rate_l2, weight=0.0),
+    "joint_power": RewardTermCfg(func=mdp.joint_power_l1, weight=0.0),
+    "base_lin_acc_l2": RewardTermCfg(func=mdp.base_lin_acc_l2, weight=0.0),
+    "projected_gravity_l2": RewardTermCfg(func=envs_mdp.flat_orientation_l2, weight=0.0),
+    "feet_stumble": RewardTermCfg(func=mdp.feet_stumble, weight=0.0),
+    "foothold": RewardTermCfg(func=mdp.foothold_tracking_exp, weight=0.0),
+  }
+  for name, term in terms.items():
+    term.weight = w[name]
+    r[name] = term
+  assert set(TABLE_I) <= set(r)
+
+
+def _events(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, play: bool) -> None:
+  """Paper Sec. IV-B: masses and inertias (base, waist, legs), friction, restitution, PD gains,
+  pushes (velocity kicks) and force impulses. mjlab's reset, friction and CoM terms stay."""
+  e = cfg.events
+  e["reset_base"].params["pose_range"]["yaw"] = (-math.pi, math.pi)
+  e["link_inertia"] = EventTermCfg(
+    mode="startup",
+    func=dr.pseudo_inertia,
+    params={
+      "alpha_range": (-0.1, 0.1),  # mass and inertia scaled together by e^(2 alpha)
+      "asset_cfg": SceneEntityCfg("robot", body_names=robot.randomized_bodies),
+    },
+  )
+  e["restitution"] = EventTermCfg(
+    mode="startup",
+    func=geom_restitution,
+    params={
+      "damping_ratio_range": (0.5, 1.0),
+      "asset_cfg": SceneEntityCfg("robot", geom_names=robot.foot_geoms),
+    },
+  )
+  e["pd_gains"] = EventTermCfg(
+    mode="reset",
+    func=dr.pd_gains,
+    params={
+      "kp_range": (0.85, 1.15),
+      "kd_range": (0.85, 1.15),
+      "asset_cfg": SceneEntityCfg("robot"),
+    },
+  )
+  if play:
+    e.pop("push_robot", None)
+    return
+  e["force_impulse"] = EventTermCfg(
+    mode="step",
+    func=envs_mdp.apply_body_impulse,
+    params={
+      "asset_cfg": SceneEntityCfg("robot", body_names=(robot.torso_body,)),
+      "force_range": (-60.0, 60.0),
+      "torque_range": (-5.0, 5.0),
+      "duration_s": (0.05, 0.2),
+      "cooldown_s": (3.0, 8.0),
+    },
+  )

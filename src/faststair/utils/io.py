@@ -1,0 +1,33 @@
+"""Atomic file writes."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+  """Yield a temporary path beside `path`; on success rename it onto `path` (atomic on POSIX).
+
+  On an exception the temporary file is removed and `path` keeps its previous content.
+  """
+  path.parent.mkdir(parents=True, exist_ok=True)
+  fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+  os.close(fd)
+  try:
+    yield Path(tmp)
+    os.replace(tmp, path)
+  except BaseException:
+    with contextlib.suppress(FileNotFoundError):
+      os.unlink(tmp)
+    raise
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+  with atomic_path(path) as tmp:
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")

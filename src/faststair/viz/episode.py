@@ -1,0 +1,154 @@
+"""`faststair plot episode`: a rollout on stairs seen from above, planned vs actual footholds.
+
+One robot walks forward on a staircase for a few seconds. The figure shows the terrain the
+elevation map saw (its ray hits, coloured by height), the base path, the planner's landing
+targets at each touchdown and the soles' actual touchdown points, left and right, with a
+line from each target to its touchdown. With a checkpoint the trained policy acts; without
+one the robot holds its default pose and only the planner's targets move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+
+@dataclass(kw_only=True)
+class PlotEpisodeArgs:
+  """Top-down plot of a rollout on stairs: terrain, planned targets and actual touchdowns."""
+
+  checkpoint: Path | None = None
+  """A `faststair train` checkpoint (model_<iter>.pt); none: hold the default pose."""
+  out: Path = Path("episode.png")
+  seconds: float = 4.0
+  speed: float = 0.8
+  """Commanded forward speed [m/s]."""
+  rise: float = 0.15
+  """Stair rise [m]."""
+  robot: str = "g1"
+  device: str = "cpu"
+  seed: int = 0
+
+  def run(self) -> dict:
+    return plot_episode(self)
+
+
+def episode_env_cfg(args: PlotEpisodeArgs):
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.tasks.terrains import STEP_HEIGHT_RANGE, RandomTreadPyramidStairsCfg
+
+  robot = robot_spec(args.robot)
+  cfg = stairs_env_cfg(robot, "pretrain", play=True)
+  cfg.scene.num_envs = 1
+  cfg.seed = args.seed
+  lo, hi = STEP_HEIGHT_RANGE
+  if not lo <= args.rise <= hi:
+    raise SystemExit(f"--rise must be within {STEP_HEIGHT_RANGE} m, got {args.rise}")
+  gen = cfg.scene.terrain.terrain_generator
+  gen.sub_terrains = {
+    "stairs": RandomTreadPyramidStairsCfg(
+      proportion=1.0, step_height_range=STEP_HEIGHT_RANGE, platform_width=1.0, border_width=1.0
+    )
+  }
+  gen.difficulty_range = ((args.rise - lo) / (hi - lo),) * 2
+  gen.num_rows = gen.num_cols = 1
+  twist = cfg.commands["twist"]
+  twist.ranges.lin_vel_x = (args.speed, args.speed)
+  twist.ranges.lin_vel_y = twist.ranges.ang_vel_z = (0.0, 0.0)
+  twist.rel_standing_envs = twist.rel_heading_envs = 0.0
+  cfg.events.pop("randomize_terrain", None)
+  return cfg, robot
+
+
+def rollout(args: PlotEpisodeArgs) -> dict:
+  from mjlab.envs import ManagerBasedRlEnv
+  from mjlab.rl import RslRlVecEnvWrapper
+
+  cfg, robot = episode_env_cfg(args)
+  env = ManagerBasedRlEnv(cfg=cfg, device=args.device)
+  vec = RslRlVecEnvWrapper(env)
+  if args.checkpoint is not None:
+    from faststair.rl.ppo_cfg import stairs_ppo_cfg
+    from faststair.rl.runner import FastStairRunner
+
+    runner = FastStairRunner(vec, asdict(stairs_ppo_cfg("pretrain", robot.name)), None, args.device)
+    runner.load(str(args.checkpoint))
+    policy = runner.get_inference_policy(args.device)
+  else:
+    zeros = torch.zeros(1, env.action_manager.total_action_dim, device=args.device)
+
+    def policy(_obs):
+      return zeros
+
+  obs = vec.get_observations()
+  cmd = env.command_manager.get_term("foothold")
+  contact = env.scene["feet_ground_contact"]
+  rec = {k: [] for k in ("base", "hits", "targets", "touchdowns", "falls")}
+  was_down = contact.data.found[0].clone().bool()
+  steps = int(args.seconds / env.step_dt)
+  with torch.inference_mode():
+    for _ in range(steps):
+      target = cmd.target_w[0].clone()
+      swing_left = bool(cmd.swing_left[0])
+      obs, _, dones, _ = vec.step(policy(obs))
+      rec["base"].append(env.scene["robot"].data.root_link_pos_w[0].cpu().numpy())
+      rec["hits"].append(cmd.sensor.data.hit_pos_w[0, ::3].cpu().numpy())
+      down = contact.data.found[0].bool()
+      feet = cmd.feet_w()[0]
+      for side in (0, 1):
+        if down[side] and not was_down[side]:
+          rec["touchdowns"].append((side, feet[side].cpu().numpy()))
+          if (side == 0) == swing_left:
+            rec["targets"].append((side, target.cpu().numpy(), feet[side].cpu().numpy()))
+      was_down = down.clone()
+      if bool(dones[0]):
+        rec["falls"].append(len(rec["base"]))
+  env.close()
+  return rec
+
+
+def plot_episode(args: PlotEpisodeArgs) -> dict:
+  if args.checkpoint is not None and not args.checkpoint.is_file():
+    raise SystemExit(f"--checkpoint {args.checkpoint}: no such file")
+  rec = rollout(args)
+  hits = np.concatenate(rec["hits"])
+  base = np.array(rec["base"])
+  fig, ax = plt.subplots(figsize=(9, 7))
+  sc = ax.scatter(hits[:, 0], hits[:, 1], c=hits[:, 2], s=2, cmap="viridis", alpha=0.5)
+  fig.colorbar(sc, ax=ax, shrink=0.7, label="terrain height [m] (elevation-map hits)")
+  # A fall resets the episode: break the path there instead of drawing the jump.
+  path = np.insert(base, [f for f in rec["falls"] if f < len(base)], np.nan, axis=0)
+  ax.plot(path[:, 0], path[:, 1], "k-", lw=1.2, label=f"base path ({len(rec['falls'])} falls)")
+  colours = ("tab:red", "tab:cyan")
+  for side, target, actual in rec["targets"]:
+    ax.plot(*target[:2], "x", color=colours[side], ms=9, mew=2)
+    ax.plot([target[0], actual[0]], [target[1], actual[1]], color=colours[side], lw=0.8)
+  for side, actual in rec["touchdowns"]:
+    ax.plot(*actual[:2], "o", mfc="none", mec=colours[side], ms=7, mew=1.5)
+  ax.plot([], [], "x", color="k", label="planned target (at touchdown)")
+  ax.plot([], [], "o", mfc="none", mec="k", label="actual touchdown")
+  ax.set_aspect("equal")
+  ax.set_xlabel("x [m]")
+  ax.set_ylabel("y [m]")
+  errors = [float(np.linalg.norm(t[:2] - a[:2])) for _, t, a in rec["targets"]]
+  who = args.checkpoint.name if args.checkpoint else "default pose (no checkpoint)"
+  ax.set_title(
+    f"{args.seconds:.1f} s on {100 * args.rise:.0f} cm stairs at {args.speed} m/s, policy: {who}\n"
+    f"{len(rec['touchdowns'])} touchdowns, mean planar target error "
+    f"{np.mean(errors) if errors else float('nan'):.3f} m (red: left, cyan: right)"
+  )
+  ax.legend(loc="upper left", fontsize=8)
+  fig.tight_layout()
+  args.out.parent.mkdir(parents=True, exist_ok=True)
+  fig.savefig(args.out, dpi=110)
+  plt.close(fig)
+  print(f"wrote {args.out}")
+  return {"touchdowns": len(rec["touchdowns"]), "target_errors_m": errors, "falls": rec["falls"]}

@@ -1,0 +1,57 @@
+"""`faststair train pretrain` on CPU: checkpoints, configs, refusal to overwrite, resume."""
+
+import json
+
+import pytest
+import torch
+
+from faststair.rl.train import TrainPretrainArgs, latest_checkpoint
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+  run = tmp_path_factory.mktemp("run")
+  TrainPretrainArgs(num_envs=8, iterations=3, device="cpu", run_dir=run, save_interval=2).run()
+  return run
+
+
+def test_first_run_writes_checkpoints_configs_and_kind(run_dir):
+  stage = run_dir / "pretrain"
+  assert sorted(p.name for p in stage.glob("model_*.pt")) == ["model_0.pt", "model_2.pt"]
+  assert not list(stage.glob(".*.tmp"))  # atomic writes leave no temporaries
+  assert (stage / "params" / "env.yaml").read_text().count("foothold") > 0
+  assert (stage / "params" / "agent.yaml").exists()
+  kind = json.loads((stage / "kind.json").read_text())
+  assert kind["stage"] == "pretrain" and kind["robot"] == "g1" and kind["actor_obs_dim"] == 1023
+  assert list(stage.glob("events.out.tfevents.*"))
+  ckpt = torch.load(stage / "model_2.pt", weights_only=False)
+  assert ckpt["iter"] == 2
+
+
+def test_refuses_to_overwrite_without_resume(run_dir):
+  with pytest.raises(SystemExit, match="already holds model_2.pt; pass --resume"):
+    TrainPretrainArgs(num_envs=8, iterations=3, device="cpu", run_dir=run_dir).run()
+
+
+def test_resume_continues_to_the_total(run_dir, capsys):
+  before = torch.load(run_dir / "pretrain" / "model_2.pt", weights_only=False)
+  TrainPretrainArgs(num_envs=8, iterations=5, device="cpu", run_dir=run_dir, resume=True).run()
+  out = capsys.readouterr().out
+  assert "resuming pretrain from" in out and "[faststair] it     3" in out
+  path, it = latest_checkpoint(run_dir / "pretrain")
+  assert it == 4
+  after = torch.load(path, weights_only=False)
+  # The resumed run started from the saved weights: the optimiser's step count carries on.
+  opt_before = before["optimizer_state_dict"]["state"][0]["step"]
+  opt_after = after["optimizer_state_dict"]["state"][0]["step"]
+  assert opt_after > opt_before
+  # A finished stage is not retrained.
+  TrainPretrainArgs(num_envs=8, iterations=5, device="cpu", run_dir=run_dir, resume=True).run()
+  assert "5 of 5 iterations already done" in capsys.readouterr().out
+
+
+def test_bad_arguments_are_named():
+  with pytest.raises(SystemExit, match="--device must be cpu, cuda"):
+    TrainPretrainArgs(device="tpu", iterations=1).run()
+  with pytest.raises(ValueError, match="unknown robot 'h1'"):
+    TrainPretrainArgs(robot="h1", iterations=1).run()

@@ -1,0 +1,135 @@
+"""The stair task on mjlab (CPU, a handful of envs): builds, steps, and its planner behaves."""
+
+import pytest
+import torch
+
+from faststair.robots import robot_spec
+from faststair.tasks.stages import TABLE_I
+from faststair.tasks.stairs_env_cfg import ACTOR_TERMS, CRITIC_EXTRA_TERMS, stairs_env_cfg
+from faststair.tasks.terrains import RandomTreadPyramidStairsCfg
+
+NUM_ENVS = 4
+
+
+@pytest.fixture(scope="module")
+def env():
+  from mjlab.envs import ManagerBasedRlEnv
+
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg.scene.num_envs = NUM_ENVS
+  gen = cfg.scene.terrain.terrain_generator
+  # Stairs only, 17 cm rise (difficulty (0.17 - 0.03) / 0.22), robots placed on the flights.
+  gen.sub_terrains = {
+    "stairs": RandomTreadPyramidStairsCfg(
+      proportion=1.0, step_height_range=(0.03, 0.25), platform_width=0.6, border_width=1.0
+    )
+  }
+  gen.difficulty_range = (0.14 / 0.22, 0.14 / 0.22)
+  gen.num_rows, gen.num_cols, gen.curriculum = 1, 2, False
+  cfg.scene.terrain.max_init_terrain_level = None
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  env.reset()
+  yield env
+  env.close()
+
+
+def step(env, n, scale=0.3, seed=0):
+  g = torch.Generator().manual_seed(seed)
+  out = []
+  for _ in range(n):
+    a = scale * torch.randn(NUM_ENVS, env.action_manager.total_action_dim, generator=g)
+    out.append(env.step(a))
+  return out
+
+
+def test_steps_without_nan(env):
+  for obs, rew, *_ in step(env, 15):
+    assert all(torch.isfinite(v).all() for v in obs.values())
+    assert torch.isfinite(rew).all()
+
+
+def test_observation_layout(env):
+  om = env.observation_manager
+  assert tuple(om.active_terms["actor"]) == ACTOR_TERMS
+  assert tuple(om.active_terms["critic"]) == ACTOR_TERMS + CRITIC_EXTRA_TERMS
+  joints = env.action_manager.total_action_dim
+  assert joints == 29
+  dims = dict(zip(om.active_terms["actor"], om.group_obs_term_dim["actor"], strict=True))
+  expected = dict(
+    command=3,
+    base_ang_vel=3,
+    projected_gravity=3,
+    joint_pos=joints,
+    joint_vel=joints,
+    actions=joints,
+    gait_clock=2,
+    elevation_map=37 * 25,
+  )
+  assert {k: v[0] for k, v in dims.items()} == expected
+  assert om.group_obs_dim["actor"][0] == sum(expected.values()) == 1023
+  extra = dict(zip(om.active_terms["critic"], om.group_obs_term_dim["critic"], strict=True))
+  assert {k: extra[k][0] for k in CRITIC_EXTRA_TERMS} == dict(
+    base_lin_vel=3,
+    base_height=1,
+    foot_contact_forces=6,
+    joint_acc=joints,
+    joint_torques=joints,
+    foothold_target=6,
+  )
+
+
+def test_elevation_map_is_the_planner_layout(env):
+  cmd = env.command_manager.get_term("foothold")
+  assert cmd.heights_w.shape == (NUM_ENVS, 37, 25)
+  # On a staircase the map has several distinct levels, all multiples of the rise apart.
+  levels = torch.unique(torch.round(cmd.heights_w[0] / 0.01))
+  assert len(levels) >= 3
+
+
+def test_targets_lie_on_the_map_and_on_treads(env):
+  cmd = env.command_manager.get_term("foothold")
+  robot = env.scene["robot"]
+  on_tread, total = 0, 0
+  for _ in step(env, 20, scale=0.1, seed=1):
+    base = robot.data.root_link_pos_w
+    yaw = robot.data.heading_w
+    d = cmd.target_w[:, :2] - base[:, :2]
+    x = torch.cos(yaw) * d[:, 0] + torch.sin(yaw) * d[:, 1]
+    y = -torch.sin(yaw) * d[:, 0] + torch.cos(yaw) * d[:, 1]
+    assert (x.abs() <= 0.9 + 1e-4).all() and (y.abs() <= 0.6 + 1e-4).all()
+    assert cmd.valid.all()
+    # The whole foot box (5 x 3 cells around the target cell) on one level.
+    i = torch.round(x / 0.05 + 18).long()
+    j = torch.round(y / 0.05 + 12).long()
+    for e in range(NUM_ENVS):
+      box = cmd.heights_w[e, max(i[e] - 2, 0) : i[e] + 3, max(j[e] - 1, 0) : j[e] + 2]
+      on_tread += int(box.max() - box.min() < 0.01)
+      total += 1
+  assert on_tread / total >= 0.9
+
+
+def test_table_i_terms_have_the_stage_1_weights(env):
+  rm = env.reward_manager
+  weights = dict(zip(rm.active_terms, (c.weight for c in rm._term_cfgs), strict=True))
+  for term, row in TABLE_I.items():
+    assert weights[term] == row[0], term
+
+
+def test_foothold_reward_is_one_on_the_reference_and_decays(env):
+  from faststair.tasks.mdp import foothold_tracking_exp
+
+  cmd = env.command_manager.get_term("foothold")
+  saved = cmd.desired_w.clone()
+  try:
+    cmd.desired_w = cmd.swing_foot_w().clone()
+    torch.testing.assert_close(foothold_tracking_exp(env), torch.ones(NUM_ENVS))
+    rewards = []
+    for dist in (0.05, 0.1, 0.3):
+      cmd.desired_w = cmd.swing_foot_w() + torch.tensor([dist, 0.0, 0.0])
+      rewards.append(foothold_tracking_exp(env))
+    torch.testing.assert_close(
+      rewards[1], torch.full((NUM_ENVS,), float(torch.exp(torch.tensor(-1.0))))
+    )
+    assert (rewards[0] > rewards[1]).all() and (rewards[1] > rewards[2]).all()
+  finally:
+    cmd.desired_w = saved
