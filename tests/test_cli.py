@@ -19,7 +19,7 @@ def test_unknown_command_names_it():
     SystemExit, match="unknown command 'planer'; choose from \\['env', 'planner'\\]"
   ):
     main(["bench", "planer"])
-  with pytest.raises(SystemExit, match="unknown command group 'trian'"):
+  with pytest.raises(SystemExit, match="unknown command 'trian'"):
     main(["trian"])
 
 

@@ -1,4 +1,4 @@
-"""The one FastStair command line: ``faststair <group> <command> [--options]``.
+"""The one FastStair command line: ``faststair COMMAND [SUBCOMMAND] [--options]``.
 
 Each command is a kw_only dataclass whose fields are its options (parsed by tyro, with their
 docstrings as help) and whose ``run()`` does the work.
@@ -6,32 +6,53 @@ docstrings as help) and whose ``run()`` does the work.
 
 from __future__ import annotations
 
+import os
 import sys
 
 import tyro
 
 from faststair.bench.env import BenchEnvArgs
 from faststair.bench.planner import BenchPlannerArgs
-from faststair.rl.train import TrainPretrainArgs
+from faststair.bench.policy import BenchPolicyArgs
+from faststair.rl.export import ExportArgs
+from faststair.rl.pipeline import PipelineArgs
+from faststair.rl.train import (
+  TrainBaselineArgs,
+  TrainExpertHighArgs,
+  TrainExpertLowArgs,
+  TrainLoraArgs,
+  TrainPretrainArgs,
+  TrainPretrainedArgs,
+)
 from faststair.viz.episode import PlotEpisodeArgs
 from faststair.viz.planner import PlotPlannerArgs
 
-COMMANDS: dict[str, dict[str, type]] = {
-  "train": {"pretrain": TrainPretrainArgs},
-  "bench": {"planner": BenchPlannerArgs, "env": BenchEnvArgs},
+COMMANDS: dict[str, type | dict[str, type]] = {
+  "pipeline": PipelineArgs,
+  "train": {
+    "pretrain": TrainPretrainArgs,
+    "expert-low": TrainExpertLowArgs,
+    "expert-high": TrainExpertHighArgs,
+    "lora": TrainLoraArgs,
+    "baseline": TrainBaselineArgs,
+    "pretrained": TrainPretrainedArgs,
+  },
+  "export": ExportArgs,
+  "bench": {"planner": BenchPlannerArgs, "env": BenchEnvArgs, "policy": BenchPolicyArgs},
   "plot": {"planner": PlotPlannerArgs, "episode": PlotEpisodeArgs},
 }
+"""Command name -> its args dataclass, or a group: sub-command name -> args dataclass."""
 
 
 def _usage() -> str:
   lines = [
-    "usage: faststair <group> <command> [--options]   (--help after a command for its options)",
+    "usage: faststair COMMAND [SUBCOMMAND] [--options]   (--help after it for its options)",
     "",
   ]
-  for group, cmds in COMMANDS.items():
-    for name, cls in cmds.items():
+  for name, entry in COMMANDS.items():
+    for sub, cls in entry.items() if isinstance(entry, dict) else [("", entry)]:
       doc = (cls.__doc__ or "").strip().splitlines()[0]
-      lines.append(f"  faststair {group + ' ' + name:<17} {doc}")
+      lines.append(f"  faststair {(name + ' ' + sub).strip():<20} {doc}")
   return "\n".join(lines)
 
 
@@ -40,22 +61,31 @@ def main(argv: list[str] | None = None) -> None:
   if not argv or argv[0] in ("-h", "--help"):
     print(_usage())
     return
-  group = argv.pop(0)
-  if group not in COMMANDS:
-    raise SystemExit(
-      f"faststair: unknown command group {group!r}; choose from {sorted(COMMANDS)}\n\n{_usage()}"
-    )
-  if not argv or argv[0] in ("-h", "--help"):
-    print(_usage())
-    return
   name = argv.pop(0)
-  if name not in COMMANDS[group]:
+  if name not in COMMANDS:
     raise SystemExit(
-      f"faststair {group}: unknown command {name!r}; "
-      f"choose from {sorted(COMMANDS[group])}\n\n{_usage()}"
+      f"faststair: unknown command {name!r}; choose from {sorted(COMMANDS)}\n\n{_usage()}"
     )
-  args = tyro.cli(COMMANDS[group][name], args=argv, prog=f"faststair {group} {name}")
-  args.run()
+  entry, prog = COMMANDS[name], f"faststair {name}"
+  if isinstance(entry, dict):
+    if not argv or argv[0] in ("-h", "--help"):
+      print(_usage())
+      return
+    sub = argv.pop(0)
+    if sub not in entry:
+      raise SystemExit(
+        f"faststair {name}: unknown command {sub!r}; choose from {sorted(entry)}\n\n{_usage()}"
+      )
+    entry, prog = entry[sub], f"{prog} {sub}"
+  args = tyro.cli(entry, args=argv, prog=prog)
+  try:
+    args.run()
+  except (ValueError, FileNotFoundError) as e:
+    # Bad input (a wrong checkpoint, a missing file, an unknown robot): the message names it.
+    # FASTSTAIR_DEBUG=1 shows the traceback instead.
+    if os.environ.get("FASTSTAIR_DEBUG"):
+      raise
+    raise SystemExit(f"{prog}: error: {e}") from None
 
 
 if __name__ == "__main__":

@@ -21,7 +21,21 @@ def test_stage_weights_and_bands():
   assert low.weights() == high.weights()
   assert (low.lin_vel_x, high.lin_vel_x, lora.lin_vel_x) == ((-0.3, 0.8), (0.8, 1.6), (-0.3, 1.6))
   assert lora.init_from == ("expert-low", "expert-high") and pre.init_from == ()
-  assert set(STAGE_SPECS) == {"pretrain", "expert-low", "expert-high", "lora"}
+  assert set(STAGE_SPECS) == {
+    "pretrain",
+    "expert-low",
+    "expert-high",
+    "lora",
+    "baseline",
+    "pretrained",
+  }
+
+
+def test_baselines_as_in_sec_iv_e():
+  base, pre = stage_spec("baseline"), stage_spec("pretrained")
+  assert base.weights()["foothold"] == 0.0 and pre.weights()["foothold"] == 0.6
+  assert base.double_actor and pre.double_actor
+  assert base.lin_vel_x == pre.lin_vel_x == (-0.3, 1.6)
 
 
 def test_unknown_stage_lists_the_stages():

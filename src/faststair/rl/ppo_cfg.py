@@ -4,15 +4,23 @@ from __future__ import annotations
 
 from mjlab.rl import RslRlModelCfg, RslRlOnPolicyRunnerCfg, RslRlPpoAlgorithmCfg
 
-from faststair.tasks.stages import Stage
+from faststair.tasks.stages import Stage, stage_spec
+
+EXPERT_HIDDEN = (512, 256, 128)
+"""Hidden layers of an expert (and of the stage-1 policy): mjlab's G1 velocity networks."""
+DOUBLE_HIDDEN = (1024, 256, 128)
+"""Hidden layers of the baselines: ~twice an expert's parameters for the G1's 1023-dim
+observation (the first layer dominates the count; see tests/rl/test_ppo_cfg.py)."""
 
 
 def stairs_ppo_cfg(stage: Stage = "pretrain", robot: str = "g1") -> RslRlOnPolicyRunnerCfg:
   """Asymmetric actor-critic PPO: the actor reads the deployable group, the critic the
-  privileged one (mjlab's default ``obs_groups``). Networks as mjlab's G1 velocity task."""
+  privileged one (mjlab's default ``obs_groups``)."""
+  spec = stage_spec(stage)
+  hidden = DOUBLE_HIDDEN if spec.double_actor else EXPERT_HIDDEN
   return RslRlOnPolicyRunnerCfg(
     actor=RslRlModelCfg(
-      hidden_dims=(512, 256, 128),
+      hidden_dims=hidden,
       activation="elu",
       obs_normalization=True,
       distribution_cfg={
@@ -21,15 +29,16 @@ def stairs_ppo_cfg(stage: Stage = "pretrain", robot: str = "g1") -> RslRlOnPolic
         "std_type": "scalar",
       },
     ),
-    critic=RslRlModelCfg(hidden_dims=(512, 256, 128), activation="elu", obs_normalization=True),
+    critic=RslRlModelCfg(hidden_dims=EXPERT_HIDDEN, activation="elu", obs_normalization=True),
     algorithm=RslRlPpoAlgorithmCfg(
       value_loss_coef=1.0,
       use_clipped_value_loss=True,
       clip_param=0.2,
-      entropy_coef=0.01,
+      # Fine-tuning stages start from a trained policy: less entropy bonus and a smaller step.
+      entropy_coef=0.01 if not spec.init_from else 0.005,
       num_learning_epochs=5,
       num_mini_batches=4,
-      learning_rate=1.0e-3,
+      learning_rate=1.0e-3 if not spec.init_from else 3.0e-4,
       schedule="adaptive",
       gamma=0.99,
       lam=0.95,

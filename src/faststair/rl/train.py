@@ -1,9 +1,13 @@
 """`faststair train <stage>`: PPO on the stair task through mjlab's rsl_rl runner.
 
 Each stage writes ``RUN_DIR/<stage>/``: the resolved configs (``params/env.yaml``,
-``params/agent.yaml``), a ``kind.json`` that describes what the checkpoints are, tensorboard
-events and ``model_<iter>.pt`` checkpoints (written atomically). ``--resume`` continues from
-the newest checkpoint to the requested total number of iterations.
+``params/agent.yaml``), a ``kind.json`` that describes what the checkpoints are (and what a
+deployment needs), tensorboard events and ``model_<iter>.pt`` checkpoints, written
+atomically. ``--resume`` continues from the newest checkpoint to the requested total.
+
+Stage initialisation (paper Sec. III-B): the experts start from the stage-1 checkpoint
+(actor, critic and normalisers; a fresh optimiser); the LoRA stage loads both experts into
+the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_lora`).
 """
 
 from __future__ import annotations
@@ -16,11 +20,14 @@ from pathlib import Path
 
 import torch
 
+from faststair.rl.checkpoints import FORMAT, KIND_FILE, load_checkpoint, require_kind
 from faststair.robots import RobotSpec, robot_spec
-from faststair.tasks.stages import Stage, stage_spec
+from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.io import write_json_atomic
 
 CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
+LORA_RANK, LORA_ALPHA = 8, 16.0
+"""The paper's LoRA hyper-parameters (Sec. IV-B: alpha = 16, rank 8)."""
 
 
 @dataclass(kw_only=True)
@@ -52,20 +59,73 @@ class TrainPretrainArgs(TrainArgs):
     return train_stage("pretrain", self)
 
 
+@dataclass(kw_only=True)
+class TrainExpertLowArgs(TrainArgs):
+  """Stage 2: the low-speed expert, v_x in [-0.3, 0.8] m/s, from the stage-1 checkpoint."""
+
+  init: Path
+  """Stage-1 (pretrain) checkpoint to start from."""
+
+  def run(self) -> Path:
+    return train_stage("expert-low", self, {"pretrain": self.init})
+
+
+@dataclass(kw_only=True)
+class TrainExpertHighArgs(TrainArgs):
+  """Stage 2: the high-speed expert, v_x in [0.8, 1.6] m/s, from the stage-1 checkpoint."""
+
+  init: Path
+  """Stage-1 (pretrain) checkpoint to start from."""
+
+  def run(self) -> Path:
+    return train_stage("expert-high", self, {"pretrain": self.init})
+
+
+@dataclass(kw_only=True)
+class TrainLoraArgs(TrainArgs):
+  """Stage 3: fuse both experts with LoRA adapters and fine-tune over [-0.3, 1.6] m/s."""
+
+  low: Path
+  """Low-speed expert checkpoint."""
+  high: Path
+  """High-speed expert checkpoint."""
+
+  def run(self) -> Path:
+    return train_stage("lora", self, {"expert-low": self.low, "expert-high": self.high})
+
+
+@dataclass(kw_only=True)
+class TrainBaselineArgs(TrainArgs):
+  """Baseline (Sec. IV-E): no foothold guidance, 2x parameters, full speed range."""
+
+  def run(self) -> Path:
+    return train_stage("baseline", self)
+
+
+@dataclass(kw_only=True)
+class TrainPretrainedArgs(TrainArgs):
+  """Ablation (Sec. IV-E): stage 1 only, 2x parameters, full speed range."""
+
+  def run(self) -> Path:
+    return train_stage("pretrained", self)
+
+
 def resolve_device(device: str) -> str:
   if device == "auto":
     return "cuda:0" if torch.cuda.is_available() else "cpu"
-  if device.startswith("cuda") and not torch.cuda.is_available():
-    raise SystemExit(f"--device {device}: no CUDA device is available here (use --device cpu)")
   if device != "cpu" and not device.startswith("cuda"):
     raise SystemExit(f"--device must be cpu, cuda, cuda:N or auto, got {device!r}")
+  if device.startswith("cuda") and not torch.cuda.is_available():
+    raise SystemExit(f"--device {device}: no CUDA device is available here (use --device cpu)")
   return device
 
 
 def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   """The newest ``model_<iter>.pt`` in `stage_dir` and its iteration, or None."""
   found = [
-    (int(m.group(1)), p) for p in stage_dir.glob("model_*.pt") if (m := CHECKPOINT.match(p.name))
+    (int(m.group(1)), p)
+    for p in Path(stage_dir).glob("model_*.pt")
+    if (m := CHECKPOINT.match(p.name))
   ]
   if not found:
     return None
@@ -73,31 +133,9 @@ def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   return path, it
 
 
-def checkpoint_kind(robot: RobotSpec, stage: Stage, env) -> dict:
-  """What a checkpoint of this run is: later stages refuse the wrong kind early."""
-  om = env.unwrapped.observation_manager
-  return {
-    "format": "faststair-checkpoint/1",
-    "stage": stage,
-    "robot": robot.name,
-    "actor_obs_terms": list(om.active_terms["actor"]),
-    "actor_obs_dim": int(om.group_obs_dim["actor"][0]),
-    "critic_obs_dim": int(om.group_obs_dim["critic"][0]),
-    "action_dim": int(env.unwrapped.action_manager.total_action_dim),
-  }
-
-
-def train_stage(stage: Stage, args: TrainArgs) -> Path:
-  """Train `stage`; returns the final checkpoint's path."""
-  from mjlab.envs import ManagerBasedRlEnv
-  from mjlab.rl import RslRlVecEnvWrapper
-  from mjlab.utils.os import dump_yaml
-
-  from faststair.rl.ppo_cfg import stairs_ppo_cfg
-  from faststair.rl.runner import FastStairRunner
-  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-
-  stage_spec(stage)
+def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = None) -> Path:
+  """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint."""
+  spec = stage_spec(stage)
   robot = robot_spec(args.robot)
   device = resolve_device(args.device)
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
@@ -105,6 +143,10 @@ def train_stage(stage: Stage, args: TrainArgs) -> Path:
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
       f"{args.num_envs}, {args.iterations}, {args.save_interval}"
     )
+  inits = dict(inits or {})
+  if set(inits) != set(spec.init_from):
+    raise ValueError(f"stage {stage!r} starts from {list(spec.init_from)}, got {list(inits)}")
+  init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
   stage_dir = (args.run_dir / stage).resolve()
   previous = latest_checkpoint(stage_dir)
   if previous is not None and not args.resume:
@@ -119,6 +161,14 @@ def train_stage(stage: Stage, args: TrainArgs) -> Path:
     print(f"[faststair] {stage}: {start_iter} of {args.iterations} iterations already done")
     return previous[0]
 
+  from mjlab.envs import ManagerBasedRlEnv
+  from mjlab.rl import RslRlVecEnvWrapper
+  from mjlab.utils.os import dump_yaml
+
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.rl.runner import FastStairRunner
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
   env_cfg = stairs_env_cfg(robot, stage)
   env_cfg.scene.num_envs = args.num_envs
   env_cfg.seed = args.seed
@@ -126,19 +176,39 @@ def train_stage(stage: Stage, args: TrainArgs) -> Path:
   agent_cfg.seed = args.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval
+  if stage == "lora":
+    _check_experts_match(init_kinds)
+    agent_cfg.actor.hidden_dims = tuple(init_kinds["expert-low"]["actor_hidden_dims"])
+    agent_cfg.critic.hidden_dims = tuple(init_kinds["expert-low"]["critic_hidden_dims"])
 
   env = ManagerBasedRlEnv(cfg=env_cfg, device=device)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   stage_dir.mkdir(parents=True, exist_ok=True)
   dump_yaml(stage_dir / "params" / "env.yaml", asdict(env_cfg))
   dump_yaml(stage_dir / "params" / "agent.yaml", asdict(agent_cfg))
-  write_json_atomic(stage_dir / "kind.json", checkpoint_kind(robot, stage, vec_env))
+  train_cfg = asdict(agent_cfg)
+  if stage == "lora":
+    _lora_model_cfg(train_cfg)
+  kind = checkpoint_kind(robot, stage, env, agent_cfg, inits)
+  for s, k in init_kinds.items():
+    if k["actor_obs_dim"] != kind["actor_obs_dim"] or k["action_dim"] != kind["action_dim"]:
+      raise ValueError(
+        f"{inits[s]} has actor observations {k['actor_obs_dim']} / actions {k['action_dim']}, "
+        f"this task has {kind['actor_obs_dim']} / {kind['action_dim']}"
+      )
+  write_json_atomic(stage_dir / KIND_FILE, kind)
 
-  runner = FastStairRunner(vec_env, asdict(agent_cfg), str(stage_dir), device)
+  runner = FastStairRunner(vec_env, train_cfg, str(stage_dir), device)
   if start_iter:
     print(f"[faststair] resuming {stage} from {previous[0]}")
     runner.load(str(previous[0]))
     runner.current_learning_iteration = start_iter
+  elif stage == "lora":
+    _init_lora(runner, inits, device)
+  elif inits:
+    (path,) = inits.values()
+    print(f"[faststair] {stage}: initialising actor and critic from {path}")
+    runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
   _print_progress_lines(runner, env)
   runner.learn(num_learning_iterations=args.iterations - start_iter, init_at_random_ep_len=True)
   env.close()
@@ -146,6 +216,67 @@ def train_stage(stage: Stage, args: TrainArgs) -> Path:
   assert final is not None
   print(f"[faststair] {stage}: final checkpoint {final[0]}")
   return final[0]
+
+
+def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[str, Path]) -> dict:
+  """What this run's checkpoints are, and what deploying them needs."""
+  from mjlab.rl.exporter_utils import get_base_metadata
+
+  om = env.observation_manager
+  actor_terms = list(om.active_terms["actor"])
+  deployment = get_base_metadata(env, str(inits) if inits else "local")
+  deployment.update(
+    observation_dims=[int(d[0]) for d in om.group_obs_term_dim["actor"]],
+    control_dt=float(env.step_dt),
+    physics_dt=float(env.physics_dt),
+  )
+  return {
+    "format": FORMAT,
+    "stage": stage,
+    "robot": robot.name,
+    "actor_class": "dual-expert" if stage == "lora" else "mlp",
+    "actor_hidden_dims": list(agent_cfg.actor.hidden_dims),
+    "critic_hidden_dims": list(agent_cfg.critic.hidden_dims),
+    "actor_obs_terms": actor_terms,
+    "actor_obs_dim": int(om.group_obs_dim["actor"][0]),
+    "critic_obs_dim": int(om.group_obs_dim["critic"][0]),
+    "action_dim": int(env.action_manager.total_action_dim),
+    "switch": {"obs_index": 0, "vx": LORA_SWITCH_VX} if stage == "lora" else None,
+    "lora": {"rank": LORA_RANK, "alpha": LORA_ALPHA} if stage == "lora" else None,
+    "init_from": {s: str(Path(p).resolve()) for s, p in inits.items()},
+    "deployment": deployment,
+  }
+
+
+def _check_experts_match(kinds: dict[str, dict]) -> None:
+  low, high = kinds["expert-low"], kinds["expert-high"]
+  for key in ("actor_hidden_dims", "critic_hidden_dims", "actor_obs_dim", "action_dim"):
+    if low[key] != high[key]:
+      raise ValueError(f"the experts differ in {key}: low {low[key]} vs high {high[key]}")
+
+
+def _lora_model_cfg(train_cfg: dict) -> None:
+  """Swap in the dual-expert actor (LoRA adapters) and critic (both branches trained)."""
+  from faststair.rl.lora import DualExpertModel
+
+  # The velocity command is the first term of both groups, so its v_x is column 0.
+  switch = {"switch_index": 0, "switch_vx": LORA_SWITCH_VX}
+  train_cfg["actor"].update(
+    class_name=DualExpertModel, lora_rank=LORA_RANK, lora_alpha=LORA_ALPHA, **switch
+  )
+  train_cfg["critic"].update(class_name=DualExpertModel, lora_rank=0, **switch)
+
+
+def _init_lora(runner, inits: dict[str, Path], device: str) -> None:
+  """Both experts into the fused actor (frozen, adapters at zero: it reproduces them) and the
+  dual critic. The critic starts from the two experts' critics behind the same switch, each
+  trained in full: on each side of the switch it then values the very policy that acts there
+  at the start of fine-tuning, which a single expert's critic would not across the boundary."""
+  low = load_checkpoint(inits["expert-low"], device)
+  high = load_checkpoint(inits["expert-high"], device)
+  print(f"[faststair] lora: fusing {inits['expert-low']} and {inits['expert-high']}")
+  runner.alg.actor.load_experts(low["actor_state_dict"], high["actor_state_dict"])
+  runner.alg.critic.load_experts(low["critic_state_dict"], high["critic_state_dict"])
 
 
 def _print_progress_lines(runner, env) -> None:

@@ -10,8 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-Stage = Literal["pretrain", "expert-low", "expert-high", "lora"]
+Stage = Literal["pretrain", "expert-low", "expert-high", "lora", "baseline", "pretrained"]
 STAGES: tuple[Stage, ...] = ("pretrain", "expert-low", "expert-high", "lora")
+"""FastStair's three stages, in pipeline order."""
+BASELINES: tuple[Stage, ...] = ("baseline", "pretrained")
+"""The paper's comparison policies (Sec. IV-E), trained with the same command."""
 
 # reward term -> (stage 1, stage 2, stage 3) weights, in the paper's row order.
 TABLE_I: dict[str, tuple[float, float, float]] = {
@@ -41,10 +44,17 @@ class StageSpec:
   """Commanded forward-velocity band [m/s]."""
   init_from: tuple[Stage, ...]
   """Stages whose checkpoints initialise this one."""
+  foothold_guidance: bool = True
+  """False: no foothold reward and no planner target in the critic (the unguided baseline)."""
+  double_actor: bool = False
+  """Actor with twice an expert's parameters (the paper's baseline and ablation)."""
 
   def weights(self) -> dict[str, float]:
-    """Table I's weights for this stage."""
-    return {term: row[self.table_column] for term, row in TABLE_I.items()}
+    """Table I's weights for this stage (foothold 0 without guidance)."""
+    w = {term: row[self.table_column] for term, row in TABLE_I.items()}
+    if not self.foothold_guidance:
+      w["foothold"] = 0.0
+    return w
 
 
 # Stage 1's band is ours: the paper does not state it. [-0.3, 1.0] m/s covers the whole low
@@ -62,6 +72,20 @@ STAGE_SPECS: dict[Stage, StageSpec] = {
   "lora": StageSpec(
     name="lora", table_column=2, lin_vel_x=(-0.3, 1.6), init_from=("expert-low", "expert-high")
   ),
+  # Sec. IV-E: "Baseline", end-to-end RL without foothold guidance, and "Pre-trained", stage 1
+  # only; both one policy with twice an expert's parameters over the full speed range, with
+  # stage 1's weights (the baseline without the foothold term).
+  "baseline": StageSpec(
+    name="baseline",
+    table_column=0,
+    lin_vel_x=(-0.3, 1.6),
+    init_from=(),
+    foothold_guidance=False,
+    double_actor=True,
+  ),
+  "pretrained": StageSpec(
+    name="pretrained", table_column=0, lin_vel_x=(-0.3, 1.6), init_from=(), double_actor=True
+  ),
 }
 
 LIN_VEL_Y = (-0.3, 0.3)
@@ -77,5 +101,5 @@ LORA_SWITCH_VX = 0.8
 def stage_spec(stage: str) -> StageSpec:
   """The spec of `stage`, or a ValueError that lists the stages."""
   if stage not in STAGE_SPECS:
-    raise ValueError(f"unknown stage {stage!r}; the stages are {list(STAGES)}")
+    raise ValueError(f"unknown stage {stage!r}; the stages are {list(STAGES + BASELINES)}")
   return STAGE_SPECS[stage]  # type: ignore[index]

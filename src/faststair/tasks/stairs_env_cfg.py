@@ -120,7 +120,7 @@ def stairs_env_cfg(
   )
   cfg.curriculum.pop("command_vel", None)  # the stage fixes the band
 
-  _observations(cfg, play)
+  _observations(cfg, play, spec.foothold_guidance)
   _rewards(cfg, robot, spec.weights())
   _events(cfg, robot, play)
   cfg.terminations["base_contact"] = TerminationTermCfg(
@@ -130,7 +130,7 @@ def stairs_env_cfg(
   return cfg
 
 
-def _observations(cfg: ManagerBasedRlEnvCfg, play: bool) -> None:
+def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None:
   old = cfg.observations["actor"].terms
   actor = {
     "command": old["command"],
@@ -163,6 +163,8 @@ def _observations(cfg: ManagerBasedRlEnvCfg, play: bool) -> None:
     foothold_target=ObservationTermCfg(func=mdp.foothold_target_b),
   )
   assert tuple(critic)[len(ACTOR_TERMS) :] == CRITIC_EXTRA_TERMS
+  if not guidance:
+    del critic["foothold_target"]
   cfg.observations = {
     "actor": ObservationGroupCfg(terms=actor, concatenate_terms=True, enable_corruption=not play),
     "critic": ObservationGroupCfg(terms=critic, concatenate_terms=True, enable_corruption=False),

@@ -30,4 +30,4 @@ def atomic_path(path: Path) -> Iterator[Path]:
 
 def write_json_atomic(path: Path, data: dict) -> None:
   with atomic_path(path) as tmp:
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")

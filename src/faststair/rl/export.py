@@ -1,0 +1,129 @@
+"""`faststair export CKPT --out policy.onnx`: the policy as one ONNX graph plus what a robot needs.
+
+The graph maps the raw actor observation ``obs [1, D]`` to joint-position actions
+``actions [1, A]`` (observation normalisation and, for the unified policy, both experts and
+the v_x switch inside). The metadata carries the joint order, default pose, action scale, PD
+gains, observation layout (term names, dims, scales) and control rate, from the checkpoint's
+``kind.json``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+import tyro
+from tensordict import TensorDict
+
+from faststair.rl.checkpoints import load_checkpoint, read_kind
+from faststair.utils.io import atomic_path
+
+_DIST = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
+
+
+@dataclass(kw_only=True)
+class ExportArgs:
+  """Export a FastStair checkpoint to ONNX with deployment metadata."""
+
+  checkpoint: tyro.conf.Positional[Path]
+  """The model_<iter>.pt to export (kind.json must sit beside it)."""
+  out: Path = Path("policy.onnx")
+  """Output ONNX file."""
+
+  def run(self) -> Path:
+    return export_policy(self.checkpoint, self.out)
+
+
+def build_actor(kind: dict) -> torch.nn.Module:
+  """An empty actor of the checkpoint's kind (an rsl_rl model), ready for its state dict."""
+  from rsl_rl.models import MLPModel
+
+  from faststair.rl.lora import DualExpertModel
+
+  obs = TensorDict({"actor": torch.zeros(1, kind["actor_obs_dim"])}, batch_size=[1])
+  groups = {"actor": ["actor"], "critic": ["actor"]}
+  args = (
+    obs,
+    groups,
+    "actor",
+    kind["action_dim"],
+    kind["actor_hidden_dims"],
+    "elu",
+    True,
+    copy.deepcopy(_DIST),
+  )
+  if kind["actor_class"] == "dual-expert":
+    return DualExpertModel(
+      *args,
+      switch_index=kind["switch"]["obs_index"],
+      switch_vx=kind["switch"]["vx"],
+      lora_rank=kind["lora"]["rank"],
+      lora_alpha=kind["lora"]["alpha"],
+    )
+  if kind["actor_class"] == "mlp":
+    return MLPModel(*args)
+  raise ValueError(f"unknown actor class {kind['actor_class']!r} in kind.json")
+
+
+def load_actor(checkpoint: Path) -> tuple[torch.nn.Module, dict]:
+  kind = read_kind(checkpoint)
+  actor = build_actor(kind)
+  actor.load_state_dict(load_checkpoint(checkpoint)["actor_state_dict"])
+  return actor.eval(), kind
+
+
+def export_policy(checkpoint: Path, out: Path) -> Path:
+  import onnx
+
+  actor, kind = load_actor(checkpoint)
+  net = actor.as_onnx(verbose=False).eval()
+  with atomic_path(Path(out)) as tmp:
+    torch.onnx.export(
+      net,
+      net.get_dummy_inputs(),
+      str(tmp),
+      input_names=["obs"],
+      output_names=["actions"],
+      opset_version=18,
+      dynamo=False,
+      dynamic_axes={},
+    )
+    model = onnx.load(str(tmp))
+    for key, value in onnx_metadata(kind, checkpoint).items():
+      entry = model.metadata_props.add()
+      entry.key, entry.value = key, value
+    onnx.save(model, str(tmp))
+  print(f"wrote {out} ({kind['stage']} policy, {kind['actor_obs_dim']} -> {kind['action_dim']})")
+  return Path(out)
+
+
+def onnx_metadata(kind: dict, checkpoint: Path) -> dict[str, str]:
+  """String metadata: every deployment field as JSON, plus the policy's identity."""
+  meta = {k: json.dumps(v) for k, v in kind["deployment"].items()}
+  meta.update(
+    faststair_stage=kind["stage"],
+    faststair_robot=kind["robot"],
+    faststair_checkpoint=str(Path(checkpoint).resolve()),
+    control_rate_hz=f"{1.0 / kind['deployment']['control_dt']:.1f}",
+    observation_layout=json.dumps(
+      list(zip(kind["actor_obs_terms"], kind["deployment"]["observation_dims"], strict=True))
+    ),
+    switch=json.dumps(kind["switch"]),
+  )
+  return meta
+
+
+def read_metadata(onnx_path: Path) -> dict:
+  """The metadata of an exported policy, JSON fields decoded."""
+  import onnx
+
+  out = {}
+  for entry in onnx.load(str(onnx_path)).metadata_props:
+    try:
+      out[entry.key] = json.loads(entry.value)
+    except json.JSONDecodeError:
+      out[entry.key] = entry.value
+  return out

@@ -1,0 +1,92 @@
+"""`faststair pipeline`: stage 1, both experts, the LoRA stage, in order, resumable.
+
+Each stage trains under ``RUN_DIR/<stage>/`` from the previous stages' final checkpoints; a
+stage that already reached its iteration budget is skipped, one that was interrupted resumes.
+The run ends with the unified policy exported to ``RUN_DIR/policy.onnx`` and a
+``RUN_DIR/pipeline.json`` listing each stage's final checkpoint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from faststair.tasks.stages import STAGES, stage_spec
+from faststair.utils.io import write_json_atomic
+
+
+@dataclass(kw_only=True, frozen=True)
+class Preset:
+  num_envs: int
+  iterations: dict[str, int]
+  """PPO iterations per stage (24 env steps per environment each)."""
+
+
+PRESETS: dict[str, Preset] = {
+  # A CPU smoke run of the whole chain: a couple of minutes on a 2-core machine.
+  "smoke": Preset(
+    num_envs=8, iterations={"pretrain": 3, "expert-low": 2, "expert-high": 2, "lora": 2}
+  ),
+  # The paper's scale: 4096 environments. The paper gives no iteration counts; these budgets
+  # give stage 1 ~590 M env steps (24 x 4096 per iteration), each expert ~295 M and the LoRA
+  # fine-tuning ~200 M: ~1.4 G env steps in all.
+  "paper": Preset(
+    num_envs=4096,
+    iterations={"pretrain": 6000, "expert-low": 3000, "expert-high": 3000, "lora": 2000},
+  ),
+}
+
+
+@dataclass(kw_only=True)
+class PipelineArgs:
+  """Run the three training stages in order (resuming where a previous run stopped) and export."""
+
+  preset: Literal["smoke", "paper"] = "smoke"
+  """smoke: a few iterations on 8 envs (CPU, minutes); paper: 4096 envs, full budgets."""
+  run_dir: Path = Path("runs/faststair")
+  device: str = "auto"
+  """cpu, cuda, cuda:N, or auto (cuda when available)."""
+  robot: str = "g1"
+  seed: int = 42
+  iterations: dict[str, int] = field(default_factory=dict)
+  """Override a preset's iterations per stage, e.g. --iterations pretrain 100 lora 50."""
+
+  def run(self) -> dict[str, Path]:
+    return run_pipeline(self)
+
+
+def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
+  from faststair.rl.export import export_policy
+  from faststair.rl.train import TrainArgs, train_stage
+
+  preset = PRESETS[args.preset]
+  unknown = set(args.iterations) - set(STAGES)
+  if unknown:
+    raise SystemExit(f"--iterations names unknown stages {sorted(unknown)}; stages: {list(STAGES)}")
+  budgets = {**preset.iterations, **args.iterations}
+  finals: dict[str, Path] = {}
+  for stage in STAGES:
+    spec = stage_spec(stage)
+    print(f"[faststair pipeline] stage {stage}: {budgets[stage]} iterations", flush=True)
+    train_args = TrainArgs(
+      num_envs=preset.num_envs,
+      iterations=budgets[stage],
+      device=args.device,
+      run_dir=args.run_dir,
+      resume=True,
+      robot=args.robot,
+      seed=args.seed,
+      save_interval=max(1, min(50, budgets[stage] // 4)),
+    )
+    finals[stage] = train_stage(stage, train_args, {s: finals[s] for s in spec.init_from})
+  policy = export_policy(finals["lora"], args.run_dir / "policy.onnx")
+  summary = {
+    "preset": args.preset,
+    "budgets": budgets,
+    "stages": {s: str(p) for s, p in finals.items()},
+    "policy": str(policy),
+  }
+  write_json_atomic(args.run_dir / "pipeline.json", summary)
+  print(f"[faststair pipeline] done: {policy}")
+  return finals

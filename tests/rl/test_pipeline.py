@@ -1,0 +1,99 @@
+"""The whole chain on CPU: pipeline (resumable), stage checks, LoRA fusion of real experts,
+ONNX export parity on both sides of the switch."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from faststair.rl.checkpoints import read_kind
+from faststair.rl.export import build_actor, export_policy, load_actor, read_metadata
+from faststair.rl.pipeline import PipelineArgs
+from faststair.rl.train import TrainLoraArgs
+
+BUDGET = {"pretrain": 2, "expert-low": 1, "expert-high": 1, "lora": 1}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+  run_dir = tmp_path_factory.mktemp("pipeline")
+  finals = PipelineArgs(run_dir=run_dir, device="cpu", iterations=BUDGET).run()
+  return run_dir, finals
+
+
+def test_pipeline_writes_every_stage_and_the_policy(run):
+  run_dir, finals = run
+  summary = json.loads((run_dir / "pipeline.json").read_text())
+  assert list(summary["stages"]) == ["pretrain", "expert-low", "expert-high", "lora"]
+  for stage, path in finals.items():
+    assert path.parent == run_dir / stage and read_kind(path)["stage"] == stage
+  lora = read_kind(finals["lora"])
+  assert lora["actor_class"] == "dual-expert" and lora["lora"] == {"rank": 8, "alpha": 16.0}
+  assert lora["init_from"]["expert-low"] == str(finals["expert-low"].resolve())
+  assert (run_dir / "policy.onnx").is_file()
+
+
+def test_rerun_skips_finished_stages_and_resumes_the_missing_one(run, capsys):
+  run_dir, finals = run
+  mtimes = {s: p.stat().st_mtime_ns for s, p in finals.items()}
+  shutil.rmtree(run_dir / "lora")  # as if the run had been interrupted before stage 3
+  again = PipelineArgs(run_dir=run_dir, device="cpu", iterations=BUDGET).run()
+  out = capsys.readouterr().out
+  for stage in ("pretrain", "expert-low", "expert-high"):
+    assert f"{stage}: {BUDGET[stage]} of {BUDGET[stage]} iterations already done" in out
+    assert again[stage].stat().st_mtime_ns == mtimes[stage]
+  assert "lora: fusing" in out and again["lora"].is_file()
+
+
+def test_fused_network_reproduces_the_real_experts(run):
+  _, finals = run
+  low, _ = load_actor(finals["expert-low"])
+  high, _ = load_actor(finals["expert-high"])
+  fused = build_actor(read_kind(finals["lora"]))
+  ckpt = {s: torch.load(finals[s], weights_only=False) for s in ("expert-low", "expert-high")}
+  fused.load_experts(
+    ckpt["expert-low"]["actor_state_dict"], ckpt["expert-high"]["actor_state_dict"]
+  )
+  x = torch.randn(6, read_kind(finals["lora"])["actor_obs_dim"])
+  x[:, 0] = torch.tensor([-0.3, 0.3, 0.8, 0.85, 1.2, 1.6])
+  obs = TensorDict({"actor": x}, batch_size=[6])
+  with torch.no_grad():
+    out = fused(obs)
+    assert torch.equal(out[:3], low(obs)[:3]) and torch.equal(out[3:], high(obs)[3:])
+
+
+def test_export_matches_torch_on_both_sides_of_the_switch(run, tmp_path):
+  import onnxruntime as ort
+
+  _, finals = run
+  path = export_policy(finals["lora"], tmp_path / "policy.onnx")
+  actor, kind = load_actor(finals["lora"])
+  sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+  for vx in (0.4, 1.2):
+    x = torch.randn(1, kind["actor_obs_dim"])
+    x[0, 0] = vx
+    with torch.no_grad():
+      ref = actor(TensorDict({"actor": x}, batch_size=[1])).numpy()
+    np.testing.assert_allclose(sess.run(None, {"obs": x.numpy()})[0], ref, atol=1e-5)
+  meta = read_metadata(path)
+  assert len(meta["joint_names"]) == len(meta["default_joint_pos"]) == kind["action_dim"] == 29
+  assert len(meta["joint_stiffness"]) == 29 and meta["control_rate_hz"] == 50.0
+  assert [t for t, _ in meta["observation_layout"]] == kind["actor_obs_terms"]
+  assert meta["switch"] == {"obs_index": 0, "vx": 0.8}
+
+
+def test_wrong_checkpoint_kinds_are_refused_before_training(run, tmp_path):
+  _, finals = run
+  with pytest.raises(
+    ValueError, match="needs a checkpoint of stage 'expert-low'.*is of stage 'pretrain'"
+  ):
+    TrainLoraArgs(
+      low=finals["pretrain"], high=finals["expert-high"], run_dir=tmp_path, device="cpu"
+    ).run()
+  with pytest.raises(FileNotFoundError, match="checkpoint not found"):
+    TrainLoraArgs(
+      low=tmp_path / "x.pt", high=finals["expert-high"], run_dir=tmp_path, device="cpu"
+    ).run()
