@@ -163,3 +163,33 @@ def reference():
 def cell():
   """`cell_of(cfg, xy) -> (i, j)`."""
   return cell_of
+
+
+@pytest.fixture(scope="session")
+def zero_policy(tmp_path_factory):
+  """A FastStair pretrain checkpoint (and its ONNX export) whose actor outputs 0: the robot
+  holds its default pose. Its kind.json comes from a real 1-env task, as training writes it."""
+  from mjlab.envs import ManagerBasedRlEnv
+
+  from faststair.rl.export import build_actor, export_policy
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.rl.train import checkpoint_kind
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.utils.io import write_json_atomic
+
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
+  cfg.scene.num_envs = 1
+  cfg.scene.terrain.terrain_generator.num_rows = cfg.scene.terrain.terrain_generator.num_cols = 1
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  kind = checkpoint_kind(robot_spec("g1"), "pretrain", env, stairs_ppo_cfg(), {})
+  env.close()
+  actor = build_actor(kind)
+  last = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)][-1]
+  torch.nn.init.zeros_(last.weight)
+  torch.nn.init.zeros_(last.bias)
+  out = tmp_path_factory.mktemp("zero_policy") / "pretrain"
+  out.mkdir()
+  torch.save({"actor_state_dict": actor.state_dict()}, out / "model_0.pt")
+  write_json_atomic(out / "kind.json", kind)
+  return out / "model_0.pt", export_policy(out / "model_0.pt", out / "policy.onnx")

@@ -14,6 +14,8 @@ import tyro
 from faststair.bench.env import BenchEnvArgs
 from faststair.bench.planner import BenchPlannerArgs
 from faststair.bench.policy import BenchPolicyArgs
+from faststair.eval.mjlab_eval import EvalFootholdArgs, EvalSuccessArgs, EvalVelocityArgs
+from faststair.eval.report import ReportArgs
 from faststair.rl.export import ExportArgs
 from faststair.rl.pipeline import PipelineArgs
 from faststair.rl.train import (
@@ -24,6 +26,7 @@ from faststair.rl.train import (
   TrainPretrainArgs,
   TrainPretrainedArgs,
 )
+from faststair.sim2sim.runner import Sim2SimArgs
 from faststair.viz.episode import PlotEpisodeArgs
 from faststair.viz.planner import PlotPlannerArgs
 
@@ -38,6 +41,9 @@ COMMANDS: dict[str, type | dict[str, type]] = {
     "pretrained": TrainPretrainedArgs,
   },
   "export": ExportArgs,
+  "sim2sim": Sim2SimArgs,
+  "eval": {"success": EvalSuccessArgs, "velocity": EvalVelocityArgs, "foothold": EvalFootholdArgs},
+  "report": ReportArgs,
   "bench": {"planner": BenchPlannerArgs, "env": BenchEnvArgs, "policy": BenchPolicyArgs},
   "plot": {"planner": PlotPlannerArgs, "episode": PlotEpisodeArgs},
 }

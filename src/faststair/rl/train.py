@@ -226,6 +226,7 @@ def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[
   actor_terms = list(om.active_terms["actor"])
   deployment = get_base_metadata(env, str(inits) if inits else "local")
   deployment.update(
+    action_joint_names=list(env.action_manager.get_term("joint_pos").target_names),
     observation_dims=[int(d[0]) for d in om.group_obs_term_dim["actor"]],
     control_dt=float(env.step_dt),
     physics_dt=float(env.physics_dt),

@@ -1,0 +1,1 @@
+"""Evaluation as in the paper: success ratio, velocity MAE, foothold error, figures, report."""

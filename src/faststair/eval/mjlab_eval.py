@@ -1,0 +1,275 @@
+"""`faststair eval success|velocity|foothold`: the paper's simulation experiments (Sec. IV-D, E).
+
+All three run in the training simulator (mjlab) on one pyramid staircase, with N robots started
+near its centre with random headings, observation noise, pushes and curriculum off. A policy
+is any FastStair checkpoint; several (``--policy name=CKPT``) are compared side by side.
+
+- success: commanded forward speed v in {0.5, 1.0, 1.5, 2.0} m/s; a robot succeeds when it
+  reaches the staircase's far edge (its base leaves the square the flights span) within the
+  episode without falling. ``--direction up`` (default) starts in the pit of an inverted
+  pyramid, so every heading climbs; ``down`` starts on top of a pyramid.
+- velocity: the forward command is resampled uniformly in [-0.3, 1.6] m/s every 3 s; per
+  robot, the mean absolute error between commanded and measured forward velocity (yaw frame)
+  until it falls or the episode ends.
+- foothold: at v in {0.4, 0.6, 0.8, 1.0} m/s, the mean planar distance between the planner's
+  target for a swing and the sole's position when that foot touches down.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+SUCCESS_SPEEDS = (0.5, 1.0, 1.5, 2.0)
+FOOTHOLD_SPEEDS = (0.4, 0.6, 0.8, 1.0)
+
+
+def parse_policies(specs: list[str]) -> dict[str, Path]:
+  """``["fast=runs/a/lora/model_9.pt", "runs/b/pretrain/model_3.pt"]`` -> {name: path}."""
+  out: dict[str, Path] = {}
+  for spec in specs:
+    name, _, path = spec.rpartition("=")
+    path_ = Path(path)
+    name = name or path_.parent.name
+    if not path_.is_file():
+      raise FileNotFoundError(f"--policy {spec}: checkpoint not found: {path_}")
+    if name in out:
+      raise ValueError(f"--policy {spec}: the name {name!r} is given twice")
+    out[name] = path_
+  if not out:
+    raise ValueError("give at least one --policy NAME=CKPT")
+  return out
+
+
+@dataclass(kw_only=True)
+class EvalArgs:
+  """Options shared by the evaluations."""
+
+  policy: list[str] = field(default_factory=list)
+  """Policies to evaluate, side by side: --policy NAME=CKPT [NAME=CKPT ...] (a bare CKPT is
+  named after its stage directory)."""
+  num_robots: int = 500
+  """Robots per condition (the paper: 500)."""
+  duration: float = 20.0
+  """Episode length [s]."""
+  step_height: float = 0.25
+  """Stair rise [m] (the paper: 25 cm; for the shorter G1 also try 0.20)."""
+  tread: float = 0.30
+  """Stair tread [m]."""
+  out: Path = Path("eval")
+  """Directory for results.json and the figure."""
+  device: str = "auto"
+  robot: str = "g1"
+  seed: int = 0
+
+
+@dataclass(kw_only=True)
+class EvalSuccessArgs(EvalArgs):
+  """Traversal success ratio on pyramid stairs at 0.5/1.0/1.5/2.0 m/s (paper Fig. 9)."""
+
+  speeds: tuple[float, ...] = SUCCESS_SPEEDS
+  direction: Literal["up", "down"] = "up"
+  """up: start in an inverted pyramid's pit and climb out; down: start on a pyramid's top."""
+
+  def run(self) -> dict:
+    return run_eval("success", self)
+
+
+@dataclass(kw_only=True)
+class EvalVelocityArgs(EvalArgs):
+  """Velocity-tracking MAE with v_x resampled in [-0.3, 1.6] m/s every 3 s (paper Fig. 10)."""
+
+  resample_s: float = 3.0
+  vx_range: tuple[float, float] = (-0.3, 1.6)
+
+  def run(self) -> dict:
+    return run_eval("velocity", self)
+
+
+@dataclass(kw_only=True)
+class EvalFootholdArgs(EvalArgs):
+  """Planned vs executed foothold distance at 0.4/0.6/0.8/1.0 m/s (paper Fig. 7)."""
+
+  speeds: tuple[float, ...] = FOOTHOLD_SPEEDS
+
+  def run(self) -> dict:
+    return run_eval("foothold", self)
+
+
+def eval_env_cfg(
+  args: EvalArgs, kind: dict, *, up: bool, vx: tuple[float, float], resample_s: float
+):
+  """The play task of the checkpoint's stage on one staircase, N robots at its centre."""
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.tasks.terrains import (
+    RandomTreadInvertedPyramidStairsCfg,
+    RandomTreadPyramidStairsCfg,
+  )
+
+  robot = robot_spec(args.robot)
+  if kind["robot"] != robot.name:
+    raise ValueError(f"the policy was trained for {kind['robot']!r}, --robot is {robot.name!r}")
+  cfg = stairs_env_cfg(robot, kind["stage"], play=True)
+  cfg.scene.num_envs = args.num_robots
+  cfg.seed = args.seed
+  cfg.episode_length_s = args.duration
+  stairs_cls = RandomTreadInvertedPyramidStairsCfg if up else RandomTreadPyramidStairsCfg
+  gen = cfg.scene.terrain.terrain_generator
+  gen.sub_terrains = {
+    "eval": stairs_cls(
+      proportion=1.0,
+      step_height_range=(args.step_height, args.step_height),
+      tread_range=(args.tread, args.tread),
+      platform_width=2.0,
+      border_width=1.0,
+    )
+  }
+  gen.size = (12.0, 12.0)
+  gen.num_rows = gen.num_cols = 1
+  gen.curriculum = False
+  cfg.events.pop("randomize_terrain", None)
+  cfg.events["reset_base"].params["pose_range"].update(x=(-0.5, 0.5), y=(-0.5, 0.5))
+  twist = cfg.commands["twist"]
+  twist.heading_command = False
+  twist.rel_standing_envs = twist.rel_world_envs = twist.rel_forward_envs = 0.0
+  twist.init_velocity_prob = 0.0
+  twist.ranges.lin_vel_x = vx
+  twist.ranges.lin_vel_y = twist.ranges.ang_vel_z = (0.0, 0.0)
+  twist.ranges.heading = None
+  twist.resampling_time_range = (resample_s, resample_s)
+  # The flights span the square |x|, |y| < size/2 - border around the centre.
+  edge = gen.size[0] / 2 - 1.0
+  return cfg, edge
+
+
+def rollout(
+  args: EvalArgs,
+  checkpoint: Path,
+  *,
+  up: bool = True,
+  vx: tuple[float, float],
+  resample_s: float = 1e9,
+) -> dict[str, np.ndarray]:
+  """Run one condition; per robot: outcome, velocity MAE, foothold errors."""
+  from mjlab.envs import ManagerBasedRlEnv
+
+  from faststair.rl.export import load_actor
+  from faststair.rl.train import resolve_device
+
+  device = resolve_device(args.device)
+  actor, kind = load_actor(checkpoint)
+  actor.to(device)
+  cfg, edge = eval_env_cfg(args, kind, up=up, vx=vx, resample_s=resample_s)
+  env = ManagerBasedRlEnv(cfg=cfg, device=device)
+  obs, _ = env.reset()
+  robot = env.scene["robot"]
+  twist = env.command_manager.get_term("twist")
+  foothold = env.command_manager.get_term("foothold")
+  contact = env.scene["feet_ground_contact"]
+  n = env.num_envs
+  origin = env.scene.env_origins[:, :2].clone()
+  alive = torch.ones(n, dtype=torch.bool, device=device)  # first episode still running
+  success = torch.zeros(n, dtype=torch.bool, device=device)
+  fell = torch.zeros(n, dtype=torch.bool, device=device)
+  abs_err = torch.zeros(n, device=device)
+  count = torch.zeros(n, device=device)
+  was_down = contact.data.found.bool().clone()
+  foot_err: list[torch.Tensor] = []
+  steps = int(round(args.duration / env.step_dt))
+  with torch.inference_mode():
+    for _ in range(steps):
+      target, swing_left = foothold.target_w[:, :2].clone(), foothold.swing_left.clone()
+      actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
+      obs, _, terminated, truncated, _ = env.step(actions)
+      # Forward velocity error while the first episode runs (yaw frame ~ base frame here).
+      err = (twist.command[:, 0] - robot.data.root_link_lin_vel_b[:, 0]).abs()
+      abs_err += torch.where(alive, err, torch.zeros_like(err))
+      count += alive.float()
+      # Touchdowns of the swing foot: distance to the target planned for that swing.
+      down = contact.data.found.bool()
+      feet = foothold.feet_w()[:, :, :2]
+      for side in (0, 1):
+        touched = down[:, side] & ~was_down[:, side] & alive & (swing_left == (side == 0))
+        if touched.any():
+          foot_err.append(torch.linalg.norm(feet[touched, side] - target[touched], dim=-1))
+      was_down = down.clone()
+      reached = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values >= edge
+      success |= alive & reached & ~terminated
+      fell |= alive & terminated & ~success
+      alive &= ~(terminated | truncated | success)
+  env.close()
+  return {
+    "success": success.cpu().numpy(),
+    "fell": fell.cpu().numpy(),
+    "velocity_mae": (abs_err / count.clamp_min(1)).cpu().numpy(),
+    "foothold_error": torch.cat(foot_err).cpu().numpy() if foot_err else np.zeros(0),
+  }
+
+
+def run_eval(which: str, args: EvalArgs) -> dict:
+  from faststair.eval.figures import plot_foothold, plot_success, plot_velocity
+
+  if args.num_robots < 1 or args.duration <= 0:
+    raise SystemExit(
+      f"--num-robots must be >= 1 and --duration > 0, got {args.num_robots}, {args.duration}"
+    )
+  policies = parse_policies(args.policy)
+  results: dict = {
+    "eval": which,
+    "command": command_line(),
+    "args": _jsonable(args),
+    "policies": {},
+  }
+  for name, ckpt in policies.items():
+    res: dict = {"checkpoint": str(ckpt)}
+    if which == "success":
+      for v in args.speeds:
+        r = rollout(args, ckpt, up=args.direction == "up", vx=(v, v))
+        res[f"{v:g}"] = {
+          "success_ratio": float(r["success"].mean()),
+          "fall_ratio": float(r["fell"].mean()),
+        }
+        pct = 100 * res[f"{v:g}"]["success_ratio"]
+        print(f"[eval success] {name} at {v:g} m/s: {pct:.1f} % of {args.num_robots}")
+    elif which == "velocity":
+      r = rollout(args, ckpt, vx=tuple(args.vx_range), resample_s=args.resample_s)
+      res["mae"] = r["velocity_mae"].tolist()
+      res["median_mae"] = float(np.median(r["velocity_mae"]))
+      mae = res["median_mae"]
+      print(f"[eval velocity] {name}: median MAE {mae:.3f} m/s over {args.num_robots} trials")
+    else:
+      for v in args.speeds:
+        r = rollout(args, ckpt, vx=(v, v))
+        e = r["foothold_error"]
+        res[f"{v:g}"] = {
+          "mean_m": float(e.mean()) if e.size else float("nan"),
+          "touchdowns": int(e.size),
+        }
+        mean = res[f"{v:g}"]["mean_m"]
+        print(f"[eval foothold] {name} at {v:g} m/s: {mean:.3f} m over {e.size} touchdowns")
+    results["policies"][name] = res
+  args.out.mkdir(parents=True, exist_ok=True)
+  (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+  figure = {"success": plot_success, "velocity": plot_velocity, "foothold": plot_foothold}[which]
+  figure(results, args.out / f"{which}.png")
+  print(f"wrote {args.out / 'results.json'} and {args.out / f'{which}.png'}")
+  return results
+
+
+def command_line() -> str:
+  """The command that made these results, for the report."""
+  import shlex
+  import sys
+
+  return shlex.join(["faststair", *sys.argv[1:]]) if sys.argv and "faststair" in sys.argv[0] else ""
+
+
+def _jsonable(args) -> dict:
+  return {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}

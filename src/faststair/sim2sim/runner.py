@@ -1,0 +1,344 @@
+"""`faststair sim2sim`: an exported policy in plain MuJoCo (CPU) through ONNX Runtime.
+
+The robot is built from the same description as in training (mjlab's entity config, compiled
+by plain MuJoCo, not MuJoCo Warp), the scene's stairs are box geoms, the policy runs at its
+control rate and MuJoCo's position actuators close the PD loop at the physics rate. The actor
+observation is rebuilt term by term from the policy's metadata (names, sizes, scales), the
+elevation map by ray casting (`faststair.sim2sim.raycast`).
+
+Scenes:
+- stairs15: a 15 cm flight up, a landing, the flight down; the forward command goes from 0 up
+  to 1.6 m/s and back (paper Fig. 8). Writes commanded vs measured forward velocity (CSV, PNG).
+- tower: a 33-step spiral staircase with 17 cm rise (the paper's Canton Tower run: 12 s);
+  reports whether the robot reached the top, the time it took and its peak speed.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from faststair.sim2sim.raycast import ElevationMap
+from faststair.sim2sim.scenes import StairsLayout, TowerLayout, add_stairs, add_tower
+
+REQUIRED_METADATA = (
+  "joint_names",
+  "default_joint_pos",
+  "action_scale",
+  "action_joint_names",
+  "observation_layout",
+  "observation_terms_scale",
+  "control_dt",
+  "physics_dt",
+  "faststair_robot",
+)
+
+
+@dataclass(kw_only=True)
+class Sim2SimArgs:
+  """Run an exported policy in plain MuJoCo on the 15 cm stairs or the 33-step tower."""
+
+  policy: Path
+  """policy.onnx from `faststair export` (or RUN_DIR/policy.onnx from the pipeline)."""
+  scene: Literal["stairs15", "tower"] = "stairs15"
+  duration: float | None = None
+  """Seconds to simulate (default: 24 for stairs15, 30 for the tower)."""
+  out: Path = Path("sim2sim")
+  """Directory for results.json, the CSV and the figure."""
+  gait_freq: float = 1.25
+  """Stepping frequency f of the gait clock [Hz] (training drew it from [1.0, 1.5])."""
+  max_speed: float = 1.6
+  """Peak commanded forward speed [m/s]."""
+
+  def run(self) -> dict:
+    return run_sim2sim(self)
+
+
+def stairs_profile(t: float, v_max: float) -> float:
+  """Forward command of the stairs15 run: 0 for 2 s, up to v_max over 8 s, 3 s at v_max, back
+  to 0 over 8 s, then 0."""
+  if t < 2.0:
+    return 0.0
+  if t < 10.0:
+    return v_max * (t - 2.0) / 8.0
+  if t < 13.0:
+    return v_max
+  if t < 21.0:
+    return v_max * (21.0 - t) / 8.0
+  return 0.0
+
+
+class Sim2Sim:
+  """One robot, one scene, one ONNX policy."""
+
+  def __init__(self, policy: Path, scene: str, gait_freq: float = 1.25):
+    import onnxruntime as ort
+
+    from faststair.rl.export import read_metadata
+
+    if not Path(policy).is_file():
+      raise FileNotFoundError(f"policy not found: {policy}")
+    self.meta = read_metadata(policy)
+    missing = [k for k in REQUIRED_METADATA if k not in self.meta]
+    if missing:
+      raise ValueError(f"{policy} lacks the metadata {missing}: export it with `faststair export`")
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = 1
+    self.session = ort.InferenceSession(str(policy), opts, providers=["CPUExecutionProvider"])
+    self.input_name = self.session.get_inputs()[0].name
+    self.obs_dim = int(self.session.get_inputs()[0].shape[1])
+    self.model, self.layout = build_model(self.meta["faststair_robot"], scene)
+    self.control_dt = float(self.meta["control_dt"])
+    if abs(self.model.opt.timestep - float(self.meta["physics_dt"])) > 1e-9:
+      raise ValueError(
+        f"the policy was trained at a {self.meta['physics_dt']} s physics step, the robot's "
+        f"task now uses {self.model.opt.timestep} s"
+      )
+    self.decimation = max(1, round(self.control_dt / self.model.opt.timestep))
+    self.data = mujoco.MjData(self.model)
+    self.gait_freq = gait_freq
+    self._index()
+    from faststair.robots import robot_spec
+
+    self.planner_cfg = robot_spec(self.meta["faststair_robot"]).planner
+    self.emap = ElevationMap(self.model, self.planner_cfg)
+    self.reset()
+
+  def _index(self) -> None:
+    m = self.model
+    jid = {m.joint(i).name.removeprefix("robot/"): i for i in range(m.njnt)}
+    names = self.meta["joint_names"]
+    unknown = [n for n in names if n not in jid]
+    if unknown:
+      raise ValueError(f"the policy's joints {unknown} are not in the robot model")
+    self.qadr = np.array([m.jnt_qposadr[jid[n]] for n in names])
+    self.vadr = np.array([m.jnt_dofadr[jid[n]] for n in names])
+    self.default = np.array(self.meta["default_joint_pos"], dtype=np.float64)
+    act_of_joint = {int(m.actuator_trnid[a, 0]): a for a in range(m.nu)}
+    self.act_names = self.meta["action_joint_names"]
+    self.act_ids = np.array([act_of_joint[jid[n]] for n in self.act_names])
+    default_by_name = dict(zip(names, self.default, strict=True))
+    self.act_default = np.array([default_by_name[n] for n in self.act_names])
+    scale = self.meta["action_scale"]
+    self.act_scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), (len(self.act_names),))
+    self.gyro = self.model.sensor("robot/imu_ang_vel")
+
+  def reset(self) -> None:
+    mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
+    if isinstance(self.layout, TowerLayout):
+      r, yaw = self.layout.walk_radius, math.pi / 2
+      self.data.qpos[0:2] = (r, 0.0)
+    else:
+      yaw = 0.0
+      self.data.qpos[0:2] = (0.0, 0.0)
+    self.data.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+    self.data.qpos[self.qadr] = self.default
+    mujoco.mj_forward(self.model, self.data)
+    self.last_action = np.zeros(len(self.act_names), dtype=np.float32)
+    self.phase = 0.0
+    self.time = 0.0
+
+  # --- state ------------------------------------------------------------------------------
+  def base_yaw(self) -> float:
+    w, x, y, z = self.data.qpos[3:7]
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+  def forward_speed(self) -> float:
+    yaw = self.base_yaw()
+    vx, vy = self.data.qvel[0:2]
+    return math.cos(yaw) * vx + math.sin(yaw) * vy
+
+  def projected_gravity(self) -> np.ndarray:
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, self.data.qpos[3:7])
+    return rot.reshape(3, 3).T @ np.array([0.0, 0.0, -1.0])
+
+  def fallen(self) -> bool:
+    return self.projected_gravity()[2] > -0.5 or self.data.qpos[2] < self.lowest_sole() + 0.35
+
+  def lowest_sole(self) -> float:
+    return min(self.data.site(f"robot/{s}").xpos[2] for s in ("left_foot", "right_foot"))
+
+  # --- observation ------------------------------------------------------------------------
+  def observation(self, command: np.ndarray) -> np.ndarray:
+    base = self.data.qpos[0:3]
+    terms = {
+      "command": lambda: command,
+      "base_ang_vel": lambda: self.data.sensordata[self.gyro.adr[0] : self.gyro.adr[0] + 3],
+      "projected_gravity": self.projected_gravity,
+      "joint_pos": lambda: self.data.qpos[self.qadr] - self.default,
+      "joint_vel": lambda: self.data.qvel[self.vadr],
+      "actions": lambda: self.last_action,
+      "gait_clock": lambda: np.array(
+        [math.sin(2 * math.pi * self.phase), math.cos(2 * math.pi * self.phase)]
+      ),
+      "elevation_map": lambda: np.nan_to_num(
+        self.emap.world_heights(self.data, base, self.base_yaw()) - base[2], nan=0.0
+      ).ravel(),
+    }
+    parts = []
+    scales = self.meta["observation_terms_scale"]
+    for (name, dim), scale in zip(self.meta["observation_layout"], scales, strict=True):
+      if name not in terms:
+        raise ValueError(f"sim2sim cannot build the observation term {name!r}")
+      value = np.asarray(terms[name](), dtype=np.float64) * np.asarray(scale, dtype=np.float64)
+      if value.shape != (dim,):
+        raise ValueError(
+          f"observation term {name!r} has {value.shape}, the policy expects ({dim},)"
+        )
+      parts.append(value)
+    obs = np.concatenate(parts).astype(np.float32)[None]
+    if obs.shape[1] != self.obs_dim:
+      raise ValueError(f"observation has {obs.shape[1]} values, the policy takes {self.obs_dim}")
+    return obs
+
+  # --- stepping ---------------------------------------------------------------------------
+  def step(self, command: np.ndarray) -> float:
+    """One control step; returns the compute time (observation + inference) [s]."""
+    start = time.perf_counter()
+    obs = self.observation(command)
+    action = self.session.run(None, {self.input_name: obs})[0][0]
+    compute = time.perf_counter() - start
+    self.data.ctrl[self.act_ids] = self.act_default + self.act_scale * action
+    self.last_action = action.astype(np.float32)
+    for _ in range(self.decimation):
+      mujoco.mj_step(self.model, self.data)
+    self.time += self.control_dt
+    self.phase = (self.phase + self.gait_freq * self.control_dt) % 1.0
+    return compute
+
+
+def build_model(robot_name: str, scene: str) -> tuple[mujoco.MjModel, StairsLayout | TowerLayout]:
+  """The robot (mjlab's entity description, compiled by plain MuJoCo) in the scene, with the
+  training task's solver options (timestep, integrator, cone, iterations, ...)."""
+  from mjlab.scene import Scene, SceneCfg
+
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  robot = robot_spec(robot_name)
+  builders = {"stairs15": add_stairs, "tower": add_tower}
+  if scene not in builders:
+    raise ValueError(f"unknown scene {scene!r}; scenes: {sorted(builders)}")
+  spec = Scene(SceneCfg(entities={"robot": robot.entity_cfg()}), device="cpu").spec
+  layout = builders[scene](spec)
+  model = spec.compile()
+  stairs_env_cfg(robot, "pretrain", play=True).sim.mujoco.apply(model)
+  return model, layout
+
+
+def tower_command(sim: Sim2Sim, v: float) -> np.ndarray:
+  """Follow the walking circle counter-clockwise: yaw rate v / R plus heading and radius
+  corrections, clipped to the training band of +-1 rad/s."""
+  layout = sim.layout
+  x, y = sim.data.qpos[0:2]
+  r, angle = math.hypot(x, y), math.atan2(y, x)
+  tangent = angle + math.pi / 2
+  desired = tangent + math.atan(1.5 * (r - layout.walk_radius))
+  err = math.atan2(math.sin(desired - sim.base_yaw()), math.cos(desired - sim.base_yaw()))
+  wz = float(np.clip(v / layout.walk_radius + 2.0 * err, -1.0, 1.0))
+  return np.array([v, 0.0, wz])
+
+
+def run_sim2sim(args: Sim2SimArgs) -> dict:
+  sim = Sim2Sim(args.policy, args.scene, args.gait_freq)
+  duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
+  steps = int(round(duration / sim.control_dt))
+  rows, computes, fell_at, top_at = [], [], None, None
+  wall_start = time.perf_counter()
+  for _ in range(steps):
+    t = sim.time
+    if args.scene == "stairs15":
+      command = np.array([stairs_profile(t, args.max_speed), 0.0, 0.0])
+    else:
+      command = tower_command(sim, min(args.max_speed, args.max_speed * t / 3.0))
+    computes.append(sim.step(command))
+    x, y, z = sim.data.qpos[0:3]
+    rows.append((round(sim.time, 4), command[0], sim.forward_speed(), x, y, z))
+    if isinstance(sim.layout, TowerLayout) and top_at is None:
+      if sim.lowest_sole() >= sim.layout.top_height - 0.03:
+        top_at = sim.time
+    if sim.fallen():
+      fell_at = sim.time
+      break
+  wall = time.perf_counter() - wall_start
+  computes_ms = 1e3 * np.array(computes)
+  from faststair.eval.mjlab_eval import command_line
+
+  result = {
+    "scene": args.scene,
+    "command": command_line(),
+    "policy": str(args.policy),
+    "simulated_s": rows[-1][0] if rows else 0.0,
+    "fell_at_s": fell_at,
+    "control_rate_hz": 1.0 / sim.control_dt,
+    "real_time_factor": (rows[-1][0] if rows else 0.0) / wall,
+    "compute_ms_mean": float(computes_ms.mean()),
+    "compute_ms_max": float(computes_ms.max()),
+    "deadline_misses": int((computes_ms > 1e3 * sim.control_dt).sum()),
+    "peak_speed_mps": float(max(r[2] for r in rows)),
+    "fell": fell_at is not None,
+  }
+  if isinstance(sim.layout, TowerLayout):
+    result.update(
+      steps=sim.layout.steps,
+      rise_m=sim.layout.rise,
+      reached_top=top_at is not None,
+      time_to_top_s=top_at,
+      paper_time_to_top_s=12.0,
+    )
+  else:
+    result.update(
+      rise_m=sim.layout.rise,
+      final_x_m=float(rows[-1][3]),
+      passed_descent=bool(rows[-1][3] > sim.layout.end_x),
+    )
+  args.out.mkdir(parents=True, exist_ok=True)
+  with open(args.out / f"{args.scene}.csv", "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(("t_s", "cmd_vx_mps", "meas_vx_mps", "x_m", "y_m", "z_m"))
+    w.writerows(rows)
+  (args.out / f"{args.scene}.json").write_text(json.dumps(result, indent=2) + "\n")
+  _plot(args, rows, result)
+  print(json.dumps(result, indent=2))
+  return result
+
+
+def _plot(args: Sim2SimArgs, rows: list, result: dict) -> None:
+  import matplotlib
+
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
+
+  a = np.array(rows)
+  fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+  axes[0].plot(a[:, 0], a[:, 1], label="commanded")
+  axes[0].plot(a[:, 0], a[:, 2], label="measured")
+  axes[0].set_xlabel("time [s]")
+  axes[0].set_ylabel("forward velocity [m/s]")
+  axes[0].legend()
+  if args.scene == "tower":
+    axes[1].plot(a[:, 0], a[:, 5])
+    axes[1].set_ylabel("base height [m]")
+    axes[1].set_xlabel("time [s]")
+    top = "reached the top" if result["reached_top"] else "did not reach the top"
+    fig.suptitle(
+      f"Tower: 33 steps x 17 cm, {top}"
+      + (f" in {result['time_to_top_s']:.1f} s" if result["reached_top"] else "")
+    )
+  else:
+    axes[1].plot(a[:, 3], a[:, 5])
+    axes[1].set_xlabel("x [m]")
+    axes[1].set_ylabel("base height [m]")
+    fig.suptitle("15 cm stairs: ascent and descent (paper Fig. 8)")
+  fig.tight_layout()
+  fig.savefig(args.out / f"{args.scene}.png", dpi=110)
+  plt.close(fig)
