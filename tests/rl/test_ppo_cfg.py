@@ -26,3 +26,14 @@ def test_baseline_task_has_no_foothold_guidance():
   assert "foothold_target" not in base.observations["critic"].terms
   assert "foothold_target" in pre.observations["critic"].terms
   assert base.commands["twist"].ranges.lin_vel_x == (-0.3, 1.6)
+
+
+def test_lora_stage_names_its_models_so_rsl_rl_and_mjlab_play_rebuild_them():
+  from rsl_rl.utils import resolve_callable
+
+  from faststair.rl.lora import DualExpertCritic, DualExpertModel
+
+  cfg = stairs_ppo_cfg("lora")
+  assert resolve_callable(cfg.actor.class_name) is DualExpertModel
+  assert resolve_callable(cfg.critic.class_name) is DualExpertCritic
+  assert stairs_ppo_cfg("pretrain").actor.class_name == "MLPModel"

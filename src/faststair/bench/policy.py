@@ -37,7 +37,7 @@ def _untrained_unified_policy(path: Path) -> Path:
   import torch
 
   from faststair.rl.export import build_actor, export_policy
-  from faststair.rl.train import LORA_ALPHA, LORA_RANK
+  from faststair.rl.lora import LORA_ALPHA, LORA_RANK
   from faststair.utils.io import write_json_atomic
 
   kind = {

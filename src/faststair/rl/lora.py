@@ -24,6 +24,9 @@ from tensordict import TensorDict
 
 from faststair.tasks.stages import LORA_SWITCH_VX
 
+LORA_RANK, LORA_ALPHA = 8, 16.0
+"""The paper's LoRA hyper-parameters (Sec. IV-B: alpha = 16, rank 8)."""
+
 
 class LoRALinear(nn.Module):
   """A frozen ``nn.Linear`` plus a low-rank update: y = W x + b + (alpha / r) B (A x)."""
@@ -101,8 +104,8 @@ class DualExpertModel(MLPModel):
     distribution_cfg: dict | None = None,
     switch_index: int = 0,
     switch_vx: float = LORA_SWITCH_VX,
-    lora_rank: int = 8,
-    lora_alpha: float = 16.0,
+    lora_rank: int = LORA_RANK,
+    lora_alpha: float = LORA_ALPHA,
   ) -> None:
     super().__init__(
       obs,
@@ -227,3 +230,16 @@ def _load_linear_weights(mlp: nn.Module, plain: dict[str, torch.Tensor]) -> None
   if missing:
     raise ValueError(f"expert checkpoint lacks {missing}")
   mlp.load_state_dict({**target, **mapped})
+
+
+class DualExpertCritic(DualExpertModel):
+  """The stage-3 critic: the same two branches and switch, trained in full (no adapters)."""
+
+  def __init__(self, *args, lora_rank: int = 0, **kwargs) -> None:
+    super().__init__(*args, lora_rank=lora_rank, **kwargs)
+
+
+def class_path(cls: type) -> str:
+  """``module:QualName`` of a class, the form rsl_rl's config resolves (mjlab's configs hold
+  strings, so a run's dumped config and mjlab's own play can rebuild the model)."""
+  return f"{cls.__module__}:{cls.__qualname__}"

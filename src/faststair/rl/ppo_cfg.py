@@ -18,7 +18,7 @@ def stairs_ppo_cfg(stage: Stage = "pretrain", robot: str = "g1") -> RslRlOnPolic
   privileged one (mjlab's default ``obs_groups``)."""
   spec = stage_spec(stage)
   hidden = DOUBLE_HIDDEN if spec.double_actor else EXPERT_HIDDEN
-  return RslRlOnPolicyRunnerCfg(
+  cfg = RslRlOnPolicyRunnerCfg(
     actor=RslRlModelCfg(
       hidden_dims=hidden,
       activation="elu",
@@ -52,3 +52,11 @@ def stairs_ppo_cfg(stage: Stage = "pretrain", robot: str = "g1") -> RslRlOnPolic
     num_steps_per_env=24,
     max_iterations=20_000,
   )
+  if stage == "lora":
+    # The dual-expert models' defaults are the paper's: LoRA alpha 16, rank 8, switch on the
+    # first observation column (the commanded v_x) at 0.8 m/s.
+    from faststair.rl.lora import DualExpertCritic, DualExpertModel, class_path
+
+    cfg.actor.class_name = class_path(DualExpertModel)
+    cfg.critic.class_name = class_path(DualExpertCritic)
+  return cfg

@@ -26,8 +26,6 @@ from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.io import write_json_atomic
 
 CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
-LORA_RANK, LORA_ALPHA = 8, 16.0
-"""The paper's LoRA hyper-parameters (Sec. IV-B: alpha = 16, rank 8)."""
 
 
 @dataclass(kw_only=True)
@@ -187,8 +185,6 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
   dump_yaml(stage_dir / "params" / "env.yaml", asdict(env_cfg))
   dump_yaml(stage_dir / "params" / "agent.yaml", asdict(agent_cfg))
   train_cfg = asdict(agent_cfg)
-  if stage == "lora":
-    _lora_model_cfg(train_cfg)
   kind = checkpoint_kind(robot, stage, env, agent_cfg, inits)
   for s, k in init_kinds.items():
     if k["actor_obs_dim"] != kind["actor_obs_dim"] or k["action_dim"] != kind["action_dim"]:
@@ -222,6 +218,8 @@ def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[
   """What this run's checkpoints are, and what deploying them needs."""
   from mjlab.rl.exporter_utils import get_base_metadata
 
+  from faststair.rl.lora import LORA_ALPHA, LORA_RANK
+
   om = env.observation_manager
   actor_terms = list(om.active_terms["actor"])
   deployment = get_base_metadata(env, str(inits) if inits else "local")
@@ -254,18 +252,6 @@ def _check_experts_match(kinds: dict[str, dict]) -> None:
   for key in ("actor_hidden_dims", "critic_hidden_dims", "actor_obs_dim", "action_dim"):
     if low[key] != high[key]:
       raise ValueError(f"the experts differ in {key}: low {low[key]} vs high {high[key]}")
-
-
-def _lora_model_cfg(train_cfg: dict) -> None:
-  """Swap in the dual-expert actor (LoRA adapters) and critic (both branches trained)."""
-  from faststair.rl.lora import DualExpertModel
-
-  # The velocity command is the first term of both groups, so its v_x is column 0.
-  switch = {"switch_index": 0, "switch_vx": LORA_SWITCH_VX}
-  train_cfg["actor"].update(
-    class_name=DualExpertModel, lora_rank=LORA_RANK, lora_alpha=LORA_ALPHA, **switch
-  )
-  train_cfg["critic"].update(class_name=DualExpertModel, lora_rank=0, **switch)
 
 
 def _init_lora(runner, inits: dict[str, Path], device: str) -> None:

@@ -27,13 +27,13 @@ def register_all() -> None:
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.rl.runner import FastStairRunner
   from faststair.robots.spec import ROBOTS
-  from faststair.tasks.stages import STAGES
+  from faststair.tasks.stages import BASELINES, STAGES
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   known = set(list_tasks())
   for robot_name, make_robot in ROBOTS.items():
     robot = make_robot()
-    for stage in STAGES:
+    for stage in STAGES + BASELINES:
       if task_id(stage, robot_name) in known:
         continue
       train, play = stairs_env_cfg(robot, stage), stairs_env_cfg(robot, stage, play=True)
