@@ -3,39 +3,22 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import fields
 
 import numpy as np
 import pytest
 import torch
 
-from faststair.planner import PlannerCfg
+from faststair.planner import PlannerCfg, PlannerInputs
 
 
-@dataclass
-class PlannerState:
-  """One batch of planner inputs (map frame), as torch tensors."""
-
-  heights: torch.Tensor
-  xi: torch.Tensor
-  stance: torch.Tensor
-  t: torch.Tensor
-  T: torch.Tensor
-  k: torch.Tensor
-  v_cmd: torch.Tensor
-  swing_left: torch.Tensor
-
-  def args(self):
-    return (self.heights, self.xi, self.stance, self.t, self.T, self.k, self.v_cmd, self.swing_left)
-
-  def env(self, b: int) -> dict:
-    """Environment b as float64 numpy, for the reference."""
-    return {
-      name: getattr(self, name)[b].double().numpy()
-      if name != "swing_left"
-      else bool(self.swing_left[b])
-      for name in ("heights", "xi", "stance", "t", "T", "k", "v_cmd", "swing_left")
-    }
+def env_numpy(s: PlannerInputs, b: int) -> dict:
+  """Environment b of a batch as float64 numpy values, for the reference."""
+  out = {
+    f.name: getattr(s, f.name)[b].double().numpy() for f in fields(s) if f.name != "swing_left"
+  }
+  out["swing_left"] = bool(s.swing_left[b])
+  return out
 
 
 @pytest.fixture
@@ -48,7 +31,7 @@ def rng() -> torch.Generator:
   return torch.Generator().manual_seed(1234)
 
 
-def random_state(cfg: PlannerCfg, heights: torch.Tensor, gen: torch.Generator) -> PlannerState:
+def random_state(cfg: PlannerCfg, heights: torch.Tensor, gen: torch.Generator) -> PlannerInputs:
   """Random but plausible gait states: stance near a foot position, DCM ahead of it."""
   b = heights.shape[0]
 
@@ -63,7 +46,7 @@ def random_state(cfg: PlannerCfg, heights: torch.Tensor, gen: torch.Generator) -
   v_cmd = torch.stack((u(-0.3, 1.6, b), u(-0.3, 0.3, b)), -1)
   xi = stance + torch.stack((u(-0.05, 0.15, b), -side * u(0.0, 0.08, b)), -1)
   k = u(-1.0, 1.0, b)
-  return PlannerState(heights, xi, stance, t, T, k, v_cmd, swing_left)
+  return PlannerInputs(heights, xi, stance, t, T, k, v_cmd, swing_left)
 
 
 def reference_plan(cfg: PlannerCfg, s: dict) -> tuple[float, tuple[int, int] | None, np.ndarray]:
@@ -149,8 +132,14 @@ def cell_of(cfg: PlannerCfg, xy: torch.Tensor) -> tuple[int, int]:
 
 @pytest.fixture
 def make_state():
-  """`random_state(cfg, heights, gen) -> PlannerState`."""
+  """`random_state(cfg, heights, gen) -> PlannerInputs`."""
   return random_state
+
+
+@pytest.fixture
+def as_numpy():
+  """`env_numpy(inputs, b) -> dict`: one environment for the reference."""
+  return env_numpy
 
 
 @pytest.fixture

@@ -41,7 +41,7 @@ def with_holes(heights, gen, frac=0.1):
 
 
 @pytest.mark.parametrize("terrain", ["rough", "stairs", "stairs_down", "holes"])
-def test_matches_loop_reference(cfg, rng, make_state, reference, terrain):
+def test_matches_loop_reference(cfg, rng, make_state, reference, as_numpy, terrain):
   b = 8
   edges = 0.3 * torch.rand(b, generator=rng)
   heights = {
@@ -53,7 +53,7 @@ def test_matches_loop_reference(cfg, rng, make_state, reference, terrain):
   s = make_state(cfg, heights, rng)
   out = plan_footholds(cfg, *s.args())
   for e in range(b):
-    ref_cost, ref_cell, ref_steep = reference(cfg, s.env(e))
+    ref_cost, ref_cell, ref_steep = reference(cfg, as_numpy(s, e))
     assert ref_cell is not None and bool(out.valid[e])
     assert out.cost[e].item() == pytest.approx(ref_cost, rel=1e-4, abs=1e-5)
     np.testing.assert_allclose(

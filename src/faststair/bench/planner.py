@@ -16,7 +16,7 @@ import scipy.sparse as sp
 import torch
 
 from faststair.bench.memory import PeakTensorMemory
-from faststair.planner import PlannerCfg, plan_footholds, sigma
+from faststair.planner import PlannerCfg, PlannerInputs, plan_footholds, sigma
 from faststair.planner.dcm import nominal_offset, nominal_step
 from faststair.terrain import stair_heights
 
@@ -45,25 +45,7 @@ class BenchPlannerArgs:
     return bench_planner(self)
 
 
-@dataclass
-class _Batch:
-  heights: torch.Tensor
-  xi: torch.Tensor
-  stance: torch.Tensor
-  t: torch.Tensor
-  T: torch.Tensor
-  k: torch.Tensor
-  v_cmd: torch.Tensor
-  swing_left: torch.Tensor
-
-  def args(self):
-    return (self.heights, self.xi, self.stance, self.t, self.T, self.k, self.v_cmd, self.swing_left)
-
-  def to(self, device):
-    return _Batch(*(x.to(device) for x in self.args()))
-
-
-def make_batch(cfg: PlannerCfg, num_envs: int, seed: int) -> _Batch:
+def make_batch(cfg: PlannerCfg, num_envs: int, seed: int) -> PlannerInputs:
   """Stair maps with random phase and gait states typical of running up stairs."""
   g = torch.Generator().manual_seed(seed)
 
@@ -77,7 +59,7 @@ def make_batch(cfg: PlannerCfg, num_envs: int, seed: int) -> _Batch:
   T = u(1 / 3, 0.5, num_envs)
   v_cmd = torch.stack((u(0.0, 1.6, num_envs), u(-0.3, 0.3, num_envs)), -1)
   xi = stance + torch.stack((u(0.0, 0.15, num_envs), -side * u(0.0, 0.06, num_envs)), -1)
-  return _Batch(
+  return PlannerInputs(
     heights, xi, stance, T * u(0, 1, num_envs), T, u(-0.6, 0.6, num_envs), v_cmd, swing_left
   )
 

@@ -2,6 +2,7 @@
 
 from faststair.planner.config import PlannerCfg, cell_centers, cell_index, height_at
 from faststair.planner.dcm import nominal_offset, nominal_step, offset_error_gain, sigma
+from faststair.planner.inputs import PlannerInputs
 from faststair.planner.search import Footholds, plan_footholds
 from faststair.planner.steepness import fill_unobserved, steepness_map
 from faststair.planner.swing import bezier_swing, swing_apex
@@ -9,6 +10,7 @@ from faststair.planner.swing import bezier_swing, swing_apex
 __all__ = [
   "Footholds",
   "PlannerCfg",
+  "PlannerInputs",
   "cell_centers",
   "cell_index",
   "height_at",
