@@ -95,3 +95,26 @@ def test_report_gathers_everything(run):
 def test_report_on_an_empty_dir(tmp_path):
   with pytest.raises(ValueError, match="holds no results.json"):
     write_report(tmp_path)
+
+
+def test_outcome_bookkeeping():
+  import torch
+
+  from faststair.eval.mjlab_eval import update_outcome
+
+  f = torch.zeros(4, dtype=torch.bool)
+  alive, success, fell = ~f, f.clone(), f.clone()
+  # Step 1: robot 0 reaches the edge, robot 1 falls, robot 2 times out, robot 3 walks on.
+  reached = torch.tensor([True, False, False, False])
+  terminated = torch.tensor([False, True, False, False])
+  truncated = torch.tensor([False, False, True, False])
+  alive, success, fell = update_outcome(alive, success, fell, reached, terminated, truncated)
+  assert success.tolist() == [True, False, False, False]
+  assert fell.tolist() == [False, True, False, False]
+  assert alive.tolist() == [False, False, False, True]
+  # Step 2: after their resets nothing changes for the decided ones; robot 3 falls.
+  everyone = torch.ones(4, dtype=torch.bool)
+  alive, success, fell = update_outcome(alive, success, fell, everyone, everyone, f)
+  assert success.tolist() == [True, False, False, False]
+  assert fell.tolist() == [False, True, False, True]
+  assert not alive.any()

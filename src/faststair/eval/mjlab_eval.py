@@ -201,9 +201,7 @@ def rollout(
           foot_err.append(torch.linalg.norm(feet[touched, side] - target[touched], dim=-1))
       was_down = down.clone()
       reached = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values >= edge
-      success |= alive & reached & ~terminated
-      fell |= alive & terminated & ~success
-      alive &= ~(terminated | truncated | success)
+      alive, success, fell = update_outcome(alive, success, fell, reached, terminated, truncated)
   env.close()
   return {
     "success": success.cpu().numpy(),
@@ -211,6 +209,20 @@ def rollout(
     "velocity_mae": (abs_err / count.clamp_min(1)).cpu().numpy(),
     "foothold_error": torch.cat(foot_err).cpu().numpy() if foot_err else np.zeros(0),
   }
+
+
+def update_outcome(alive, success, fell, reached, terminated, truncated):
+  """One step of the traversal bookkeeping, per robot (all ``[N]`` bool).
+
+  Only a robot's first episode counts: reaching the far edge while it still stands is a
+  success; a termination (a fall) before that is a failure; a timeout is neither (it counts
+  as a failure in the ratio, since it did not succeed). Once decided, a robot stays decided,
+  whatever its auto-reset does next.
+  """
+  success = success | (alive & reached & ~terminated)
+  fell = fell | (alive & terminated & ~success)
+  alive = alive & ~(terminated | truncated | success)
+  return alive, success, fell
 
 
 def run_eval(which: str, args: EvalArgs) -> dict:
