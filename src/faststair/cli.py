@@ -28,6 +28,7 @@ from faststair.rl.train import (
 )
 from faststair.sim2sim.runner import Sim2SimArgs
 from faststair.viz.episode import PlotEpisodeArgs
+from faststair.viz.perception import PlotPerceptionArgs
 from faststair.viz.planner import PlotPlannerArgs
 
 COMMANDS: dict[str, type | dict[str, type]] = {
@@ -45,7 +46,11 @@ COMMANDS: dict[str, type | dict[str, type]] = {
   "eval": {"success": EvalSuccessArgs, "velocity": EvalVelocityArgs, "foothold": EvalFootholdArgs},
   "report": ReportArgs,
   "bench": {"planner": BenchPlannerArgs, "env": BenchEnvArgs, "policy": BenchPolicyArgs},
-  "plot": {"planner": PlotPlannerArgs, "episode": PlotEpisodeArgs},
+  "plot": {
+    "planner": PlotPlannerArgs,
+    "episode": PlotEpisodeArgs,
+    "perception": PlotPerceptionArgs,
+  },
 }
 """Command name -> its args dataclass, or a group: sub-command name -> args dataclass."""
 

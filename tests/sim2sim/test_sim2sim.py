@@ -137,3 +137,13 @@ def _mjlab_default_pose_rollout(steps):
     out.append([float(p[0] - origin[0]), float(p[2])])
   env.close()
   return np.array(out)
+
+
+def test_policy_through_the_simulated_camera(zero_policy, tmp_path):
+  from faststair.sim2sim.runner import Sim2SimArgs
+
+  _, policy = zero_policy
+  res = Sim2SimArgs(policy=policy, duration=0.5, perception="camera", out=tmp_path).run()
+  assert res["perception"] == "camera"
+  assert res["map_rmse_m"] < 0.05 and res["map_coverage"] > 0.3
+  assert res["perception_ms_mean"] > 0

@@ -2,8 +2,11 @@
 
 Each environment keeps a world-aligned memory grid (default 4 m x 4 m at the map's 5 cm)
 that re-centres on the robot by whole cells as it moves. Every frame, the points that fall in
-a cell are reduced to their median height (robust to the D435i's noise and flying pixels at
-edges), which replaces the cell's memory and stamps it with the time. Cells that left the
+a cell are reduced to the median height of the `central` (3) points nearest the cell's centre:
+a median, so one noisy or flying pixel does not move the cell, and of central points, so a
+cell whose area straddles a riser reads the surface at its centre, as the planner's map
+(sampled at cell centres) means it. The result replaces the cell's memory and is stamped with
+the time. Cells that left the
 camera's view (under and behind the robot) keep their last value until it is older than
 `max_age_s`, then read NaN again; never-seen cells are NaN (the planner ignores them). The
 robot-centred map is read from the memory at the planner's cell centres, rotated by the yaw.
@@ -28,10 +31,20 @@ class ElevationMapper:
     *,
     memory_size: float = 4.0,
     max_age_s: float = 2.0,
+    central: int = 3,
+    memory_resolution: float | None = None,
     device=None,
   ):
+    if central < 1:
+      raise ValueError(f"ElevationMapper: central must be >= 1, got {central}")
+    self.central = central
+    """Points per cell (the nearest its centre) whose median height the cell takes."""
     self.cfg = cfg
-    self.res = cfg.resolution
+    self.res = memory_resolution or cfg.resolution
+    """Memory cell size [m], the map's by default. The robot-centred map is read from the
+    nearest memory cell, up to half a cell off its centre as the robot moves and turns; a finer
+    memory halves that but leaves holes where the D435i's pixels (~4 cm apart on a tread 1.5 m
+    ahead) miss its cells."""
     self.n = 2 * round(memory_size / (2 * self.res)) + 1
     """Memory cells per side (odd: the robot's cell in the middle)."""
     self.max_age_s = max_age_s
@@ -91,17 +104,24 @@ class ElevationMapper:
     inside = valid & (cell >= 0).all(-1) & (cell < self.n).all(-1)
     env = torch.arange(b, device=valid.device)[:, None].expand(b, n)
     key = (env * self.n + cell[..., 0]) * self.n + cell[..., 1]
-    key, z = key[inside], points_w[..., 2][inside]
+    # Offset of each point from its cell's centre: the reduction prefers central points.
+    offset = points_w[..., :2] / self.res - torch.floor(points_w[..., :2] / self.res + 0.5)
+    key, z, d2 = key[inside], points_w[..., 2][inside], offset.square().sum(-1)[inside]
     if key.numel():
-      # Per-cell median: order by height, then (stably) by cell; each cell's run is sorted.
-      z_sorted, order = torch.sort(z)
-      key_by_z = key[order]
-      key_sorted, order2 = torch.sort(key_by_z, stable=True)
-      z_sorted = z_sorted[order2]
+      # Per cell, the `central` points nearest its centre, and of those the median height:
+      # order by distance, then (stably) by cell, so each cell's run starts with its nearest.
+      order = torch.argsort(d2)
+      key_sorted, order2 = torch.sort(key[order], stable=True)
+      z_near = z[order][order2]
       cells, counts = torch.unique_consecutive(key_sorted, return_counts=True)
       starts = torch.cumsum(counts, 0) - counts
-      median = z_sorted[starts + (counts - 1) // 2]
-      self.heights.view(-1)[cells] = median
+      k = counts.clamp(max=self.central)
+      picks = starts[:, None] + torch.arange(self.central, device=z.device)[None]
+      vals = z_near[picks.clamp(max=len(z_near) - 1)]
+      vals = torch.where(
+        torch.arange(self.central, device=z.device)[None] < k[:, None], vals, torch.nan
+      )
+      self.heights.view(-1)[cells] = torch.nanmedian(vals, dim=1).values
       self.stamp.view(-1)[cells] = time
     stale = (time - self.stamp) > self.max_age_s
     self.heights = torch.where(stale, torch.full_like(self.heights, torch.nan), self.heights)

@@ -48,6 +48,14 @@ class RobotSpec:
   """Bodies (regexes) whose mass and inertia are randomised: base, waist, legs."""
   swing_clearance: float = 0.08
   """Swing apex clearance over the higher of lift-off and landing [m]."""
+  head_camera: tuple[str, tuple[float, float, float], float] = (
+    "torso_link",
+    (0.08, 0.0, 0.43),
+    50.0,
+  )
+  """Depth camera mount: (body, position in the body frame [m], pitch below the body's
+  horizon [deg]). The G1's default: on the front of the head (head sphere at z = 0.43 m),
+  looking 50 deg down so the D435i's 58 deg vertical field covers ~0.3-2 m ahead."""
 
 
 def g1() -> RobotSpec:

@@ -57,6 +57,9 @@ class Sim2SimArgs:
   """Stepping frequency f of the gait clock [Hz] (training drew it from [1.0, 1.5])."""
   max_speed: float = 1.6
   """Peak commanded forward speed [m/s]."""
+  perception: Literal["ground-truth", "camera"] = "ground-truth"
+  """Where the policy's elevation map comes from: ray casts of the true terrain, or the
+  simulated head-mounted D435i through `faststair.perception` (depth noise, dropouts, fusion)."""
 
   def run(self) -> dict:
     return run_sim2sim(self)
@@ -79,7 +82,9 @@ def stairs_profile(t: float, v_max: float) -> float:
 class Sim2Sim:
   """One robot, one scene, one ONNX policy."""
 
-  def __init__(self, policy: Path, scene: str, gait_freq: float = 1.25):
+  def __init__(
+    self, policy: Path, scene: str, gait_freq: float = 1.25, perception: str = "ground-truth"
+  ):
     import onnxruntime as ort
 
     from faststair.rl.export import read_metadata
@@ -108,8 +113,18 @@ class Sim2Sim:
     self._index()
     from faststair.robots import robot_spec
 
-    self.planner_cfg = robot_spec(self.meta["faststair_robot"]).planner
+    robot = robot_spec(self.meta["faststair_robot"])
+    self.planner_cfg = robot.planner
     self.emap = ElevationMap(self.model, self.planner_cfg)
+    if perception not in ("ground-truth", "camera"):
+      raise ValueError(f"perception must be 'ground-truth' or 'camera', got {perception!r}")
+    self.perception = perception
+    body, offset, pitch = robot.head_camera
+    self.camera_body = self.model.body(f"robot/{body}").id
+    self.camera_offset, self.camera_pitch = np.array(offset), math.radians(pitch)
+    self.map_errors: list[tuple[float, float]] = []
+    """Per control step with the camera: (RMSE over observed cells [m], coverage)."""
+    self.perception_ms: list[float] = []
     self.reset()
 
   def _index(self) -> None:
@@ -145,6 +160,12 @@ class Sim2Sim:
     self.last_action = np.zeros(len(self.act_names), dtype=np.float32)
     self.phase = 0.0
     self.time = 0.0
+    if self.perception == "camera":
+      from faststair.perception import DepthCameraCfg, ElevationMapper
+
+      self.camera_cfg = DepthCameraCfg()
+      self.mapper = ElevationMapper(self.planner_cfg, 1)
+      self._rng = __import__("torch").Generator().manual_seed(0)
 
   # --- state ------------------------------------------------------------------------------
   def base_yaw(self) -> float:
@@ -180,9 +201,7 @@ class Sim2Sim:
       "gait_clock": lambda: np.array(
         [math.sin(2 * math.pi * self.phase), math.cos(2 * math.pi * self.phase)]
       ),
-      "elevation_map": lambda: np.nan_to_num(
-        self.emap.world_heights(self.data, base, self.base_yaw()) - base[2], nan=0.0
-      ).ravel(),
+      "elevation_map": lambda: np.nan_to_num(self.world_map() - base[2], nan=0.0).ravel(),
     }
     parts = []
     scales = self.meta["observation_terms_scale"]
@@ -199,6 +218,45 @@ class Sim2Sim:
     if obs.shape[1] != self.obs_dim:
       raise ValueError(f"observation has {obs.shape[1]} values, the policy takes {self.obs_dim}")
     return obs
+
+  def world_map(self) -> np.ndarray:
+    """The policy's elevation map (world heights ``[H, W]``, NaN = unknown)."""
+    base, yaw = self.data.qpos[0:3], self.base_yaw()
+    truth = self.emap.world_heights(self.data, base, yaw)
+    if self.perception == "ground-truth":
+      return truth
+    import torch
+
+    from faststair.perception import backproject, corrupt_depth
+    from faststair.sim2sim.camera import look_rotation, render_depth
+
+    start = time.perf_counter()
+    body_rot = self.data.xmat[self.camera_body].reshape(3, 3)
+    cam_pos = self.data.xpos[self.camera_body] + body_rot @ self.camera_offset
+    body_yaw = math.atan2(body_rot[1, 0], body_rot[0, 0])
+    cam_rot = look_rotation(self.camera_pitch, body_yaw)
+    depth = render_depth(self.model, self.data, self.camera_cfg, cam_pos, cam_rot)
+    depth_t = corrupt_depth(
+      torch.tensor(depth, dtype=torch.float32)[None], self.camera_cfg, self._rng
+    )
+    points, valid = backproject(
+      depth_t,
+      self.camera_cfg,
+      torch.tensor(cam_pos, dtype=torch.float32)[None],
+      torch.tensor(cam_rot, dtype=torch.float32)[None],
+    )
+    fused = self.mapper.update(
+      points,
+      valid,
+      torch.tensor(base, dtype=torch.float32)[None],
+      torch.tensor([yaw], dtype=torch.float32),
+      self.time,
+    )[0].numpy()
+    self.perception_ms.append(1e3 * (time.perf_counter() - start))
+    seen = np.isfinite(fused) & np.isfinite(truth)
+    rmse = float(np.sqrt(np.mean((fused[seen] - truth[seen]) ** 2))) if seen.any() else float("nan")
+    self.map_errors.append((rmse, float(seen.mean())))
+    return fused
 
   # --- stepping ---------------------------------------------------------------------------
   def step(self, command: np.ndarray) -> float:
@@ -249,7 +307,7 @@ def tower_command(sim: Sim2Sim, v: float) -> np.ndarray:
 
 
 def run_sim2sim(args: Sim2SimArgs) -> dict:
-  sim = Sim2Sim(args.policy, args.scene, args.gait_freq)
+  sim = Sim2Sim(args.policy, args.scene, args.gait_freq, args.perception)
   duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
   steps = int(round(duration / sim.control_dt))
   rows, computes, fell_at, top_at = [], [], None, None
@@ -286,6 +344,7 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
     "deadline_misses": int((computes_ms > 1e3 * sim.control_dt).sum()),
     "peak_speed_mps": float(max(r[2] for r in rows)),
     "fell": fell_at is not None,
+    "perception": args.perception,
   }
   if isinstance(sim.layout, TowerLayout):
     result.update(
@@ -300,6 +359,13 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
       rise_m=sim.layout.rise,
       final_x_m=float(rows[-1][3]),
       passed_descent=bool(rows[-1][3] > sim.layout.end_x),
+    )
+  if sim.map_errors:
+    err = np.array(sim.map_errors)
+    result.update(
+      map_rmse_m=float(np.nanmean(err[:, 0])),
+      map_coverage=float(err[:, 1].mean()),
+      perception_ms_mean=float(np.mean(sim.perception_ms)),
     )
   args.out.mkdir(parents=True, exist_ok=True)
   with open(args.out / f"{args.scene}.csv", "w", newline="") as f:
