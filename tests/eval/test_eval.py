@@ -45,7 +45,8 @@ def run(tmp_path_factory, zero_policy):
 def test_success_eval(run):
   run_dir, out = run
   res = out["success"]["policies"]
-  assert set(res) == {"hold", "hold2"} and set(res["hold"]) == {"checkpoint", "0.5", "2"}
+  assert set(res) == {"hold", "hold2"}
+  assert set(res["hold"]) == {"checkpoint", "perception", "0.5", "2"}
   # A robot holding its default pose never reaches the far edge in a second.
   assert res["hold"]["0.5"]["success_ratio"] == 0.0
   assert (run_dir / "eval" / "success" / "success.png").stat().st_size > 10_000
@@ -118,3 +119,20 @@ def test_outcome_bookkeeping():
   assert success.tolist() == [True, False, False, False]
   assert fell.tolist() == [False, True, False, True]
   assert not alive.any()
+
+
+def test_eval_both_ways(tmp_path, zero_policy):
+  ckpt, _ = zero_policy
+  res = EvalVelocityArgs(
+    policy=[f"hold={ckpt}"],
+    num_robots=2,
+    duration=0.5,
+    device="cpu",
+    perception="both",
+    out=tmp_path,
+  ).run()["policies"]
+  assert set(res) == {"hold", "hold (camera)"}
+  assert (
+    res["hold"]["perception"] == "ground-truth" and res["hold (camera)"]["perception"] == "camera"
+  )
+  assert all(np.isfinite(r["mae"]).all() for r in res.values())

@@ -15,7 +15,7 @@ def _grouped_bars(
   results: dict, key: str, scale: float, ylabel: str, title: str, out: Path
 ) -> None:
   policies = results["policies"]
-  speeds = [k for k in next(iter(policies.values())) if k != "checkpoint"]
+  speeds = [k for k in next(iter(policies.values())) if k not in ("checkpoint", "perception")]
   width = 0.8 / len(policies)
   fig, ax = plt.subplots(figsize=(7, 4))
   for n, (name, res) in enumerate(policies.items()):

@@ -64,6 +64,9 @@ class EvalArgs:
   """Stair tread [m]."""
   out: Path = Path("eval")
   """Directory for results.json and the figure."""
+  perception: Literal["ground-truth", "camera", "both"] = "ground-truth"
+  """The actor's map: the ray-cast truth, the simulated head camera (D435i model + fusion),
+  or both side by side (camera runs are named "<policy> (camera)")."""
   device: str = "auto"
   robot: str = "g1"
   seed: int = 0
@@ -103,7 +106,13 @@ class EvalFootholdArgs(EvalArgs):
 
 
 def eval_env_cfg(
-  args: EvalArgs, kind: dict, *, up: bool, vx: tuple[float, float], resample_s: float
+  args: EvalArgs,
+  kind: dict,
+  *,
+  up: bool,
+  vx: tuple[float, float],
+  resample_s: float,
+  camera: bool = False,
 ):
   """The play task of the checkpoint's stage on one staircase, N robots at its centre."""
   from faststair.robots import robot_spec
@@ -144,6 +153,10 @@ def eval_env_cfg(
   twist.ranges.lin_vel_y = twist.ranges.ang_vel_z = (0.0, 0.0)
   twist.ranges.heading = None
   twist.resampling_time_range = (resample_s, resample_s)
+  if camera:
+    from faststair.tasks.stairs_env_cfg import use_camera_perception
+
+    use_camera_perception(cfg, robot)
   # The flights span the square |x|, |y| < size/2 - border around the centre.
   edge = gen.size[0] / 2 - 1.0
   return cfg, edge
@@ -156,6 +169,7 @@ def rollout(
   up: bool = True,
   vx: tuple[float, float],
   resample_s: float = 1e9,
+  camera: bool = False,
 ) -> dict[str, np.ndarray]:
   """Run one condition; per robot: outcome, velocity MAE, foothold errors."""
   from mjlab.envs import ManagerBasedRlEnv
@@ -166,7 +180,7 @@ def rollout(
   device = resolve_device(args.device)
   actor, kind = load_actor(checkpoint)
   actor.to(device)
-  cfg, edge = eval_env_cfg(args, kind, up=up, vx=vx, resample_s=resample_s)
+  cfg, edge = eval_env_cfg(args, kind, up=up, vx=vx, resample_s=resample_s, camera=camera)
   env = ManagerBasedRlEnv(cfg=cfg, device=device)
   obs, _ = env.reset()
   robot = env.scene["robot"]
@@ -239,11 +253,13 @@ def run_eval(which: str, args: EvalArgs) -> dict:
     "args": _jsonable(args),
     "policies": {},
   }
-  for name, ckpt in policies.items():
-    res: dict = {"checkpoint": str(ckpt)}
+  modes = {"ground-truth": (False,), "camera": (True,), "both": (False, True)}[args.perception]
+  for (name_, ckpt), camera in ((p, c) for p in policies.items() for c in modes):
+    name = f"{name_} (camera)" if camera and args.perception == "both" else name_
+    res: dict = {"checkpoint": str(ckpt), "perception": "camera" if camera else "ground-truth"}
     if which == "success":
       for v in args.speeds:
-        r = rollout(args, ckpt, up=args.direction == "up", vx=(v, v))
+        r = rollout(args, ckpt, up=args.direction == "up", vx=(v, v), camera=camera)
         res[f"{v:g}"] = {
           "success_ratio": float(r["success"].mean()),
           "fall_ratio": float(r["fell"].mean()),
@@ -251,14 +267,14 @@ def run_eval(which: str, args: EvalArgs) -> dict:
         pct = 100 * res[f"{v:g}"]["success_ratio"]
         print(f"[eval success] {name} at {v:g} m/s: {pct:.1f} % of {args.num_robots}")
     elif which == "velocity":
-      r = rollout(args, ckpt, vx=tuple(args.vx_range), resample_s=args.resample_s)
+      r = rollout(args, ckpt, vx=tuple(args.vx_range), resample_s=args.resample_s, camera=camera)
       res["mae"] = r["velocity_mae"].tolist()
       res["median_mae"] = float(np.median(r["velocity_mae"]))
       mae = res["median_mae"]
       print(f"[eval velocity] {name}: median MAE {mae:.3f} m/s over {args.num_robots} trials")
     else:
       for v in args.speeds:
-        r = rollout(args, ckpt, vx=(v, v))
+        r = rollout(args, ckpt, vx=(v, v), camera=camera)
         e = r["foothold_error"]
         res[f"{v:g}"] = {
           "mean_m": float(e.mean()) if e.size else float("nan"),

@@ -39,7 +39,7 @@ def _section_eval(res: dict, path: Path, base: Path) -> list[str]:
   fig = os.path.relpath(path.parent / f"{res['eval']}.png", base)
   lines = []
   if res["eval"] == "success":
-    speeds = [k for k in next(iter(pol.values())) if k != "checkpoint"]
+    speeds = [k for k in next(iter(pol.values())) if k not in ("checkpoint", "perception")]
     lines += [
       f"### Traversal success, {100 * a['step_height']:.0f} cm stairs ({a['direction']}), "
       f"{a['num_robots']} robots, {a['duration']:g} s",
@@ -62,7 +62,7 @@ def _section_eval(res: dict, path: Path, base: Path) -> list[str]:
     for name, r in pol.items():
       lines.append(f"| {name} | {_fmt(r['median_mae'])} | {len(r['mae'])} |")
   else:
-    speeds = [k for k in next(iter(pol.values())) if k != "checkpoint"]
+    speeds = [k for k in next(iter(pol.values())) if k not in ("checkpoint", "perception")]
     lines += [
       "### Foothold tracking (mean planar error [m])",
       "",

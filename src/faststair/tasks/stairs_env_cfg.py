@@ -241,3 +241,27 @@ def _events(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, play: bool) -> None:
       "cooldown_s": (3.0, 8.0),
     },
   )
+
+
+def use_camera_perception(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec) -> ManagerBasedRlEnvCfg:
+  """Feed the actor the map the robot would build from its head camera (paper Sec. III-C)
+  instead of the ray-cast truth: a simulated D435i on the head (`HeadDepthPatternCfg`) and
+  the fused map of `faststair.tasks.mdp.camera_map` in the ``elevation_map`` slot. The
+  planner keeps the true map (it only shapes training rewards)."""
+  from faststair.perception import DepthCameraCfg
+  from faststair.tasks.mdp.camera_map import HEAD_DEPTH, camera_elevation_map
+  from faststair.tasks.mdp.sensors import HeadDepthPatternCfg
+
+  body, mount, pitch = robot.head_camera
+  camera = RayCastSensorCfg(
+    name=HEAD_DEPTH,
+    frame=ObjRef(type="body", name=body, entity="robot"),
+    ray_alignment="base",
+    pattern=HeadDepthPatternCfg(mount_pos=mount, pitch_deg=pitch),
+    max_distance=1.5 * DepthCameraCfg().max_depth,
+    exclude_parent_body=True,
+    include_geom_groups=(0,),
+  )
+  cfg.scene.sensors = (*(cfg.scene.sensors or ()), camera)
+  cfg.observations["actor"].terms["elevation_map"] = ObservationTermCfg(func=camera_elevation_map)
+  return cfg

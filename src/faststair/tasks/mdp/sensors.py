@@ -26,3 +26,34 @@ class RaisedGridPatternCfg(GridPatternCfg):
     offsets, directions = super().generate_rays(mj_model, device)
     offsets[:, 2] = self.origin_height
     return offsets, directions
+
+
+@dataclass
+class HeadDepthPatternCfg(GridPatternCfg):
+  """The simulated D435i as a ray pattern in the mount body's frame: one ray per depth pixel
+  (`faststair.perception.DepthCameraCfg`), from `mount_pos`, tilted `pitch_deg` below the
+  body's horizon. Use with ``ray_alignment="base"`` so the camera turns with the body."""
+
+  mount_pos: tuple[float, float, float] = (0.08, 0.0, 0.43)
+  pitch_deg: float = 50.0
+
+  def camera_to_body(self) -> torch.Tensor:
+    """Rotation of the camera's OpenCV axes (x right, y down, z forward) into the body frame."""
+    import math
+
+    p = math.radians(self.pitch_deg)
+    forward = torch.tensor([math.cos(p), 0.0, -math.sin(p)])
+    right = torch.tensor([0.0, -1.0, 0.0])
+    down = torch.linalg.cross(forward, right)
+    return torch.stack((right, down, forward), dim=1)
+
+  def generate_rays(
+    self, mj_model: mujoco.MjModel | None, device: str
+  ) -> tuple[torch.Tensor, torch.Tensor]:
+    from faststair.perception import DepthCameraCfg, pixel_rays
+
+    rays = pixel_rays(DepthCameraCfg(), device)
+    dirs = rays @ self.camera_to_body().to(device).T
+    dirs = dirs / torch.linalg.vector_norm(dirs, dim=1, keepdim=True)
+    offsets = torch.tensor(self.mount_pos, device=device).expand(len(dirs), 3).clone()
+    return offsets, dirs

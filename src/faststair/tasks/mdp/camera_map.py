@@ -1,0 +1,63 @@
+"""The actor's elevation map through the simulated head camera, in the training simulator.
+
+A stateful observation term: each step it turns the head depth sensor's ray distances into a
+z-depth image, applies the D435i's imperfections, back-projects and fuses it with
+`faststair.perception.ElevationMapper` (one memory per environment, reset with it), and
+returns the map in the same layout and units as `elevation_map`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import torch
+from mjlab.managers.manager_base import ManagerTermBase
+from mjlab.utils.lab_api.math import matrix_from_quat
+
+from faststair.perception import DepthCameraCfg, ElevationMapper, backproject, corrupt_depth
+from faststair.perception.camera import pixel_rays
+
+if TYPE_CHECKING:
+  from mjlab.envs import ManagerBasedRlEnv
+
+HEAD_DEPTH = "head_depth"
+"""Name of the head depth ray sensor."""
+
+
+class camera_elevation_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as functions
+  """Fused camera map, heights relative to the base ``[B, H * W]`` (NaN read as 0)."""
+
+  def __init__(self, cfg, env: ManagerBasedRlEnv):
+    super().__init__(env)
+    cmd = env.command_manager.get_term(cfg.params.get("command_name", "foothold"))
+    self.sensor = env.scene[cfg.params.get("sensor_name", HEAD_DEPTH)]
+    self.cam = DepthCameraCfg()
+    pattern = self.sensor.cfg.pattern
+    self.mount_pos = torch.tensor(pattern.mount_pos, device=env.device)
+    self.cam_to_body = pattern.camera_to_body().to(env.device)
+    self.ray_norm = torch.linalg.vector_norm(pixel_rays(self.cam, env.device), dim=1)
+    self.mapper = ElevationMapper(cmd.cfg.planner, env.num_envs, device=env.device)
+    self.robot = env.scene["robot"]
+    self.gen = torch.Generator(device=env.device).manual_seed(0)
+    self.last_map = torch.full(
+      (env.num_envs, *cmd.cfg.planner.map_shape), torch.nan, device=env.device
+    )
+
+  def reset(self, env_ids: torch.Tensor | slice | None) -> None:
+    if env_ids is None or isinstance(env_ids, slice):
+      env_ids = torch.arange(self._env.num_envs, device=self._env.device)
+    self.mapper.reset(env_ids)
+
+  def __call__(self, env: ManagerBasedRlEnv, **_) -> torch.Tensor:
+    data = self.sensor.data
+    dist = data.distances  # [B, N]; rays are unit vectors, z-depth = dist / |pixel ray|
+    depth = torch.where(dist >= 0, dist / self.ray_norm, torch.nan)
+    depth = corrupt_depth(depth.view(-1, self.cam.height, self.cam.width), self.cam, self.gen)
+    body_rot = matrix_from_quat(data.quat_w)  # the sensor frame is the mount body
+    cam_pos = data.pos_w + torch.einsum("bij,j->bi", body_rot, self.mount_pos)
+    cam_rot = body_rot @ self.cam_to_body
+    points, valid = backproject(depth, self.cam, cam_pos, cam_rot)
+    base = self.robot.data.root_link_pos_w
+    t = float(env.common_step_counter) * env.step_dt
+    self.last_map = self.mapper.update(points, valid, base, self.robot.data.heading_w, t)
+    return torch.nan_to_num(self.last_map - base[:, 2, None, None], nan=0.0).flatten(1)
