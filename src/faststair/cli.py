@@ -12,6 +12,7 @@ import sys
 import tyro
 
 from faststair.bench.env import BenchEnvArgs
+from faststair.bench.perception import BenchPerceptionArgs
 from faststair.bench.planner import BenchPlannerArgs
 from faststair.bench.policy import BenchPolicyArgs
 from faststair.eval.mjlab_eval import EvalFootholdArgs, EvalSuccessArgs, EvalVelocityArgs
@@ -45,7 +46,12 @@ COMMANDS: dict[str, type | dict[str, type]] = {
   "sim2sim": Sim2SimArgs,
   "eval": {"success": EvalSuccessArgs, "velocity": EvalVelocityArgs, "foothold": EvalFootholdArgs},
   "report": ReportArgs,
-  "bench": {"planner": BenchPlannerArgs, "env": BenchEnvArgs, "policy": BenchPolicyArgs},
+  "bench": {
+    "planner": BenchPlannerArgs,
+    "env": BenchEnvArgs,
+    "policy": BenchPolicyArgs,
+    "perception": BenchPerceptionArgs,
+  },
   "plot": {
     "planner": PlotPlannerArgs,
     "episode": PlotEpisodeArgs,
