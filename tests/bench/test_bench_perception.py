@@ -12,5 +12,7 @@ def test_bench_perception(tmp_path):
   run = res["speeds"]["1.5"]
   assert run["map_rmse_m"] < 0.05 and run["coverage"] > 0.5 and run["ms_per_frame"] > 0
   turn = res["turn"]
-  assert 0 < turn["front_coverage_before"] <= 1 and math.isfinite(turn["lag_s"]) and turn["lag_s"] >= 0
+  assert (
+    0 < turn["front_coverage_before"] <= 1 and math.isfinite(turn["lag_s"]) and turn["lag_s"] >= 0
+  )
   assert json.loads(out.read_text()) == res
