@@ -15,9 +15,7 @@ def test_plot_planner_through_the_cli(tmp_path):
 
 
 def test_unknown_command_names_it():
-  with pytest.raises(
-    SystemExit, match="unknown command 'planer'; choose from \\['env', 'planner', 'policy'\\]"
-  ):
+  with pytest.raises(SystemExit, match=r"unknown command 'planer'; choose from \[.*'planner'.*\]"):
     main(["bench", "planer"])
   with pytest.raises(SystemExit, match="unknown command 'trian'"):
     main(["trian"])

@@ -21,7 +21,9 @@ def mjlab_env():
 
   cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
   cfg.scene.num_envs = 2
+  cfg.seed = 0
   gen = cfg.scene.terrain.terrain_generator
+  gen.seed = 0
   gen.sub_terrains = {
     "stairs": RandomTreadPyramidStairsCfg(
       proportion=1.0, step_height_range=(0.15, 0.15), platform_width=0.6, border_width=1.0

@@ -14,7 +14,9 @@ def test_camera_map_matches_the_ray_cast_truth_on_stairs():
   robot = robot_spec("g1")
   cfg = use_camera_perception(stairs_env_cfg(robot, "pretrain", play=True), robot)
   cfg.scene.num_envs = 2
+  cfg.seed = 0
   gen = cfg.scene.terrain.terrain_generator
+  gen.seed = 0
   gen.sub_terrains = {
     "stairs": RandomTreadPyramidStairsCfg(
       proportion=1.0, step_height_range=(0.15, 0.15), platform_width=0.6, border_width=1.0

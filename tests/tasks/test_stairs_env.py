@@ -17,11 +17,18 @@ def env():
 
   cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
   cfg.scene.num_envs = NUM_ENVS
+  cfg.seed = 0
   gen = cfg.scene.terrain.terrain_generator
-  # Stairs only, 17 cm rise (difficulty (0.17 - 0.03) / 0.22), robots placed on the flights.
+  gen.seed = 0
+  # Stairs only, 17 cm rise (difficulty (0.17 - 0.03) / 0.22) and 30 cm treads, robots placed
+  # on the flights: a 5-cell foot fits a 6-cell tread in two places.
   gen.sub_terrains = {
     "stairs": RandomTreadPyramidStairsCfg(
-      proportion=1.0, step_height_range=(0.03, 0.25), platform_width=0.6, border_width=1.0
+      proportion=1.0,
+      step_height_range=(0.03, 0.25),
+      tread_range=(0.30, 0.30),
+      platform_width=0.6,
+      border_width=1.0,
     )
   }
   gen.difficulty_range = (0.14 / 0.22, 0.14 / 0.22)

@@ -66,10 +66,13 @@ def plan_footholds(
   _check_shapes(cfg, heights, xi, stance, t, T, k, v_cmd, swing_left)
   dtype = heights.dtype
   xi, stance, t, T, k, v_cmd = (x.to(dtype) for x in (xi, stance, t, T, k, v_cmd))
-  _check_values(cfg, xi=xi, stance=stance, t=t, T=T, k=k, v_cmd=v_cmd)
   # A sum is finite iff every term is: one cheap reduction decides whether any cell is
-  # unobserved, so fully observed maps (training) skip the element-wise mask altogether.
-  if bool(torch.isfinite(heights.sum()).item()):
+  # unobserved, so fully observed maps (training) skip the element-wise mask altogether. It
+  # rides on the input check's one host sync.
+  map_finite = _check_values(
+    cfg, torch.isfinite(heights.sum()), xi=xi, stance=stance, t=t, T=T, k=k, v_cmd=v_cmd
+  )
+  if map_finite:
     observed, filled = None, heights
   else:
     observed = torch.isfinite(heights)
@@ -190,16 +193,19 @@ def _check_shapes(cfg: PlannerCfg, heights, xi, stance, t, T, k, v_cmd, swing_le
     raise ValueError(f"plan_footholds: swing_left must be a bool tensor, got {swing_left.dtype}")
 
 
-def _check_values(cfg: PlannerCfg, **x: torch.Tensor) -> None:
-  # One fused check, one host sync per call; the slow diagnosis runs only on failure.
+def _check_values(cfg: PlannerCfg, also: torch.Tensor, **x: torch.Tensor) -> bool:
+  """Raise on a bad input value; returns the boolean `also` fetched in the same host sync.
+
+  One fused check, one sync per call; the slow diagnosis runs only on failure."""
   t, T, k = x["t"], x["T"], x["k"]
   bad = {name: ~torch.isfinite(v) for name, v in x.items()}
   bad["T"] = bad["T"] | (T <= 0)
   bad["t"] = bad["t"] | (t < 0) | (t > T)
   bad["k"] = bad["k"] | (k * T + cfg.z0 <= 0)
   flags = torch.stack([b.reshape(b.shape[0], -1).any(dim=1) for b in bad.values()])
-  if not bool(flags.any()):
-    return
+  any_bad, also_value = torch.stack((flags.any(), also.reshape(()))).tolist()
+  if not any_bad:
+    return bool(also_value)
   # Report T before t (a bad T also breaks t <= T), then in argument order.
   order = sorted(range(len(bad)), key=lambda n: list(bad)[n] != "T")
   names = list(bad)
