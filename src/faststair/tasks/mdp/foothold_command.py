@@ -84,7 +84,8 @@ class FootholdCommand(CommandTerm):
     self.heights_w = torch.zeros(n, *cfg.planner.map_shape, device=dev)
     """Last noise-free elevation map (world heights, NaN = no hit) ``[B, H, W]``."""
     self.planner_ms = 0.0
-    """Wall time of the last planner call [ms] (CPU: exact; CUDA: launch + sync-free)."""
+    """Host wall time of the last planner call [ms]: exact on a CPU; on CUDA the launches only
+    (no sync, so as not to stall the step). `faststair bench planner` times it synchronised."""
     self.metrics["planner_valid"] = torch.zeros(n, device=dev)
     self.metrics["foot_to_reference_m"] = torch.zeros(n, device=dev)
     self.metrics["planner_ms"] = torch.zeros(n, device=dev)
