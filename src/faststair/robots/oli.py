@@ -1,0 +1,185 @@
+"""LimX Oli (HU_D04_01) from LimX's public description, read from a path, never copied.
+
+`load_oli_spec(path)` builds the RL-ready serial-joint variant in memory with MjSpec:
+
+- repairs the MJCF's comma-separated quaternions (``left/right_hand_manip``), which MuJoCo
+  rejects, and points the mesh directory at the description;
+- removes the closed-chain linkages that drive the ankles and the waist (the A/B achilles
+  cranks and rods, the waist A/B cranks and rods, their 6 equality constraints and the motors
+  on the crank joints), keeping their mass on the parent bodies: LimX's walking controller
+  acts on the direct joints, and so does ours;
+- puts a position actuator on each of the 31 direct joints (`OLI_JOINTS`, in that order), with
+  the rotor inertia reflected through the gear as armature (SRDF: rotor inertia x ratio^2),
+  effort and velocity limits from the URDF, and PD gains from the rule mjlab uses for the G1:
+  kp = armature (2 pi 10 Hz)^2, kd = 2 x 2.0 x armature (2 pi 10 Hz).
+
+Approximation: a crank-rod linkage maps motor torque to joint torque through a
+configuration-dependent Jacobian; the serial variant treats that map as identity and uses
+the URDF's joint-space effort limits (42 N m at the ankle and waist joints).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+
+OLI_DESCRIPTION_ENV = "FASTSTAIR_OLI_DESCRIPTION"
+"""Environment variable with the path of ``HU_D04_description`` (or `--robot-description`)."""
+
+OLI_JOINTS: tuple[str, ...] = (
+  *(
+    f"left_{j}_joint"
+    for j in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
+  ),
+  *(
+    f"right_{j}_joint"
+    for j in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
+  ),
+  "waist_yaw_joint",
+  "waist_roll_joint",
+  "waist_pitch_joint",
+  "head_yaw_joint",
+  "head_pitch_joint",
+  *(
+    f"left_{j}_joint"
+    for j in (
+      "shoulder_pitch",
+      "shoulder_roll",
+      "shoulder_yaw",
+      "elbow",
+      "wrist_yaw",
+      "wrist_pitch",
+      "wrist_roll",
+    )
+  ),
+  *(
+    f"right_{j}_joint"
+    for j in (
+      "shoulder_pitch",
+      "shoulder_roll",
+      "shoulder_yaw",
+      "elbow",
+      "wrist_yaw",
+      "wrist_pitch",
+      "wrist_roll",
+    )
+  ),
+)
+"""The 31 actuated joints, in actuator order: legs (6 + 6), waist (3), head (2), arms (7 + 7)."""
+
+LINKAGE_BODIES = (
+  "left_A_achilles_link",
+  "left_B_achilles_link",
+  "right_A_achilles_link",
+  "right_B_achilles_link",
+  "waist_A_link",
+  "waist_B_link",
+)
+"""Roots of the closed-chain linkages (their rods are children) removed in the serial variant."""
+
+NATURAL_FREQ = 2 * math.pi * 10.0
+DAMPING_RATIO = 2.0
+"""PD rule of mjlab's G1 constants, applied to Oli's reflected rotor inertias."""
+
+
+def resolve_description(path: str | os.PathLike | None = None) -> Path:
+  """The description directory from `path` or $FASTSTAIR_OLI_DESCRIPTION, checked."""
+  raw = path if path is not None else os.environ.get(OLI_DESCRIPTION_ENV)
+  if raw is None:
+    raise FileNotFoundError(
+      f"no LimX Oli description given: pass --robot-description PATH or set {OLI_DESCRIPTION_ENV} "
+      "to the HU_D04_description directory"
+    )
+  root = Path(raw)
+  if root.name != "HU_D04_description" and (root / "HU_D04_description").is_dir():
+    root = root / "HU_D04_description"
+  for rel in (
+    "xml/HU_D04_01.xml",
+    "urdf/HU_D04_01.urdf",
+    "urdf/HU_D04_01.srdf",
+    "meshes/HU_D04_01",
+  ):
+    if not (root / rel).exists():
+      raise FileNotFoundError(
+        f"LimX Oli description at {root} is incomplete: {root / rel} is missing"
+      )
+  return root
+
+
+def joint_limits(urdf: Path) -> dict[str, tuple[float, float]]:
+  """Joint -> (effort [N m], velocity [rad/s]) from the URDF's <limit> tags."""
+  out = {}
+  for joint in ET.parse(urdf).getroot().iter("joint"):
+    limit = joint.find("limit")
+    if limit is not None and "effort" in limit.attrib:
+      out[joint.attrib["name"]] = (float(limit.attrib["effort"]), float(limit.attrib["velocity"]))
+  return out
+
+
+def reflected_inertia(srdf: Path) -> dict[str, float]:
+  """Joint -> armature [kg m^2] = rotor inertia x gear ratio^2 (the SRDF's rotor_params)."""
+  out = {}
+  for joint in ET.parse(srdf).getroot().iter("joint"):
+    if "gear_ratio" in joint.attrib:
+      out[joint.attrib["name"]] = (
+        float(joint.attrib["mass"]) * float(joint.attrib["gear_ratio"]) ** 2
+      )
+  return out
+
+
+def load_oli_spec(path: str | os.PathLike | None = None) -> mujoco.MjSpec:
+  """The serial-joint Oli as an MjSpec (see the module docstring)."""
+  root = resolve_description(path)
+  xml = (root / "xml/HU_D04_01.xml").read_text()
+  # MuJoCo wants space-separated numbers; two quats in the release use commas.
+  xml = re.sub(
+    r'quat="([^"]*)"',
+    lambda m: 'quat="' + " ".join(m.group(1).replace(",", " ").split()) + '"',
+    xml,
+  )
+  try:
+    spec = mujoco.MjSpec.from_string(xml)
+  except ValueError as e:
+    raise ValueError(f"LimX Oli description at {root} does not parse: {e}") from e
+  spec.meshdir = str((root / "meshes/HU_D04_01").resolve())
+  # The linkages' mass stays on the robot: each one's subtree mass goes to its parent body
+  # (as a point mass at the parent's CoM: the rods are light and close to it).
+  full = spec.compile()
+  for name in LINKAGE_BODIES:
+    body = full.body(name)
+    parent = spec.body(full.body(int(full.body_parentid[body.id])).name)
+    parent.mass = parent.mass + float(full.body_subtreemass[body.id])
+    spec.delete(spec.body(name))
+  for element in (*spec.equalities, *spec.actuators):
+    spec.delete(element)
+  kept = {j.name for j in spec.joints}
+  for sensor in list(spec.sensors):
+    if sensor.objtype == mujoco.mjtObj.mjOBJ_JOINT and sensor.objname not in kept:
+      spec.delete(sensor)
+  missing = [j for j in OLI_JOINTS if j not in kept]
+  if missing:
+    raise ValueError(f"LimX Oli description at {root} lacks the joints {missing}")
+  limits = joint_limits(root / "urdf/HU_D04_01.urdf")
+  armature = reflected_inertia(root / "urdf/HU_D04_01.srdf")
+  for name in OLI_JOINTS:
+    joint = spec.joint(name)
+    joint.armature = armature[name]
+    effort, _velocity = limits[name]
+    kp = armature[name] * NATURAL_FREQ**2
+    kd = 2 * DAMPING_RATIO * armature[name] * NATURAL_FREQ
+    act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    act.set_to_position(kp=kp, kv=kd)
+    act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    act.forcerange = [-effort, effort]
+  return spec
+
+
+def velocity_limits(path: str | os.PathLike | None = None) -> dict[str, float]:
+  """Joint -> URDF velocity limit [rad/s] of the 31 actuated joints."""
+  limits = joint_limits(resolve_description(path) / "urdf/HU_D04_01.urdf")
+  return {j: limits[j][1] for j in OLI_JOINTS}
