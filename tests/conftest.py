@@ -182,3 +182,31 @@ def zero_policy(tmp_path_factory):
   torch.save({"actor_state_dict": actor.state_dict()}, out / "model_0.pt")
   write_json_atomic(out / "kind.json", kind)
   return out / "model_0.pt", export_policy(out / "model_0.pt", out / "policy.onnx")
+
+
+@pytest.fixture
+def one_staircase_cfg():
+  """`make(rise, play=True, num_envs=2, seed=0)`: the G1 stair task on a single seeded
+  staircase of `rise` with a small top platform, so the robots stand on the flights."""
+
+  def make(rise: float = 0.15, *, play: bool = True, num_envs: int = 2, seed: int = 0):
+    from faststair.robots import robot_spec
+    from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+    from faststair.tasks.terrains import RandomTreadPyramidStairsCfg
+
+    cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=play)
+    cfg.scene.num_envs = num_envs
+    cfg.seed = seed
+    gen = cfg.scene.terrain.terrain_generator
+    gen.seed = seed
+    gen.sub_terrains = {
+      "stairs": RandomTreadPyramidStairsCfg(
+        proportion=1.0, step_height_range=(rise, rise), platform_width=0.6, border_width=1.0
+      )
+    }
+    gen.num_rows = gen.num_cols = 1
+    gen.curriculum = False
+    cfg.events.pop("randomize_terrain", None)
+    return cfg
+
+  return make

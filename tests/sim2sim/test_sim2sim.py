@@ -12,26 +12,13 @@ from faststair.robots import robot_spec
 from faststair.sim2sim.raycast import ElevationMap
 from faststair.sim2sim.runner import Sim2Sim, build_model
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-from faststair.tasks.terrains import RandomTreadPyramidStairsCfg
 
 
-@pytest.fixture(scope="module")
-def mjlab_env():
+@pytest.fixture
+def mjlab_env(one_staircase_cfg):
   from mjlab.envs import ManagerBasedRlEnv
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
-  cfg.scene.num_envs = 2
-  cfg.seed = 0
-  gen = cfg.scene.terrain.terrain_generator
-  gen.seed = 0
-  gen.sub_terrains = {
-    "stairs": RandomTreadPyramidStairsCfg(
-      proportion=1.0, step_height_range=(0.15, 0.15), platform_width=0.6, border_width=1.0
-    )
-  }
-  gen.num_rows = gen.num_cols = 1
-  gen.curriculum = False
-  cfg.events.pop("randomize_terrain", None)
+  cfg = one_staircase_cfg(0.15)
   env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
   env.reset()
   for _ in range(3):

@@ -4,26 +4,14 @@ import numpy as np
 import torch
 
 from faststair.robots import robot_spec
-from faststair.tasks.stairs_env_cfg import stairs_env_cfg, use_camera_perception
-from faststair.tasks.terrains import RandomTreadPyramidStairsCfg
+from faststair.tasks.stairs_env_cfg import use_camera_perception
 
 
-def test_camera_map_matches_the_ray_cast_truth_on_stairs():
+def test_camera_map_matches_the_ray_cast_truth_on_stairs(one_staircase_cfg):
   from mjlab.envs import ManagerBasedRlEnv
 
   robot = robot_spec("g1")
-  cfg = use_camera_perception(stairs_env_cfg(robot, "pretrain", play=True), robot)
-  cfg.scene.num_envs = 2
-  cfg.seed = 0
-  gen = cfg.scene.terrain.terrain_generator
-  gen.seed = 0
-  gen.sub_terrains = {
-    "stairs": RandomTreadPyramidStairsCfg(
-      proportion=1.0, step_height_range=(0.15, 0.15), platform_width=0.6, border_width=1.0
-    )
-  }
-  gen.num_rows = gen.num_cols = 1
-  cfg.events.pop("randomize_terrain", None)
+  cfg = use_camera_perception(one_staircase_cfg(0.15), robot)
   env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
   try:
     obs, _ = env.reset()

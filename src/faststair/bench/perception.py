@@ -36,28 +36,24 @@ class BenchPerceptionArgs:
 
 
 class _Rig:
+  """A kinematically moved robot on the 15 cm flight with its head camera."""
+
   def __init__(self, robot_name: str):
     import mujoco
-    import torch
 
-    from faststair.perception import DepthCameraCfg, ElevationMapper
     from faststair.robots import robot_spec
+    from faststair.sim2sim.camera import HeadCamera
     from faststair.sim2sim.raycast import ElevationMap
     from faststair.sim2sim.runner import build_model
 
-    self.torch, self.mujoco = torch, mujoco
-    self.robot = robot_spec(robot_name)
-    self.model, self.layout = build_model(self.robot.name, "stairs15")
+    self.mujoco = mujoco
+    robot = robot_spec(robot_name)
+    self.model, self.layout = build_model(robot.name, "stairs15")
     self.data = mujoco.MjData(self.model)
     mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
     self.stand_z = float(self.data.qpos[2])
-    self.cam = DepthCameraCfg()
-    self.mapper = ElevationMapper(self.robot.planner, 1)
-    self.truth = ElevationMap(self.model, self.robot.planner)
-    body, self.mount, pitch = self.robot.head_camera
-    self.bid = self.model.body(f"robot/{body}").id
-    self.pitch = math.radians(pitch)
-    self.gen = torch.Generator().manual_seed(0)
+    self.camera = HeadCamera(self.model, robot)
+    self.truth = ElevationMap(self.model, robot.planner)
 
   def ground(self, x: float) -> float:
     lay = self.layout
@@ -68,32 +64,12 @@ class _Rig:
   def frame(self, x: float, y: float, yaw: float, t: float) -> tuple[float, float, float, float]:
     """Place the base, fuse one frame; returns (RMSE over cells both know, coverage, front
     half coverage, ms)."""
-    from faststair.perception import backproject, corrupt_depth
-    from faststair.sim2sim.camera import look_rotation, render_depth
-
-    torch, mujoco, d = self.torch, self.mujoco, self.data
+    d = self.data
     d.qpos[0:3] = (x, y, self.ground(x) + self.stand_z)
     d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-    mujoco.mj_kinematics(self.model, d)
+    self.mujoco.mj_kinematics(self.model, d)
     start = time.perf_counter()
-    rot = d.xmat[self.bid].reshape(3, 3)
-    cam_pos = d.xpos[self.bid] + rot @ np.array(self.mount)
-    cam_rot = look_rotation(self.pitch, math.atan2(rot[1, 0], rot[0, 0]))
-    depth = render_depth(self.model, d, self.cam, cam_pos, cam_rot)
-    noisy = corrupt_depth(torch.tensor(depth, dtype=torch.float32)[None], self.cam, self.gen)
-    pts, valid = backproject(
-      noisy,
-      self.cam,
-      torch.tensor(cam_pos, dtype=torch.float32)[None],
-      torch.tensor(cam_rot, dtype=torch.float32)[None],
-    )
-    fused = self.mapper.update(
-      pts,
-      valid,
-      torch.tensor(d.qpos[0:3], dtype=torch.float32)[None],
-      torch.tensor([yaw], dtype=torch.float32),
-      t,
-    )[0].numpy()
+    fused = self.camera.update(d, d.qpos[0:3], yaw, t)
     ms = 1e3 * (time.perf_counter() - start)
     truth = self.truth.world_heights(d, d.qpos[0:3], yaw)
     both = np.isfinite(fused) & np.isfinite(truth)

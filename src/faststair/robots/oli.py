@@ -31,44 +31,24 @@ import mujoco
 OLI_DESCRIPTION_ENV = "FASTSTAIR_OLI_DESCRIPTION"
 """Environment variable with the path of ``HU_D04_description`` (or `--robot-description`)."""
 
+_LEG = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
+_ARM = (
+  "shoulder_pitch",
+  "shoulder_roll",
+  "shoulder_yaw",
+  "elbow",
+  "wrist_yaw",
+  "wrist_pitch",
+  "wrist_roll",
+)
 OLI_JOINTS: tuple[str, ...] = (
-  *(
-    f"left_{j}_joint"
-    for j in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
-  ),
-  *(
-    f"right_{j}_joint"
-    for j in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
-  ),
+  *(f"{side}_{j}_joint" for side in ("left", "right") for j in _LEG),
   "waist_yaw_joint",
   "waist_roll_joint",
   "waist_pitch_joint",
   "head_yaw_joint",
   "head_pitch_joint",
-  *(
-    f"left_{j}_joint"
-    for j in (
-      "shoulder_pitch",
-      "shoulder_roll",
-      "shoulder_yaw",
-      "elbow",
-      "wrist_yaw",
-      "wrist_pitch",
-      "wrist_roll",
-    )
-  ),
-  *(
-    f"right_{j}_joint"
-    for j in (
-      "shoulder_pitch",
-      "shoulder_roll",
-      "shoulder_yaw",
-      "elbow",
-      "wrist_yaw",
-      "wrist_pitch",
-      "wrist_roll",
-    )
-  ),
+  *(f"{side}_{j}_joint" for side in ("left", "right") for j in _ARM),
 )
 """The 31 actuated joints, in actuator order: legs (6 + 6), waist (3), head (2), arms (7 + 7)."""
 

@@ -57,3 +57,54 @@ def render_depth(
   )
   depth = np.where(dist >= 0, dist / norms, np.nan)  # distance along the ray -> z-depth
   return depth.reshape(cfg.height, cfg.width)
+
+
+class HeadCamera:
+  """The robot's simulated D435i in plain MuJoCo, fused frame by frame into the planner's map.
+
+  Mounted as `RobotSpec.head_camera` says (body, offset, pitch); each `update` renders the
+  ideal depth, applies the D435i's noise and dropouts, back-projects it and fuses it.
+  """
+
+  def __init__(self, model: mujoco.MjModel, robot, *, seed: int = 0):
+    import math
+
+    import torch
+
+    from faststair.perception import ElevationMapper
+
+    self.model, self.torch = model, torch
+    self.cfg = DepthCameraCfg()
+    body, mount, pitch = robot.head_camera
+    self.body_id = model.body(f"robot/{body}").id
+    self.mount = np.array(mount, dtype=np.float64)
+    self.pitch = math.radians(pitch)
+    self.mapper = ElevationMapper(robot.planner, 1)
+    self.gen = torch.Generator().manual_seed(seed)
+    self.depth = self.points = self.valid = None
+    """The last frame: noisy depth ``[1, h, w]``, world points ``[1, N, 3]``, validity."""
+
+  def pose(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+    """Camera position and camera-to-world rotation (it yaws with its body, tilt fixed)."""
+    import math
+
+    rot = data.xmat[self.body_id].reshape(3, 3)
+    pos = data.xpos[self.body_id] + rot @ self.mount
+    return pos, look_rotation(self.pitch, math.atan2(rot[1, 0], rot[0, 0]))
+
+  def update(self, data: mujoco.MjData, base_pos: np.ndarray, yaw: float, t: float) -> np.ndarray:
+    """Fuse one frame; the robot-centred map ``[H, W]`` (world heights, NaN = unknown)."""
+    from faststair.perception import backproject, corrupt_depth
+
+    torch = self.torch
+    pos, rot = self.pose(data)
+    ideal = render_depth(self.model, data, self.cfg, pos, rot)
+    self.depth = corrupt_depth(torch.tensor(ideal, dtype=torch.float32)[None], self.cfg, self.gen)
+    f32 = dict(dtype=torch.float32)
+    self.points, self.valid = backproject(
+      self.depth, self.cfg, torch.tensor(pos, **f32)[None], torch.tensor(rot, **f32)[None]
+    )
+    base = torch.tensor(np.asarray(base_pos), **f32)[None]
+    return self.mapper.update(self.points, self.valid, base, torch.tensor([yaw], **f32), t)[
+      0
+    ].numpy()

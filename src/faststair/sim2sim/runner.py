@@ -119,9 +119,6 @@ class Sim2Sim:
     if perception not in ("ground-truth", "camera"):
       raise ValueError(f"perception must be 'ground-truth' or 'camera', got {perception!r}")
     self.perception = perception
-    body, offset, pitch = robot.head_camera
-    self.camera_body = self.model.body(f"robot/{body}").id
-    self.camera_offset, self.camera_pitch = np.array(offset), math.radians(pitch)
     self.map_errors: list[tuple[float, float]] = []
     """Per control step with the camera: (RMSE over observed cells [m], coverage)."""
     self.perception_ms: list[float] = []
@@ -161,11 +158,10 @@ class Sim2Sim:
     self.phase = 0.0
     self.time = 0.0
     if self.perception == "camera":
-      from faststair.perception import DepthCameraCfg, ElevationMapper
+      from faststair.robots import robot_spec
+      from faststair.sim2sim.camera import HeadCamera
 
-      self.camera_cfg = DepthCameraCfg()
-      self.mapper = ElevationMapper(self.planner_cfg, 1)
-      self._rng = __import__("torch").Generator().manual_seed(0)
+      self.camera = HeadCamera(self.model, robot_spec(self.meta["faststair_robot"]))
 
   # --- state ------------------------------------------------------------------------------
   def base_yaw(self) -> float:
@@ -225,33 +221,8 @@ class Sim2Sim:
     truth = self.emap.world_heights(self.data, base, yaw)
     if self.perception == "ground-truth":
       return truth
-    import torch
-
-    from faststair.perception import backproject, corrupt_depth
-    from faststair.sim2sim.camera import look_rotation, render_depth
-
     start = time.perf_counter()
-    body_rot = self.data.xmat[self.camera_body].reshape(3, 3)
-    cam_pos = self.data.xpos[self.camera_body] + body_rot @ self.camera_offset
-    body_yaw = math.atan2(body_rot[1, 0], body_rot[0, 0])
-    cam_rot = look_rotation(self.camera_pitch, body_yaw)
-    depth = render_depth(self.model, self.data, self.camera_cfg, cam_pos, cam_rot)
-    depth_t = corrupt_depth(
-      torch.tensor(depth, dtype=torch.float32)[None], self.camera_cfg, self._rng
-    )
-    points, valid = backproject(
-      depth_t,
-      self.camera_cfg,
-      torch.tensor(cam_pos, dtype=torch.float32)[None],
-      torch.tensor(cam_rot, dtype=torch.float32)[None],
-    )
-    fused = self.mapper.update(
-      points,
-      valid,
-      torch.tensor(base, dtype=torch.float32)[None],
-      torch.tensor([yaw], dtype=torch.float32),
-      self.time,
-    )[0].numpy()
+    fused = self.camera.update(self.data, base, yaw, self.time)
     self.perception_ms.append(1e3 * (time.perf_counter() - start))
     seen = np.isfinite(fused) & np.isfinite(truth)
     rmse = float(np.sqrt(np.mean((fused[seen] - truth[seen]) ** 2))) if seen.any() else float("nan")

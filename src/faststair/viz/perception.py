@@ -3,7 +3,6 @@ reconstructed next to the true elevation map (the robot stands before the 15 cm 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,11 +30,9 @@ class PlotPerceptionArgs:
 
 def plot_perception(args: PlotPerceptionArgs) -> dict:
   import mujoco
-  import torch
 
-  from faststair.perception import DepthCameraCfg, ElevationMapper, backproject, corrupt_depth
   from faststair.robots import robot_spec
-  from faststair.sim2sim.camera import look_rotation, render_depth
+  from faststair.sim2sim.camera import HeadCamera
   from faststair.sim2sim.raycast import ElevationMap
   from faststair.sim2sim.runner import build_model
 
@@ -43,28 +40,13 @@ def plot_perception(args: PlotPerceptionArgs) -> dict:
   model, layout = build_model(robot.name, "stairs15")
   data = mujoco.MjData(model)
   mujoco.mj_resetDataKeyframe(model, data, 0)
-  cam_cfg = DepthCameraCfg()
-  mapper = ElevationMapper(robot.planner, 1)
+  camera = HeadCamera(model, robot)
   truth_map = ElevationMap(model, robot.planner)
-  body, offset, pitch = robot.head_camera
-  bid = model.body(f"robot/{body}").id
-  gen = torch.Generator().manual_seed(0)
   for f in range(args.frames):
     data.qpos[0] = layout.start_x - args.distance + 0.05 * f
     mujoco.mj_forward(model, data)
-    rot = data.xmat[bid].reshape(3, 3)
-    cam_pos = data.xpos[bid] + rot @ np.array(offset)
-    cam_rot = look_rotation(math.radians(pitch), math.atan2(rot[1, 0], rot[0, 0]))
-    depth = render_depth(model, data, cam_cfg, cam_pos, cam_rot)
-    noisy = corrupt_depth(torch.tensor(depth, dtype=torch.float32)[None], cam_cfg, gen)
-    points, valid = backproject(
-      noisy,
-      cam_cfg,
-      torch.tensor(cam_pos, dtype=torch.float32)[None],
-      torch.tensor(cam_rot, dtype=torch.float32)[None],
-    )
-    base = torch.tensor(data.qpos[0:3], dtype=torch.float32)[None]
-    fused = mapper.update(points, valid, base, torch.zeros(1), time=0.02 * f)[0].numpy()
+    fused = camera.update(data, data.qpos[0:3], 0.0, 0.02 * f)
+  noisy, points, valid, cam_cfg = camera.depth, camera.points, camera.valid, camera.cfg
   truth = truth_map.world_heights(data, data.qpos[0:3], 0.0)
   seen = np.isfinite(fused)
   rmse = float(np.sqrt(np.nanmean((fused - truth)[seen] ** 2)))
