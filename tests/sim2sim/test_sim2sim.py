@@ -136,3 +136,12 @@ def test_policy_through_the_simulated_camera(zero_policy, tmp_path):
   assert res["perception"] == "camera"
   assert res["map_rmse_m"] < 0.05 and res["map_coverage"] > 0.3
   assert res["perception_ms_mean"] > 0
+
+
+def test_stairs_layout_heights():
+  _, layout = build_model("g1", "stairs15")
+  # 10 steps of 15 cm x 30 cm from x = 2, a 2 m landing at 1.5 m, the same flight down.
+  assert layout.height_at(1.99) == 0.0 and layout.height_at(2.01) == pytest.approx(0.15)
+  assert layout.height_at(5.5) == pytest.approx(1.5)
+  assert layout.height_at(layout.end_x - 0.01) == pytest.approx(0.15)
+  assert layout.height_at(layout.end_x + 0.01) == 0.0

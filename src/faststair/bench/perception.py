@@ -55,17 +55,11 @@ class _Rig:
     self.camera = HeadCamera(self.model, robot)
     self.truth = ElevationMap(self.model, robot.planner)
 
-  def ground(self, x: float) -> float:
-    lay = self.layout
-    up = min(max(math.floor((x - lay.start_x) / lay.tread) + 1, 0), lay.steps)
-    down = min(max(math.floor((lay.end_x - x) / lay.tread) + 1, 0), lay.steps)
-    return lay.rise * min(up, down)
-
   def frame(self, x: float, y: float, yaw: float, t: float) -> tuple[float, float, float, float]:
     """Place the base, fuse one frame; returns (RMSE over cells both know, coverage, front
     half coverage, ms)."""
     d = self.data
-    d.qpos[0:3] = (x, y, self.ground(x) + self.stand_z)
+    d.qpos[0:3] = (x, y, self.layout.height_at(x) + self.stand_z)
     d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
     self.mujoco.mj_kinematics(self.model, d)
     start = time.perf_counter()

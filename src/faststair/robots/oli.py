@@ -10,7 +10,8 @@
   acts on the direct joints, and so does ours;
 - puts a position actuator on each of the 31 direct joints (`OLI_JOINTS`, in that order), with
   the rotor inertia reflected through the gear as armature (SRDF: rotor inertia x ratio^2),
-  effort and velocity limits from the URDF, and PD gains from the rule mjlab uses for the G1:
+  effort limits from the URDF (its velocity limits, which MuJoCo joints cannot enforce, are for
+  the mjlab actuator config still to come), and PD gains from the rule mjlab uses for the G1:
   kp = armature (2 pi 10 Hz)^2, kd = 2 x 2.0 x armature (2 pi 10 Hz).
 
 Approximation: a crank-rod linkage maps motor torque to joint torque through a
@@ -91,7 +92,7 @@ def resolve_description(path: str | os.PathLike | None = None) -> Path:
   return root
 
 
-def joint_limits(urdf: Path) -> dict[str, tuple[float, float]]:
+def joint_limits(urdf: Path) -> dict[str, tuple[float, float]]:  # (effort, velocity)
   """Joint -> (effort [N m], velocity [rad/s]) from the URDF's <limit> tags."""
   out = {}
   for joint in ET.parse(urdf).getroot().iter("joint"):
@@ -157,9 +158,3 @@ def load_oli_spec(path: str | os.PathLike | None = None) -> mujoco.MjSpec:
     act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.forcerange = [-effort, effort]
   return spec
-
-
-def velocity_limits(path: str | os.PathLike | None = None) -> dict[str, float]:
-  """Joint -> URDF velocity limit [rad/s] of the 31 actuated joints."""
-  limits = joint_limits(resolve_description(path) / "urdf/HU_D04_01.urdf")
-  return {j: limits[j][1] for j in OLI_JOINTS}

@@ -36,8 +36,6 @@ class RobotSpec:
   """Body whose orientation the upright terms read."""
   foot_sites: tuple[str, str]
   """(left, right) sole sites: foot positions for the planner and the foothold reward."""
-  foot_bodies: tuple[str, str]
-  """(left, right) bodies whose subtrees make the feet for contact sensing."""
   foot_geoms: tuple[str, ...]
   """Sole collision geoms (friction randomisation)."""
   planner: PlannerCfg
@@ -75,7 +73,6 @@ def g1() -> RobotSpec:
     base_body="pelvis",
     torso_body="torso_link",
     foot_sites=("left_foot", "right_foot"),
-    foot_bodies=("left_ankle_roll_link", "right_ankle_roll_link"),
     foot_geoms=tuple(f"{s}_foot{i}_collision" for s in ("left", "right") for i in range(1, 8)),
     planner=PlannerCfg(z0=0.67, step_width=0.24, pelvis_width=0.24, foot_size=(0.20, 0.07)),
     base_height=0.75,

@@ -32,6 +32,12 @@ class StairsLayout:
     """x where the descent reaches the ground again."""
     return self.top_start + self.top_length + self.steps * self.tread
 
+  def height_at(self, x: float) -> float:
+    """Terrain height at world x on the flight's centre line."""
+    up = min(max(math.floor((x - self.start_x) / self.tread) + 1, 0), self.steps)
+    down = min(max(math.floor((self.end_x - x) / self.tread) + 1, 0), self.steps)
+    return self.rise * min(up, down)
+
 
 @dataclass(frozen=True)
 class TowerLayout:

@@ -175,25 +175,24 @@ def _rewards(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, w: dict[str, float]) -
   """mjlab's velocity rewards stay as the baseline; Table I's terms get the stage's weights."""
   r = cfg.rewards
   r["track_linear_velocity"].weight = w["track_linear_velocity"]
+  # Table I term -> (function, params); its weight comes from the stage's column.
   terms = {
-    "base_height_wrt_feet": RewardTermCfg(
-      func=mdp.base_height_wrt_feet_exp,
-      weight=0.0,
-      params={"target": robot.base_height, "std": 0.1},
+    "base_height_wrt_feet": (
+      mdp.base_height_wrt_feet_exp,
+      {"target": robot.base_height, "std": 0.1},
     ),
-    "action_smoothness": RewardTermCfg(func=envs_mdp.action_acc_l2, weight=0.0),
-    "joint_acc_l2": RewardTermCfg(func=envs_mdp.joint_acc_l2, weight=0.0),
-    "joint_torques_l2": RewardTermCfg(func=envs_mdp.joint_torques_l2, weight=0.0),
-    "torque_rate_l2": RewardTermCfg(func=mdp.torque_rate_l2, weight=0.0),
-    "joint_power": RewardTermCfg(func=mdp.joint_power_l1, weight=0.0),
-    "base_lin_acc_l2": RewardTermCfg(func=mdp.base_lin_acc_l2, weight=0.0),
-    "projected_gravity_l2": RewardTermCfg(func=envs_mdp.flat_orientation_l2, weight=0.0),
-    "feet_stumble": RewardTermCfg(func=mdp.feet_stumble, weight=0.0),
-    "foothold": RewardTermCfg(func=mdp.foothold_tracking_exp, weight=0.0),
+    "action_smoothness": (envs_mdp.action_acc_l2, {}),
+    "joint_acc_l2": (envs_mdp.joint_acc_l2, {}),
+    "joint_torques_l2": (envs_mdp.joint_torques_l2, {}),
+    "torque_rate_l2": (mdp.torque_rate_l2, {}),
+    "joint_power": (mdp.joint_power_l1, {}),
+    "base_lin_acc_l2": (mdp.base_lin_acc_l2, {}),
+    "projected_gravity_l2": (envs_mdp.flat_orientation_l2, {}),
+    "feet_stumble": (mdp.feet_stumble, {}),
+    "foothold": (mdp.foothold_tracking_exp, {}),
   }
-  for name, term in terms.items():
-    term.weight = w[name]
-    r[name] = term
+  for name, (func, params) in terms.items():
+    r[name] = RewardTermCfg(func=func, weight=w[name], params=params)
   assert set(TABLE_I) <= set(r)
 
 
