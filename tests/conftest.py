@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import fields
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -154,34 +155,106 @@ def cell():
   return cell_of
 
 
+OLI_DESCRIPTION = (
+  Path(__file__).resolve().parents[2] / "shared" / "robots" / "limx_oli" / "HU_D04_description"
+)
+"""The shared copy of LimX's Oli description (../shared beside the checkout)."""
+
+
 @pytest.fixture(scope="session")
-def zero_policy(tmp_path_factory):
-  """A FastStair pretrain checkpoint (and its ONNX export) whose actor outputs 0: the robot
+def oli_description() -> Path:
+  """The Oli description's path; skips the test, saying why, when it is absent."""
+  if not OLI_DESCRIPTION.is_dir():
+    pytest.skip(f"LimX Oli description not found at {OLI_DESCRIPTION} (see ../shared/README.md)")
+  return OLI_DESCRIPTION
+
+
+def _zero_policy(out: Path, robot) -> tuple[Path, Path]:
+  """A pretrain checkpoint for `robot` (and its ONNX export) whose actor outputs 0: the robot
   holds its default pose. Its kind.json comes from a real 1-env task, as training writes it."""
   from mjlab.envs import ManagerBasedRlEnv
 
   from faststair.rl.export import build_actor, export_policy
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.rl.train import checkpoint_kind
-  from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
   from faststair.utils.io import write_json_atomic
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
+  cfg = stairs_env_cfg(robot, "pretrain", play=True)
   cfg.scene.num_envs = 1
   cfg.scene.terrain.terrain_generator.num_rows = cfg.scene.terrain.terrain_generator.num_cols = 1
   env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
-  kind = checkpoint_kind(robot_spec("g1"), "pretrain", env, stairs_ppo_cfg(), {})
+  kind = checkpoint_kind(robot, "pretrain", env, stairs_ppo_cfg(), {})
   env.close()
   actor = build_actor(kind)
   last = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)][-1]
   torch.nn.init.zeros_(last.weight)
   torch.nn.init.zeros_(last.bias)
-  out = tmp_path_factory.mktemp("zero_policy") / "pretrain"
+  out = out / "pretrain"
   out.mkdir()
   torch.save({"actor_state_dict": actor.state_dict()}, out / "model_0.pt")
   write_json_atomic(out / "kind.json", kind)
   return out / "model_0.pt", export_policy(out / "model_0.pt", out / "policy.onnx")
+
+
+@pytest.fixture(scope="session")
+def zero_policy(tmp_path_factory):
+  """(checkpoint, ONNX) of a G1 default-pose policy (see `_zero_policy`)."""
+  from faststair.robots import robot_spec
+
+  return _zero_policy(tmp_path_factory.mktemp("zero_policy"), robot_spec("g1"))
+
+
+@pytest.fixture(scope="session")
+def oli_zero_policy(tmp_path_factory, oli_description):
+  """(checkpoint, ONNX) of an Oli default-pose policy (see `_zero_policy`)."""
+  from faststair.robots import robot_spec
+
+  robot = robot_spec("oli", oli_description)
+  return _zero_policy(tmp_path_factory.mktemp("oli_zero_policy"), robot)
+
+
+@pytest.fixture
+def default_pose_rollout():
+  """`rollout(robot, steps) -> [steps, 2]`: (x - x0, z) of the base while `robot` holds its
+  default pose (zero actions) in mjlab (MuJoCo Warp, CPU) on flat ground, one robot, without
+  the randomisations that would make the run differ from a plain-MuJoCo one."""
+
+  def rollout(robot, steps: int):
+    from mjlab.envs import ManagerBasedRlEnv
+    from mjlab.terrains.config import flat
+
+    from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+    cfg = stairs_env_cfg(robot, "pretrain", play=True)
+    cfg.scene.num_envs = 1
+    gen = cfg.scene.terrain.terrain_generator
+    gen.sub_terrains = {"flat": flat(proportion=1.0)}
+    gen.num_rows = gen.num_cols = 1
+    for name in (
+      "randomize_terrain",
+      "pd_gains",
+      "link_inertia",
+      "restitution",
+      "foot_friction",
+      "encoder_bias",
+      "base_com",
+    ):
+      cfg.events.pop(name, None)
+    cfg.events["reset_base"].params["pose_range"] = {}
+    env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+    env.reset()
+    base = env.scene["robot"].data
+    origin = base.root_link_pos_w[0].clone()
+    out = []
+    for _ in range(steps):
+      env.step(torch.zeros(1, env.action_manager.total_action_dim))
+      p = base.root_link_pos_w[0]
+      out.append([float(p[0] - origin[0]), float(p[2])])
+    env.close()
+    return np.array(out)
+
+  return rollout
 
 
 @pytest.fixture

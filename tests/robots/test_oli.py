@@ -1,29 +1,34 @@
-"""LimX Oli from the shared description: the serial-joint variant builds, weighs what the
-robot weighs, stands under PD, and bad paths are named."""
+"""LimX Oli from the shared description, in plain MuJoCo: the serial-joint variant builds,
+weighs what the robot weighs, stands under PD, its mjlab entity spec has what the task reads,
+and bad paths are named. Tests that need the description skip when it is absent."""
 
 import shutil
-from pathlib import Path
 
 import mujoco
+import numpy as np
 import pytest
 
-from faststair.robots.oli import OLI_DESCRIPTION_ENV, OLI_JOINTS, load_oli_spec, resolve_description
-
-SHARED = (
-  Path(__file__).resolve().parents[3] / "shared" / "robots" / "limx_oli" / "HU_D04_description"
+from faststair.robots.oli import (
+  OLI_DESCRIPTION_ENV,
+  OLI_JOINTS,
+  OLI_STANCE,
+  load_oli_spec,
+  oli_entity_spec,
+  resolve_description,
 )
-needs_oli = pytest.mark.skipif(
-  not SHARED.is_dir(),
-  reason=f"LimX Oli description not found at {SHARED} (see ../shared/README.md)",
-)
+from faststair.robots.stance import joint_qpos
 
 
 @pytest.fixture(scope="module")
-def model():
-  return load_oli_spec(SHARED).compile()
+def model(oli_description):
+  return load_oli_spec(oli_description).compile()
 
 
-@needs_oli
+@pytest.fixture(scope="module")
+def entity_model(oli_description):
+  return oli_entity_spec(oli_description).compile()
+
+
 def test_serial_variant_has_the_31_direct_actuators_in_order(model):
   assert model.nu == 31 and len(OLI_JOINTS) == 31
   assert [model.actuator(i).name for i in range(model.nu)] == list(OLI_JOINTS)
@@ -32,7 +37,6 @@ def test_serial_variant_has_the_31_direct_actuators_in_order(model):
   assert not any("achilles" in n or "waist_A" in n or "waist_B" in n for n in names)
 
 
-@needs_oli
 def test_mass_armature_and_gains(model):
   assert model.body_subtreemass[1] == pytest.approx(54.05, abs=0.05)  # the paper: ~55 kg
   hip = model.joint("left_hip_pitch_joint").dofadr[0]
@@ -46,9 +50,8 @@ def test_mass_armature_and_gains(model):
   assert tuple(model.actuator_forcerange[act]) == (-140.0, 140.0)
 
 
-@needs_oli
-def test_stands_under_pd_for_a_second_in_plain_mujoco():
-  spec = load_oli_spec(SHARED)
+def test_stands_under_pd_for_a_second_in_plain_mujoco(oli_description):
+  spec = load_oli_spec(oli_description)
   spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
   m = spec.compile()
   d = mujoco.MjData(m)
@@ -72,14 +75,54 @@ def test_missing_and_damaged_descriptions_are_named(tmp_path, monkeypatch):
     resolve_description(tmp_path)
 
 
-@needs_oli
-def test_damaged_xml_is_named(tmp_path, monkeypatch):
+def test_damaged_xml_is_named(tmp_path, monkeypatch, oli_description):
   copy = tmp_path / "HU_D04_description"
-  shutil.copytree(SHARED / "urdf", copy / "urdf")
+  shutil.copytree(oli_description / "urdf", copy / "urdf")
   (copy / "meshes" / "HU_D04_01").mkdir(parents=True)
   (copy / "xml").mkdir()
   (copy / "xml" / "HU_D04_01.xml").write_text("<mujoco><worldbody><body></mujoco>")
   with pytest.raises(ValueError, match="does not parse"):
     load_oli_spec(copy)
-  monkeypatch.setenv(OLI_DESCRIPTION_ENV, str(SHARED))
-  assert resolve_description() == SHARED
+  monkeypatch.setenv(OLI_DESCRIPTION_ENV, str(oli_description))
+  assert resolve_description() == oli_description
+  # The parent directory (limx_oli/) is accepted too.
+  assert resolve_description(oli_description.parent) == oli_description
+
+
+def test_entity_spec_has_what_the_mjlab_task_reads(entity_model):
+  m = entity_model
+  assert m.nu == 0  # the entity config adds the actuators
+  names = {m.geom(i).name for i in range(m.ngeom)}
+  assert "floor" not in names and {"left_sole_collision", "right_sole_collision"} <= names
+  hits = [i for i in range(m.ngeom) if m.geom_contype[i] or m.geom_conaffinity[i]]
+  assert all(m.geom(i).name.split("_collision")[0] for i in hits)
+  assert all("_collision" in m.geom(i).name for i in hits)
+  assert not any(m.geom_type[i] == mujoco.mjtGeom.mjGEOM_MESH for i in hits)  # hands: boxes
+  assert {m.sensor(i).name for i in range(m.nsensor)} == {
+    "imu_ang_vel",
+    "imu_lin_vel",
+    "root_angmom",
+  }
+  assert m.body_subtreemass[1] == pytest.approx(54.05, abs=0.05)
+  # Sole sites at the sole boxes' bottom centre.
+  d = mujoco.MjData(m)
+  mujoco.mj_forward(m, d)
+  for side in ("left", "right"):
+    site = d.site(f"{side}_foot").xpos
+    box = m.geom(f"{side}_sole_collision")
+    bottom = d.geom_xpos[box.id] - d.geom_xmat[box.id].reshape(3, 3)[:, 2] * m.geom_size[box.id][2]
+    np.testing.assert_allclose(site, bottom, atol=1e-9)
+
+
+def test_default_pose_has_level_forward_soles(entity_model):
+  m = entity_model
+  d = mujoco.MjData(m)
+  d.qpos[:] = joint_qpos(m, OLI_STANCE)
+  mujoco.mj_kinematics(m, d)
+  for side in ("left", "right"):
+    rot = d.xmat[m.body(f"{side}_ankle_roll_link").id].reshape(3, 3)
+    np.testing.assert_allclose(rot, np.eye(3), atol=1e-3)
+  assert d.qpos[m.joint("left_knee_joint").qposadr[0]] == 0.5
+  # Mirror symmetry of the pose: the soles' sites mirror across the sagittal plane.
+  left, right = d.site("left_foot").xpos, d.site("right_foot").xpos
+  np.testing.assert_allclose(left * [1, -1, 1], right, atol=1e-6)

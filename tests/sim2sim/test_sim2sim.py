@@ -11,7 +11,6 @@ import torch
 from faststair.robots import robot_spec
 from faststair.sim2sim.raycast import ElevationMap
 from faststair.sim2sim.runner import Sim2Sim, build_model
-from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
 
 @pytest.fixture
@@ -62,7 +61,7 @@ def test_raycast_map_matches_mjlab_sensor_within_a_centimetre(mjlab_env):
 
 
 def test_tower_has_33_steps_of_17_cm():
-  model, layout = build_model("g1", "tower")
+  model, layout = build_model(robot_spec("g1"), "tower")
   names = [model.geom(i).name for i in range(model.ngeom)]
   assert sum(n.startswith("terrain_step_") for n in names) == 33
   data = mujoco.MjData(model)
@@ -79,7 +78,7 @@ def test_tower_has_33_steps_of_17_cm():
   assert layout.top_height == pytest.approx(33 * 0.17)
 
 
-def test_default_pose_policy_keeps_the_robot_standing(zero_policy):
+def test_default_pose_policy_keeps_the_robot_standing(zero_policy, default_pose_rollout):
   _, policy = zero_policy
   sim = Sim2Sim(policy, "stairs15")
   start_z = sim.data.qpos[2]
@@ -91,41 +90,8 @@ def test_default_pose_policy_keeps_the_robot_standing(zero_policy):
   assert sim.data.qpos[2] > start_z - 0.1
   # Sim-to-sim: the same default-pose hold in mjlab (MuJoCo Warp) on flat ground follows the
   # same base trajectory (the G1's knees-bent pose slowly tips forward in both).
-  warp = _mjlab_default_pose_rollout(len(plain))
+  warp = default_pose_rollout(robot_spec("g1"), len(plain))
   np.testing.assert_allclose(np.array(plain)[:30], warp[:30], atol=0.02)
-
-
-def _mjlab_default_pose_rollout(steps):
-  from mjlab.envs import ManagerBasedRlEnv
-  from mjlab.terrains.config import flat
-
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
-  cfg.scene.num_envs = 1
-  gen = cfg.scene.terrain.terrain_generator
-  gen.sub_terrains = {"flat": flat(proportion=1.0)}
-  gen.num_rows = gen.num_cols = 1
-  for name in (
-    "randomize_terrain",
-    "pd_gains",
-    "link_inertia",
-    "restitution",
-    "foot_friction",
-    "encoder_bias",
-    "base_com",
-  ):
-    cfg.events.pop(name, None)
-  cfg.events["reset_base"].params["pose_range"] = {}
-  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
-  env.reset()
-  robot = env.scene["robot"]
-  origin = robot.data.root_link_pos_w[0].clone()
-  out = []
-  for _ in range(steps):
-    env.step(torch.zeros(1, env.action_manager.total_action_dim))
-    p = robot.data.root_link_pos_w[0]
-    out.append([float(p[0] - origin[0]), float(p[2])])
-  env.close()
-  return np.array(out)
 
 
 def test_policy_through_the_simulated_camera(zero_policy, tmp_path):
@@ -139,7 +105,7 @@ def test_policy_through_the_simulated_camera(zero_policy, tmp_path):
 
 
 def test_stairs_layout_heights():
-  _, layout = build_model("g1", "stairs15")
+  _, layout = build_model(robot_spec("g1"), "stairs15")
   # 10 steps of 15 cm x 30 cm from x = 2, a 2 m landing at 1.5 m, the same flight down.
   assert layout.height_at(1.99) == 0.0 and layout.height_at(2.01) == pytest.approx(0.15)
   assert layout.height_at(5.5) == pytest.approx(1.5)

@@ -2,7 +2,8 @@
 
 Both tasks are built for the same robot, number of environments and device, and stepped with
 the same (zero, i.e. default-pose) actions, so the ratio isolates what FastStair adds per step:
-the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms.
+the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms. For
+a robot other than the G1 the G1's two tasks are timed too and reported beside it.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from pathlib import Path
 
 import torch
 
+from faststair.robots.spec import RobotDescription
+
 
 @dataclass(kw_only=True)
 class BenchEnvArgs:
@@ -24,6 +27,10 @@ class BenchEnvArgs:
   device: str = "auto"
   """cpu, cuda, cuda:N or auto."""
   robot: str = "g1"
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
+  beside_g1: bool = True
+  """For a robot other than the G1, also time the G1's two tasks and report both."""
   steps: int = 100
   """Timed env steps per task (after warm-up)."""
   warmup: int = 10
@@ -59,15 +66,10 @@ def _throughput(cfg, device: str, steps: int, warmup: int) -> dict:
   return out
 
 
-def bench_env(args: BenchEnvArgs) -> dict:
-  from faststair.rl.train import resolve_device
-  from faststair.robots import robot_spec
+def _bench_robot(robot, args: BenchEnvArgs, device: str) -> dict:
+  """Both tasks of one robot: {"tasks": {task id: throughput}, "ratio": FastStair / velocity}."""
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  if args.num_envs < 1 or args.steps < 1:
-    raise SystemExit(f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}")
-  device = resolve_device(args.device)
-  robot = robot_spec(args.robot)
   results = {}
   for name, make in (
     (robot.velocity_task_id, lambda: robot.velocity_env_cfg(False)),
@@ -85,17 +87,35 @@ def bench_env(args: BenchEnvArgs) -> dict:
       flush=True,
     )
   base, ours = (results[k]["env_steps_per_s"] for k in results)
-  summary = {
-    "device": device,
-    "num_envs": args.num_envs,
-    "robot": robot.name,
-    "tasks": results,
-    "ratio": ours / base,
-  }
+  return {"tasks": results, "ratio": ours / base}
+
+
+def bench_env(args: BenchEnvArgs) -> dict:
+  from faststair.rl.train import resolve_device
+  from faststair.robots import robot_spec
+
+  if args.num_envs < 1 or args.steps < 1:
+    raise SystemExit(f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}")
+  device = resolve_device(args.device)
+  robot = robot_spec(args.robot, args.robot_description)
+  summary = {"device": device, "num_envs": args.num_envs, "robot": robot.name}
+  summary.update(_bench_robot(robot, args, device))
+  if robot.name != "g1" and args.beside_g1:
+    g1 = _bench_robot(robot_spec("g1"), args, device)
+    ours, ref = (
+      r["tasks"][f"FastStair-Pretrain-{n.upper()}"]["env_steps_per_s"]
+      for r, n in ((summary, robot.name), (g1, "g1"))
+    )
+    summary["g1"] = {**g1, "faststair_throughput_vs_g1": ours / ref}
+    print(
+      f"[bench env] FastStair task at N={args.num_envs}: {robot.name} {ours:.0f}, g1 {ref:.0f} "
+      f"env-steps/s ({robot.name}/g1 {ours / ref:.3f})"
+    )
   if args.out is not None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=2) + "\n")
   print(
-    f"ratio FastStair/{robot.velocity_task_id} env-steps/s at N={args.num_envs}: {ours / base:.3f}"
+    f"ratio FastStair/{robot.velocity_task_id} env-steps/s at N={args.num_envs}: "
+    f"{summary['ratio']:.3f}"
   )
   return summary

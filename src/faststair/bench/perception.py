@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from faststair.robots.spec import RobotDescription, RobotSpec, robot_spec
+
 
 @dataclass(kw_only=True)
 class BenchPerceptionArgs:
@@ -27,6 +29,8 @@ class BenchPerceptionArgs:
   speeds: tuple[float, ...] = (0.5, 1.5)
   """Walking and running speeds [m/s]."""
   robot: str = "g1"
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
   rate_hz: float = 50.0
   """Camera frames per second (one per control step)."""
   out: Path | None = None
@@ -38,17 +42,15 @@ class BenchPerceptionArgs:
 class _Rig:
   """A kinematically moved robot on the 15 cm flight with its head camera."""
 
-  def __init__(self, robot_name: str):
+  def __init__(self, robot: RobotSpec):
     import mujoco
 
-    from faststair.robots import robot_spec
     from faststair.sim2sim.camera import HeadCamera
     from faststair.sim2sim.raycast import ElevationMap
     from faststair.sim2sim.runner import build_model
 
     self.mujoco = mujoco
-    robot = robot_spec(robot_name)
-    self.model, self.layout = build_model(robot.name, "stairs15")
+    self.model, self.layout = build_model(robot, "stairs15")
     self.data = mujoco.MjData(self.model)
     mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
     self.stand_z = float(self.data.qpos[2])
@@ -75,8 +77,9 @@ class _Rig:
 def bench_perception(args: BenchPerceptionArgs) -> dict:
   dt = 1.0 / args.rate_hz
   results: dict = {"speeds": {}}
+  robot = robot_spec(args.robot, args.robot_description)
   for v in args.speeds:
-    rig = _Rig(args.robot)
+    rig = _Rig(robot)
     lay = rig.layout
     x, t, rows = lay.start_x - 1.0, 0.0, []
     while x < lay.end_x + 0.5:
@@ -95,7 +98,7 @@ def bench_perception(args: BenchPerceptionArgs) -> dict:
       f"coverage {100 * r['coverage']:.0f} %, {r['ms_per_frame']:.1f} ms per frame"
     )
   # The turn: 1 s standing before the flight, 90 deg in place at 1 rad/s, then 0.5 m/s on.
-  rig = _Rig(args.robot)
+  rig = _Rig(robot)
   x, y, t, front = rig.layout.start_x - 0.6, 0.0, 0.0, []
   turn_start, turn_end = 1.0, 1.0 + math.pi / 2
   while t < turn_end + 4.0:

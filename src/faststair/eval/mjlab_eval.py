@@ -26,6 +26,8 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from faststair.robots.spec import RobotDescription
+
 SUCCESS_SPEEDS = (0.5, 1.0, 1.5, 2.0)
 FOOTHOLD_SPEEDS = (0.4, 0.6, 0.8, 1.0)
 
@@ -69,6 +71,8 @@ class EvalArgs:
   or both side by side (camera runs are named "<policy> (camera)")."""
   device: str = "auto"
   robot: str = "g1"
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
   seed: int = 0
 
 
@@ -122,9 +126,9 @@ def eval_env_cfg(
     RandomTreadPyramidStairsCfg,
   )
 
-  robot = robot_spec(args.robot)
-  if kind["robot"] != robot.name:
-    raise ValueError(f"the policy was trained for {kind['robot']!r}, --robot is {robot.name!r}")
+  if kind["robot"] != args.robot:
+    raise ValueError(f"the policy was trained for {kind['robot']!r}, --robot is {args.robot!r}")
+  robot = robot_spec(args.robot, args.robot_description or kind.get("robot_description"))
   cfg = stairs_env_cfg(robot, kind["stage"], play=True)
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed

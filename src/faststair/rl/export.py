@@ -106,6 +106,7 @@ def onnx_metadata(kind: dict, checkpoint: Path) -> dict[str, str]:
   meta.update(
     faststair_stage=kind["stage"],
     faststair_robot=kind["robot"],
+    faststair_robot_description=kind.get("robot_description") or "",
     faststair_checkpoint=str(Path(checkpoint).resolve()),
     control_rate_hz=f"{1.0 / kind['deployment']['control_dt']:.1f}",
     observation_layout=json.dumps(

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from faststair.robots.spec import RobotDescription
 from faststair.tasks.stages import STAGES, stage_spec
 from faststair.utils.io import write_json_atomic
 
@@ -48,6 +49,8 @@ class PipelineArgs:
   device: str = "auto"
   """cpu, cuda, cuda:N, or auto (cuda when available)."""
   robot: str = "g1"
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
   seed: int = 42
   iterations: dict[str, int] = field(default_factory=dict)
   """Override a preset's iterations per stage, e.g. --iterations pretrain 100 lora 50."""
@@ -76,6 +79,7 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
       run_dir=args.run_dir,
       resume=True,
       robot=args.robot,
+      robot_description=args.robot_description,
       seed=args.seed,
       save_interval=max(1, min(50, budgets[stage] // 4)),
     )

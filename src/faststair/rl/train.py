@@ -21,7 +21,7 @@ from pathlib import Path
 import torch
 
 from faststair.rl.checkpoints import FORMAT, KIND_FILE, load_checkpoint, require_kind
-from faststair.robots import RobotSpec, robot_spec
+from faststair.robots import RobotDescription, RobotSpec, robot_spec
 from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.io import write_json_atomic
 
@@ -43,7 +43,8 @@ class TrainArgs:
   resume: bool = False
   """Continue from the newest checkpoint in RUN_DIR/<stage>/."""
   robot: str = "g1"
-  """Robot (see faststair.robots)."""
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
   seed: int = 42
   save_interval: int = 50
   """Iterations between checkpoints (the final one is always written)."""
@@ -134,7 +135,7 @@ def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
 def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = None) -> Path:
   """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint."""
   spec = stage_spec(stage)
-  robot = robot_spec(args.robot)
+  robot = robot_spec(args.robot, args.robot_description)
   device = resolve_device(args.device)
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise SystemExit(
@@ -233,6 +234,7 @@ def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[
     "format": FORMAT,
     "stage": stage,
     "robot": robot.name,
+    "robot_description": str(robot.description) if robot.description else None,
     "actor_class": "dual-expert" if stage == "lora" else "mlp",
     "actor_hidden_dims": list(agent_cfg.actor.hidden_dims),
     "critic_hidden_dims": list(agent_cfg.critic.hidden_dims),

@@ -28,6 +28,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 OLI_DESCRIPTION_ENV = "FASTSTAIR_OLI_DESCRIPTION"
 """Environment variable with the path of ``HU_D04_description`` (or `--robot-description`)."""
@@ -113,8 +114,35 @@ def reflected_inertia(srdf: Path) -> dict[str, float]:
   return out
 
 
-def load_oli_spec(path: str | os.PathLike | None = None) -> mujoco.MjSpec:
-  """The serial-joint Oli as an MjSpec (see the module docstring)."""
+OLI_STANCE: dict[str, float] = {
+  ".*_hip_pitch_joint": -0.25,
+  ".*_knee_joint": 0.5,
+  ".*_ankle_pitch_joint": -0.2739,
+  "left_hip_yaw_joint": -0.1075,
+  "right_hip_yaw_joint": 0.1075,
+  "left_ankle_roll_joint": -0.0122,
+  "right_ankle_roll_joint": 0.0122,
+  "left_shoulder_roll_joint": 0.15,
+  "right_shoulder_roll_joint": -0.15,
+  ".*_elbow_joint": -0.3,
+}
+"""Default (knees-bent) pose: hip pitch -0.25 rad and knee 0.5 rad, the rest solved so each sole
+lies flat and points forward. Oli's hip pitch axes are tilted 25 deg out of the sagittal plane
+((0, 0.906, -/+0.423) in the pelvis), so hip flexion alone would yaw the foot by 0.25 x 0.423 rad;
+hip yaw and ankle pitch/roll undo it (least squares on the sole's orientation, residual
+< 1e-10; `tests/robots/test_oli.py` checks the soles are level). Elbows 0.3 rad forward and
+shoulders 0.15 rad out keep the arms clear of the torso."""
+
+LEFT_SOLE, RIGHT_SOLE = "left_sole_collision", "right_sole_collision"
+"""The sole boxes (``left_foot``/``right_foot`` in the MJCF, 0.26 m x 0.094 m), renamed so
+mjlab's collision configs can select every collision geom by the ``_collision`` suffix."""
+FOOT_SITE_POS = (0.018, 0.0, -0.0635)
+"""Sole sites ``left_foot``/``right_foot`` in the ankle roll link: the sole box's bottom centre
+(box at (0.018, 0, -0.0535), half height 0.01 m), where the planner's foothold is measured."""
+
+
+def _serial_spec(path: str | os.PathLike | None) -> mujoco.MjSpec:
+  """The repaired description with the linkages removed and armature set, without actuators."""
   root = resolve_description(path)
   xml = (root / "xml/HU_D04_01.xml").read_text()
   # MuJoCo wants space-separated numbers; two quats in the release use commas.
@@ -145,16 +173,97 @@ def load_oli_spec(path: str | os.PathLike | None = None) -> mujoco.MjSpec:
   missing = [j for j in OLI_JOINTS if j not in kept]
   if missing:
     raise ValueError(f"LimX Oli description at {root} lacks the joints {missing}")
-  limits = joint_limits(root / "urdf/HU_D04_01.urdf")
   armature = reflected_inertia(root / "urdf/HU_D04_01.srdf")
   for name in OLI_JOINTS:
-    joint = spec.joint(name)
-    joint.armature = armature[name]
-    effort, _velocity = limits[name]
-    kp = armature[name] * NATURAL_FREQ**2
-    kd = 2 * DAMPING_RATIO * armature[name] * NATURAL_FREQ
+    spec.joint(name).armature = armature[name]
+  return spec
+
+
+def actuator_params(path: str | os.PathLike | None = None) -> dict[str, tuple[float, ...]]:
+  """Joint -> (armature [kg m^2], kp [N m/rad], kd [N m s/rad], effort [N m], velocity
+  [rad/s]), in `OLI_JOINTS` order: the SRDF's reflected inertia, mjlab's G1 PD rule on it,
+  the URDF's limits."""
+  root = resolve_description(path)
+  limits = joint_limits(root / "urdf/HU_D04_01.urdf")
+  armature = reflected_inertia(root / "urdf/HU_D04_01.srdf")
+  out = {}
+  for name in OLI_JOINTS:
+    if name not in armature or name not in limits:
+      raise ValueError(f"LimX Oli description at {root}: no rotor/limit data for {name}")
+    a = armature[name]
+    out[name] = (a, a * NATURAL_FREQ**2, 2 * DAMPING_RATIO * a * NATURAL_FREQ, *limits[name])
+  return out
+
+
+def load_oli_spec(path: str | os.PathLike | None = None) -> mujoco.MjSpec:
+  """The serial-joint Oli for plain MuJoCo, with its 31 position actuators (see the module)."""
+  spec = _serial_spec(path)
+  for name, (_arm, kp, kd, effort, _vel) in actuator_params(path).items():
     act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
     act.set_to_position(kp=kp, kv=kd)
     act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.forcerange = [-effort, effort]
+  return spec
+
+
+def oli_entity_spec(path: str | os.PathLike | None = None, visual: bool = True) -> mujoco.MjSpec:
+  """The serial-joint Oli as an mjlab entity: actuators come from the entity config.
+
+  Besides `_serial_spec`: the MJCF's own floor, light, camera and textures go (the scene
+  brings its own); every collision geom is named ``<body>_collision[<i>]`` (the soles
+  `LEFT_SOLE`/`RIGHT_SOLE`); the hands' mesh collision geoms become their bounding boxes (a
+  mesh-vs-terrain convex test per hand per step buys nothing on stairs); the sole sites, the
+  ``imu_ang_vel``/``imu_lin_vel`` sensors (at the pelvis IMU site) and the ``root_angmom``
+  sensor mjlab's velocity task reads are added. ``visual=False`` also drops the 32 visual
+  meshes (faster compile, nothing to look at)."""
+  spec = _serial_spec(path)
+  # The simulation config sets the step and sizes the contact buffers; MuJoCo's defaults here
+  # keep mjlab's scene from warning about the MJCF's 1 ms step and 1000-contact buffers.
+  spec.njmax = spec.nconmax = -1
+  spec.option.timestep = mujoco.MjOption().timestep
+  for element in (
+    *spec.worldbody.geoms,
+    *spec.worldbody.lights,
+    *spec.worldbody.cameras,
+    *spec.textures,
+    *spec.materials,
+    *spec.sensors,
+  ):
+    spec.delete(element)
+  soles = {"left_foot": LEFT_SOLE, "right_foot": RIGHT_SOLE}
+  for body in spec.bodies[1:]:
+    hits = [g for g in body.geoms if g.contype or g.conaffinity]
+    for i, geom in enumerate(hits):
+      geom.name = soles.get(geom.name) or f"{body.name}_collision" + (
+        str(i) if len(hits) > 1 else ""
+      )
+  model = spec.compile()
+  for side in ("left", "right"):
+    geom = spec.geom(f"{side}_wrist_roll_link_collision")
+    g = model.geom(geom.name).id
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+    geom.type = mujoco.mjtGeom.mjGEOM_BOX
+    geom.meshname = ""
+    geom.pos = model.geom_pos[g] + rot.reshape(3, 3) @ model.geom_aabb[g, :3]
+    geom.quat = model.geom_quat[g]
+    geom.size = model.geom_aabb[g, 3:]
+    spec.body(f"{side}_ankle_roll_link").add_site(name=f"{side}_foot", pos=FOOT_SITE_POS)
+  spec.add_sensor(
+    name="imu_ang_vel", type=mujoco.mjtSensor.mjSENS_GYRO, objtype=mujoco.mjtObj.mjOBJ_SITE,
+    objname="imu",
+  )  # fmt: skip
+  spec.add_sensor(
+    name="imu_lin_vel", type=mujoco.mjtSensor.mjSENS_VELOCIMETER,
+    objtype=mujoco.mjtObj.mjOBJ_SITE, objname="imu",
+  )  # fmt: skip
+  spec.add_sensor(
+    name="root_angmom", type=mujoco.mjtSensor.mjSENS_SUBTREEANGMOM,
+    objtype=mujoco.mjtObj.mjOBJ_BODY, objname="base_link",
+  )  # fmt: skip
+  if not visual:
+    for geom in [g for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH]:
+      spec.delete(geom)
+    for mesh in list(spec.meshes):
+      spec.delete(mesh)
   return spec

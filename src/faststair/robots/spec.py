@@ -6,9 +6,13 @@ CLI read only these fields.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import tyro
 
 from faststair.planner import PlannerCfg
 
@@ -54,14 +58,21 @@ class RobotSpec:
   """Depth camera mount: (body, position in the body frame [m], pitch below the body's
   horizon [deg]). The G1's default: on the front of the head (head sphere at z = 0.43 m),
   looking 50 deg down so the D435i's 58 deg vertical field covers ~0.3-2 m ahead."""
+  description: Path | None = None
+  """The robot description this spec was built from, for robots read from a path
+  (``--robot-description``); None for robots shipped with mjlab."""
 
 
-def g1() -> RobotSpec:
+def g1(description: str | os.PathLike | None = None) -> RobotSpec:
   """Unitree G1 (29 DoF) from mjlab's asset zoo.
 
   Numbers read off the model in its knees-bent keyframe: CoM 0.672 m above the soles, sole
   sites 0.237 m apart, sole capsules spanning ~0.19 m x 0.07 m, pelvis 0.76 m over the soles.
   """
+  if description is not None:
+    raise ValueError(
+      f"--robot-description {description}: the G1 comes with mjlab and takes no description"
+    )
   from mjlab.asset_zoo.robots import get_g1_robot_cfg
   from mjlab.tasks.velocity.config.g1.env_cfgs import unitree_g1_rough_env_cfg
 
@@ -87,11 +98,29 @@ def g1() -> RobotSpec:
   )
 
 
-ROBOTS: dict[str, Callable[[], RobotSpec]] = {"g1": g1}
+def oli(description: str | os.PathLike | None = None) -> RobotSpec:
+  """LimX Oli from its public description (see `faststair.robots.oli_mjlab.oli`)."""
+  from faststair.robots.oli_mjlab import oli as make_oli
+
+  return make_oli(description)
 
 
-def robot_spec(name: str) -> RobotSpec:
-  """The spec of robot `name`, or a ValueError listing the known robots."""
+RobotDescription = Annotated[
+  Path | None,
+  tyro.conf.arg(
+    help="Robot description directory, for robots read from a path (oli: HU_D04_description; "
+    "default $FASTSTAIR_OLI_DESCRIPTION, or the path recorded with the checkpoint)."
+  ),
+]
+"""The ``--robot-description`` option of every command that builds a robot."""
+
+ROBOTS: dict[str, Callable[..., RobotSpec]] = {"g1": g1, "oli": oli}
+"""Robot factories, ``(description=None) -> RobotSpec``."""
+
+
+def robot_spec(name: str, description: str | os.PathLike | None = None) -> RobotSpec:
+  """The spec of robot `name` (built from `description` for robots read from a path), or a
+  ValueError listing the known robots."""
   if name not in ROBOTS:
     raise ValueError(f"unknown robot {name!r}; known robots: {sorted(ROBOTS)}")
-  return ROBOTS[name]()
+  return ROBOTS[name](description)

@@ -26,6 +26,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from faststair.robots.spec import RobotDescription, RobotSpec
 from faststair.sim2sim.raycast import ElevationMap
 from faststair.sim2sim.scenes import StairsLayout, TowerLayout, add_stairs, add_tower
 
@@ -52,7 +53,7 @@ class Sim2SimArgs:
   duration: float | None = None
   """Seconds to simulate (default: 24 for stairs15, 30 for the tower)."""
   out: Path = Path("sim2sim")
-  """Directory for results.json, the CSV and the figure."""
+  """Directory for SCENE.json (results), SCENE.csv (the trajectory) and SCENE.png."""
   gait_freq: float = 1.25
   """Stepping frequency f of the gait clock [Hz] (training drew it from [1.0, 1.5])."""
   max_speed: float = 1.6
@@ -60,6 +61,7 @@ class Sim2SimArgs:
   perception: Literal["ground-truth", "camera"] = "ground-truth"
   """Where the policy's elevation map comes from: ray casts of the true terrain, or the
   simulated head-mounted D435i through `faststair.perception` (depth noise, dropouts, fusion)."""
+  robot_description: RobotDescription = None
 
   def run(self) -> dict:
     return run_sim2sim(self)
@@ -83,7 +85,12 @@ class Sim2Sim:
   """One robot, one scene, one ONNX policy."""
 
   def __init__(
-    self, policy: Path, scene: str, gait_freq: float = 1.25, perception: str = "ground-truth"
+    self,
+    policy: Path,
+    scene: str,
+    gait_freq: float = 1.25,
+    perception: str = "ground-truth",
+    robot_description: Path | None = None,
   ):
     import onnxruntime as ort
 
@@ -100,7 +107,13 @@ class Sim2Sim:
     self.session = ort.InferenceSession(str(policy), opts, providers=["CPUExecutionProvider"])
     self.input_name = self.session.get_inputs()[0].name
     self.obs_dim = int(self.session.get_inputs()[0].shape[1])
-    self.model, self.layout = build_model(self.meta["faststair_robot"], scene)
+    from faststair.robots import robot_spec
+
+    # The robot the policy was exported for, from the description it was trained on unless
+    # another copy is given.
+    recorded = self.meta.get("faststair_robot_description") or None
+    self.robot = robot_spec(self.meta["faststair_robot"], robot_description or recorded)
+    self.model, self.layout = build_model(self.robot, scene)
     self.control_dt = float(self.meta["control_dt"])
     if abs(self.model.opt.timestep - float(self.meta["physics_dt"])) > 1e-9:
       raise ValueError(
@@ -111,10 +124,7 @@ class Sim2Sim:
     self.data = mujoco.MjData(self.model)
     self.gait_freq = gait_freq
     self._index()
-    from faststair.robots import robot_spec
-
-    robot = robot_spec(self.meta["faststair_robot"])
-    self.planner_cfg = robot.planner
+    self.planner_cfg = self.robot.planner
     self.emap = ElevationMap(self.model, self.planner_cfg)
     if perception not in ("ground-truth", "camera"):
       raise ValueError(f"perception must be 'ground-truth' or 'camera', got {perception!r}")
@@ -158,10 +168,9 @@ class Sim2Sim:
     self.phase = 0.0
     self.time = 0.0
     if self.perception == "camera":
-      from faststair.robots import robot_spec
       from faststair.sim2sim.camera import HeadCamera
 
-      self.camera = HeadCamera(self.model, robot_spec(self.meta["faststair_robot"]))
+      self.camera = HeadCamera(self.model, self.robot)
 
   # --- state ------------------------------------------------------------------------------
   def base_yaw(self) -> float:
@@ -182,7 +191,7 @@ class Sim2Sim:
     return self.projected_gravity()[2] > -0.5 or self.data.qpos[2] < self.lowest_sole() + 0.35
 
   def lowest_sole(self) -> float:
-    return min(self.data.site(f"robot/{s}").xpos[2] for s in ("left_foot", "right_foot"))
+    return min(self.data.site(f"robot/{s}").xpos[2] for s in self.robot.foot_sites)
 
   # --- observation ------------------------------------------------------------------------
   def observation(self, command: np.ndarray) -> np.ndarray:
@@ -245,15 +254,13 @@ class Sim2Sim:
     return compute
 
 
-def build_model(robot_name: str, scene: str) -> tuple[mujoco.MjModel, StairsLayout | TowerLayout]:
+def build_model(robot: RobotSpec, scene: str) -> tuple[mujoco.MjModel, StairsLayout | TowerLayout]:
   """The robot (mjlab's entity description, compiled by plain MuJoCo) in the scene, with the
   training task's solver options (timestep, integrator, cone, iterations, ...)."""
   from mjlab.scene import Scene, SceneCfg
 
-  from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  robot = robot_spec(robot_name)
   builders = {"stairs15": add_stairs, "tower": add_tower}
   if scene not in builders:
     raise ValueError(f"unknown scene {scene!r}; scenes: {sorted(builders)}")
@@ -278,7 +285,7 @@ def tower_command(sim: Sim2Sim, v: float) -> np.ndarray:
 
 
 def run_sim2sim(args: Sim2SimArgs) -> dict:
-  sim = Sim2Sim(args.policy, args.scene, args.gait_freq, args.perception)
+  sim = Sim2Sim(args.policy, args.scene, args.gait_freq, args.perception, args.robot_description)
   duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
   steps = int(round(duration / sim.control_dt))
   rows, computes, fell_at, top_at = [], [], None, None

@@ -21,8 +21,12 @@ def task_id(stage: str, robot: str, play: bool = False) -> str:
 
 
 def register_all() -> None:
-  """Register every stage for every robot (idempotent)."""
+  """Register every stage for every robot (idempotent). Robots read from a path (Oli) are
+  registered when their description is found ($FASTSTAIR_OLI_DESCRIPTION), with their
+  velocity task (mjlab's G1 PPO settings) when mjlab has none."""
   from mjlab.tasks.registry import list_tasks, register_mjlab_task
+  from mjlab.tasks.velocity.config.g1.rl_cfg import unitree_g1_ppo_runner_cfg
+  from mjlab.tasks.velocity.rl import VelocityOnPolicyRunner
 
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.rl.runner import FastStairRunner
@@ -32,7 +36,15 @@ def register_all() -> None:
 
   known = set(list_tasks())
   for robot_name, make_robot in ROBOTS.items():
-    robot = make_robot()
+    try:
+      robot = make_robot()
+    except FileNotFoundError:
+      continue  # no description on this machine
+    if robot.velocity_task_id not in known:
+      rl = unitree_g1_ppo_runner_cfg()
+      rl.experiment_name = f"{robot_name}_velocity"
+      train, play = robot.velocity_env_cfg(False), robot.velocity_env_cfg(True)
+      register_mjlab_task(robot.velocity_task_id, train, play, rl, VelocityOnPolicyRunner)
     for stage in STAGES + BASELINES:
       if task_id(stage, robot_name) in known:
         continue

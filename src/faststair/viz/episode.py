@@ -19,6 +19,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from faststair.robots.spec import RobotDescription  # noqa: E402
+
 
 @dataclass(kw_only=True)
 class PlotEpisodeArgs:
@@ -33,6 +35,8 @@ class PlotEpisodeArgs:
   rise: float = 0.15
   """Stair rise [m]."""
   robot: str = "g1"
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
   device: str = "cpu"
   seed: int = 0
 
@@ -45,7 +49,7 @@ def episode_env_cfg(args: PlotEpisodeArgs):
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
   from faststair.tasks.terrains import STEP_HEIGHT_RANGE, RandomTreadPyramidStairsCfg
 
-  robot = robot_spec(args.robot)
+  robot = robot_spec(args.robot, args.robot_description)
   cfg = stairs_env_cfg(robot, "pretrain", play=True)
   cfg.scene.num_envs = 1
   cfg.seed = args.seed

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from faststair.robots.spec import RobotDescription  # noqa: E402
+
 
 @dataclass(kw_only=True)
 class PlotPerceptionArgs:
@@ -19,6 +21,8 @@ class PlotPerceptionArgs:
 
   out: Path = Path("perception.png")
   robot: str = "g1"
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
   distance: float = 0.5
   """Distance from the robot to the first riser [m]."""
   frames: int = 5
@@ -36,8 +40,8 @@ def plot_perception(args: PlotPerceptionArgs) -> dict:
   from faststair.sim2sim.raycast import ElevationMap
   from faststair.sim2sim.runner import build_model
 
-  robot = robot_spec(args.robot)
-  model, layout = build_model(robot.name, "stairs15")
+  robot = robot_spec(args.robot, args.robot_description)
+  model, layout = build_model(robot, "stairs15")
   data = mujoco.MjData(model)
   mujoco.mj_resetDataKeyframe(model, data, 0)
   camera = HeadCamera(model, robot)
