@@ -214,36 +214,48 @@ def oli_zero_policy(tmp_path_factory, oli_description):
   return _zero_policy(tmp_path_factory.mktemp("oli_zero_policy"), robot)
 
 
+def _flat_env(robot):
+  """`robot`'s play task in mjlab (MuJoCo Warp, CPU) on flat ground, one robot, without the
+  randomisations that would make a run differ from a plain-MuJoCo one; reset."""
+  from mjlab.envs import ManagerBasedRlEnv
+  from mjlab.terrains.config import flat
+
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  cfg = stairs_env_cfg(robot, "pretrain", play=True)
+  cfg.scene.num_envs = 1
+  gen = cfg.scene.terrain.terrain_generator
+  gen.sub_terrains = {"flat": flat(proportion=1.0)}
+  gen.num_rows = gen.num_cols = 1
+  for name in (
+    "randomize_terrain",
+    "pd_gains",
+    "link_inertia",
+    "restitution",
+    "foot_friction",
+    "encoder_bias",
+    "base_com",
+  ):
+    cfg.events.pop(name, None)
+  cfg.events["reset_base"].params["pose_range"] = {}
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  env.reset()
+  return env
+
+
+@pytest.fixture
+def flat_env():
+  """`make(robot) -> env`: see `_flat_env` (the caller closes it)."""
+  return _flat_env
+
+
 @pytest.fixture
 def default_pose_rollout():
   """`rollout(robot, steps) -> [steps, 2]`: (x - x0, z) of the base while `robot` holds its
-  default pose (zero actions) in mjlab (MuJoCo Warp, CPU) on flat ground, one robot, without
-  the randomisations that would make the run differ from a plain-MuJoCo one."""
+  default pose (zero actions) in `_flat_env`."""
 
   def rollout(robot, steps: int):
-    from mjlab.envs import ManagerBasedRlEnv
-    from mjlab.terrains.config import flat
-
-    from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-
-    cfg = stairs_env_cfg(robot, "pretrain", play=True)
-    cfg.scene.num_envs = 1
-    gen = cfg.scene.terrain.terrain_generator
-    gen.sub_terrains = {"flat": flat(proportion=1.0)}
-    gen.num_rows = gen.num_cols = 1
-    for name in (
-      "randomize_terrain",
-      "pd_gains",
-      "link_inertia",
-      "restitution",
-      "foot_friction",
-      "encoder_bias",
-      "base_com",
-    ):
-      cfg.events.pop(name, None)
-    cfg.events["reset_base"].params["pose_range"] = {}
-    env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
-    env.reset()
+    env = _flat_env(robot)
     base = env.scene["robot"].data
     origin = base.root_link_pos_w[0].clone()
     out = []

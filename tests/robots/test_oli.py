@@ -98,6 +98,9 @@ def test_entity_spec_has_what_the_mjlab_task_reads(entity_model):
   assert all(m.geom(i).name.split("_collision")[0] for i in hits)
   assert all("_collision" in m.geom(i).name for i in hits)
   assert not any(m.geom_type[i] == mujoco.mjtGeom.mjGEOM_MESH for i in hits)  # hands: boxes
+  # mjlab's groups: collisions 3, visuals 2; group 0 (terrain, what rays see) has none.
+  assert {int(m.geom_group[i]) for i in hits} == {3}
+  assert {int(m.geom_group[i]) for i in range(m.ngeom) if i not in hits} == {2}
   assert {m.sensor(i).name for i in range(m.nsensor)} == {
     "imu_ang_vel",
     "imu_lin_vel",

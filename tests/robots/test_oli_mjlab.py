@@ -51,6 +51,19 @@ def test_stands_for_a_second_in_mjlab(oli, default_pose_rollout):
   assert abs(traj[-1, 1] - traj[-10, 1]) < 0.005  # settled
 
 
+def test_the_elevation_map_sees_the_ground_not_the_robot(oli, flat_env):
+  import torch
+
+  env = flat_env(oli)
+  env.step(torch.zeros(1, env.action_manager.total_action_dim))
+  heights = env.command_manager.get_term("foothold").heights_w[0]
+  env.close()
+  # Flat ground at z = 0 in every one of the 37 x 25 cells, the ones under the robot included
+  # (Oli's collision geoms sit in mjlab's group 3, the rays see group 0).
+  assert heights.shape == (37, 25)
+  assert torch.isfinite(heights).all() and heights.abs().max() < 1e-3
+
+
 def test_sim2sim_stands_and_follows_mjlab(oli, oli_zero_policy, default_pose_rollout):
   from faststair.sim2sim.runner import Sim2Sim
 

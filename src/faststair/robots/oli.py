@@ -71,7 +71,7 @@ DAMPING_RATIO = 2.0
 
 def resolve_description(path: str | os.PathLike | None = None) -> Path:
   """The description directory from `path` or $FASTSTAIR_OLI_DESCRIPTION, checked."""
-  raw = path if path is not None else os.environ.get(OLI_DESCRIPTION_ENV)
+  raw = path if path is not None else (os.environ.get(OLI_DESCRIPTION_ENV) or None)
   if raw is None:
     raise FileNotFoundError(
       f"no LimX Oli description given: pass --robot-description PATH or set {OLI_DESCRIPTION_ENV} "
@@ -133,6 +133,8 @@ hip yaw and ankle pitch/roll undo it (least squares on the sole's orientation, r
 < 1e-10; `tests/robots/test_oli.py` checks the soles are level). Elbows 0.3 rad forward and
 shoulders 0.15 rad out keep the arms clear of the torso."""
 
+VISUAL_GROUP, COLLISION_GROUP = 2, 3
+"""Geom groups of the mjlab entity, as in mjlab's G1 (terrain is group 0)."""
 LEFT_SOLE, RIGHT_SOLE = "left_sole_collision", "right_sole_collision"
 """The sole boxes (``left_foot``/``right_foot`` in the MJCF, 0.26 m x 0.094 m), renamed so
 mjlab's collision configs can select every collision geom by the ``_collision`` suffix."""
@@ -230,6 +232,8 @@ def oli_entity_spec(path: str | os.PathLike | None = None, visual: bool = True) 
     *spec.sensors,
   ):
     spec.delete(element)
+  # mjlab's geom groups: terrain 0 (what the map's rays and the camera see), visual 2,
+  # collision 3. The MJCF puts collisions in group 0, where the robot would see itself.
   soles = {"left_foot": LEFT_SOLE, "right_foot": RIGHT_SOLE}
   for body in spec.bodies[1:]:
     hits = [g for g in body.geoms if g.contype or g.conaffinity]
@@ -237,6 +241,10 @@ def oli_entity_spec(path: str | os.PathLike | None = None, visual: bool = True) 
       geom.name = soles.get(geom.name) or f"{body.name}_collision" + (
         str(i) if len(hits) > 1 else ""
       )
+      geom.group = COLLISION_GROUP
+    for geom in body.geoms:
+      if not (geom.contype or geom.conaffinity):
+        geom.group = VISUAL_GROUP
   model = spec.compile()
   for side in ("left", "right"):
     geom = spec.geom(f"{side}_wrist_roll_link_collision")
