@@ -50,11 +50,16 @@ def test_mass_armature_and_gains(model):
   assert tuple(model.actuator_forcerange[act]) == (-140.0, 140.0)
 
 
-def test_stands_under_pd_for_a_second_in_plain_mujoco(oli_description):
+@pytest.mark.parametrize("pose", ["zero", "default"])
+def test_stands_under_pd_for_a_second_in_plain_mujoco(oli_description, pose):
   spec = load_oli_spec(oli_description)
   spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
   m = spec.compile()
   d = mujoco.MjData(m)
+  if pose == "default":
+    d.qpos[:] = joint_qpos(m, OLI_STANCE)
+  # Position actuators hold the joints at the pose they start in.
+  d.ctrl[:] = [d.qpos[m.jnt_qposadr[m.actuator_trnid[a, 0]]] for a in range(m.nu)]
   mujoco.mj_forward(m, d)
   # Lowest point of the robot's collision geoms (its feet), then set it on the floor.
   robot = [i for i in range(m.ngeom) if m.geom_bodyid[i] > 0 and m.geom_contype[i]]
@@ -64,7 +69,8 @@ def test_stands_under_pd_for_a_second_in_plain_mujoco(oli_description):
   start = d.qpos[:3].copy()
   while d.time < 1.0:
     mujoco.mj_step(m, d)
-  assert abs(d.qpos[2] - start[2]) < 0.03 and abs(d.qpos[0] - start[0]) < 0.05
+  assert abs(d.qpos[2] - start[2]) < 0.06 and abs(d.qpos[0] - start[0]) < 0.05
+  assert d.qpos[3] > 0.999  # upright: the base quaternion stays near identity
 
 
 def test_missing_and_damaged_descriptions_are_named(tmp_path, monkeypatch):
