@@ -97,6 +97,27 @@ def test_sim2sim_names_a_moved_description(oli_zero_policy, tmp_path):
   _, policy = oli_zero_policy
   with pytest.raises(FileNotFoundError, match=str(tmp_path / "gone")):
     Sim2Sim(policy, "stairs15", robot_description=tmp_path / "gone")
+  with pytest.raises(ValueError, match="exported for robot 'oli', --robot is 'g1'"):
+    Sim2Sim(policy, "stairs15", robot="g1")
+
+
+def test_export_takes_the_robot_options(oli_zero_policy, oli_description, tmp_path):
+  import shutil
+
+  from faststair.cli import main
+  from faststair.rl.export import read_metadata
+
+  ckpt, _ = oli_zero_policy
+  moved = tmp_path / "moved" / "HU_D04_description"
+  shutil.copytree(oli_description, moved)
+  out = tmp_path / "oli.onnx"
+  main(["export", str(ckpt), "--out", str(out), "--robot", "oli"])
+  assert read_metadata(out)["faststair_robot_description"] == str(oli_description)
+  main(["export", str(ckpt), "--out", str(out), "--robot-description", str(moved)])
+  assert read_metadata(out)["faststair_robot_description"] == str(moved)
+  with pytest.raises(SystemExit):  # "trained for robot 'oli', --robot is 'g1'"
+    main(["export", str(ckpt), "--out", str(tmp_path / "x.onnx"), "--robot", "g1"])
+  assert not (tmp_path / "x.onnx").exists()
 
 
 def test_train_through_the_cli(oli_description, tmp_path):

@@ -19,6 +19,7 @@ import tyro
 from tensordict import TensorDict
 
 from faststair.rl.checkpoints import load_checkpoint, read_kind
+from faststair.robots.spec import RobotDescription
 from faststair.utils.io import atomic_path
 
 _DIST = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
@@ -32,9 +33,12 @@ class ExportArgs:
   """The model_<iter>.pt to export (kind.json must sit beside it)."""
   out: Path = Path("policy.onnx")
   """Output ONNX file."""
+  robot: str | None = None
+  """The robot the checkpoint must be for (g1, oli); default: whichever its kind.json names."""
+  robot_description: RobotDescription = None
 
   def run(self) -> Path:
-    return export_policy(self.checkpoint, self.out)
+    return export_policy(self.checkpoint, self.out, self.robot, self.robot_description)
 
 
 def build_actor(kind: dict) -> torch.nn.Module:
@@ -75,10 +79,25 @@ def load_actor(checkpoint: Path) -> tuple[torch.nn.Module, dict]:
   return actor.eval(), kind
 
 
-def export_policy(checkpoint: Path, out: Path) -> Path:
+def export_policy(
+  checkpoint: Path,
+  out: Path,
+  robot: str | None = None,
+  robot_description: Path | None = None,
+) -> Path:
+  """Write `checkpoint`'s actor to `out`. `robot`, when given, must be the checkpoint's;
+  `robot_description` replaces the description path recorded at training (a moved copy), and
+  is checked the way training checks it."""
   import onnx
 
   actor, kind = load_actor(checkpoint)
+  if robot is not None and robot != kind["robot"]:
+    raise ValueError(f"{checkpoint} was trained for robot {kind['robot']!r}, --robot is {robot!r}")
+  if robot_description is not None:
+    from faststair.robots import robot_spec
+
+    spec = robot_spec(kind["robot"], robot_description)
+    kind = {**kind, "robot_description": str(spec.description)}
   net = actor.as_onnx(verbose=False).eval()
   with atomic_path(Path(out)) as tmp:
     torch.onnx.export(

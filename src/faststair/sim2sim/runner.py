@@ -61,6 +61,8 @@ class Sim2SimArgs:
   perception: Literal["ground-truth", "camera"] = "ground-truth"
   """Where the policy's elevation map comes from: ray casts of the true terrain, or the
   simulated head-mounted D435i through `faststair.perception` (depth noise, dropouts, fusion)."""
+  robot: str | None = None
+  """The robot the policy must be for (g1, oli); default: whichever its metadata names."""
   robot_description: RobotDescription = None
 
   def run(self) -> dict:
@@ -91,6 +93,7 @@ class Sim2Sim:
     gait_freq: float = 1.25,
     perception: str = "ground-truth",
     robot_description: Path | None = None,
+    robot: str | None = None,
   ):
     import onnxruntime as ort
 
@@ -111,6 +114,10 @@ class Sim2Sim:
 
     # The robot the policy was exported for, from the description it was trained on unless
     # another copy is given.
+    if robot is not None and robot != self.meta["faststair_robot"]:
+      raise ValueError(
+        f"{policy} was exported for robot {self.meta['faststair_robot']!r}, --robot is {robot!r}"
+      )
     recorded = self.meta.get("faststair_robot_description") or None
     self.robot = robot_spec(self.meta["faststair_robot"], robot_description or recorded)
     self.model, self.layout = build_model(self.robot, scene)
@@ -285,7 +292,9 @@ def tower_command(sim: Sim2Sim, v: float) -> np.ndarray:
 
 
 def run_sim2sim(args: Sim2SimArgs) -> dict:
-  sim = Sim2Sim(args.policy, args.scene, args.gait_freq, args.perception, args.robot_description)
+  sim = Sim2Sim(
+    args.policy, args.scene, args.gait_freq, args.perception, args.robot_description, args.robot
+  )
   duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
   steps = int(round(duration / sim.control_dt))
   rows, computes, fell_at, top_at = [], [], None, None
