@@ -23,6 +23,12 @@ def test_first_run_writes_checkpoints_configs_and_kind(run_dir):
   assert (stage / "params" / "agent.yaml").exists()
   kind = json.loads((stage / "kind.json").read_text())
   assert kind["stage"] == "pretrain" and kind["robot"] == "g1" and kind["actor_obs_dim"] == 1023
+  # Effort limits in the metadata's joint order (mjlab's G1: 88 N m hip pitch, 50 N m ankles);
+  # the G1's description gives no velocity limits.
+  dep = kind["deployment"]
+  limits = dict(zip(dep["joint_names"], dep["joint_effort_limits"], strict=True))
+  assert limits["left_hip_pitch_joint"] == 88.0 and limits["right_ankle_roll_joint"] == 50.0
+  assert dep["joint_velocity_limits"] is None and kind["robot_description"] is None
   assert list(stage.glob("events.out.tfevents.*"))
   ckpt = torch.load(stage / "model_2.pt", weights_only=False)
   assert ckpt["iter"] == 2

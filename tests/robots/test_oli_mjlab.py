@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from faststair.robots import robot_spec
-from faststair.robots.oli import OLI_DESCRIPTION_ENV, OLI_JOINTS
+from faststair.robots.oli import OLI_DESCRIPTION_ENV, OLI_JOINTS, joint_limits
 from faststair.robots.oli_mjlab import oli_stance
 
 
@@ -87,6 +87,11 @@ def test_export_records_the_robot_and_its_description(oli_zero_policy, oli_descr
   assert kind["robot"] == "oli" and kind["robot_description"] == str(oli_description)
   assert kind["deployment"]["action_joint_names"] == list(OLI_JOINTS)
   meta = read_metadata(policy)
+  # The URDF's limits travel to deployment, in the metadata's joint order.
+  urdf = joint_limits(oli_description / "urdf" / "HU_D04_01.urdf")
+  assert meta["joint_names"] == list(OLI_JOINTS)
+  assert meta["joint_effort_limits"] == [urdf[n][0] for n in OLI_JOINTS]
+  assert meta["joint_velocity_limits"] == [urdf[n][1] for n in OLI_JOINTS]
   assert meta["faststair_robot"] == "oli"
   assert meta["faststair_robot_description"] == str(oli_description)
 

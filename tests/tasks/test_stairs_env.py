@@ -140,3 +140,22 @@ def test_foothold_reward_is_one_on_the_reference_and_decays(env):
     assert (rewards[0] > rewards[1]).all() and (rewards[1] > rewards[2]).all()
   finally:
     cmd.desired_w = saved
+
+
+def test_starts_when_the_world_origin_lies_inside_a_flight():
+  import mujoco
+  from mjlab.envs import ManagerBasedRlEnv
+  from mjlab.scene import Scene
+
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
+  cfg.scene.num_envs = 1
+  gen = cfg.scene.terrain.terrain_generator
+  gen.num_rows = gen.num_cols = 1
+  gen.seed = 8  # a flight under the origin: the G1's rest pose has 72 contacts
+  model = Scene(cfg.scene, device="cpu").spec.compile()
+  cfg.sim.mujoco.apply(model)
+  data = mujoco.MjData(model)
+  mujoco.mj_forward(model, data)
+  assert data.ncon > 70  # mjlab's rough G1 allocates 70 and would refuse to start
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  env.close()

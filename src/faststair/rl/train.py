@@ -224,7 +224,18 @@ def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[
   om = env.observation_manager
   actor_terms = list(om.active_terms["actor"])
   deployment = get_base_metadata(env, str(inits) if inits else "local")
+  # Effort limits (the actuators' force range) and velocity limits (the robot's description,
+  # where it has them) in the metadata's joint order, for the robot-side driver to enforce.
+  entity = env.scene["robot"]
+  effort = {
+    a.target.split("/")[-1]: float(env.sim.mj_model.actuator_forcerange[a.id, 1])
+    for a in entity.spec.actuators
+  }
+  names = deployment["joint_names"]
+  vel = robot.joint_velocity_limits
   deployment.update(
+    joint_effort_limits=[effort.get(n) for n in names],
+    joint_velocity_limits=[vel.get(n) for n in names] if vel else None,
     action_joint_names=list(env.action_manager.get_term("joint_pos").target_names),
     observation_dims=[int(d[0]) for d in om.group_obs_term_dim["actor"]],
     control_dt=float(env.step_dt),

@@ -120,9 +120,10 @@ def oli_rough_env_cfg(path: str | os.PathLike | None = None, play: bool = False)
   cfg: ManagerBasedRlEnvCfg = make_velocity_env_cfg()
   cfg.sim.mujoco.ccd_iterations = 500
   cfg.sim.contact_sensor_maxmatch = 500
-  # Box soles and hands make up to 8 contacts a pair under multi-CCD (the G1's capsules: 2);
-  # a fallen Oli reaches ~100, which the G1's 70 would overflow.
-  cfg.sim.nconmax = 128
+  # Box soles and hands make up to 8 contacts a pair under multi-CCD (the G1's capsules: 2):
+  # an Oli sunk into a flight reaches 117 (60 stair-terrain seeds), which the G1's 70 would
+  # overflow.
+  cfg.sim.nconmax = 160
   cfg.scene.entities = {"robot": oli_robot_cfg(root)}
 
   for sensor in cfg.scene.sensors or ():
@@ -266,5 +267,6 @@ def oli(description: str | os.PathLike | None = None) -> RobotSpec:
     # The D435i mount of LimX's URDF (``head_camera_joint``, commented out in the release) on
     # the head pitch link, looking 50 deg down as on the G1.
     head_camera=("head_pitch_link", (0.0745, 0.0175, 0.065), 50.0),
+    joint_velocity_limits={n: p[4] for n, p in actuator_params(root).items()},
     description=root,
   )

@@ -7,7 +7,7 @@ CLI read only these fields.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -58,6 +58,9 @@ class RobotSpec:
   """Depth camera mount: (body, position in the body frame [m], pitch below the body's
   horizon [deg]). The G1's default: on the front of the head (head sphere at z = 0.43 m),
   looking 50 deg down so the D435i's 58 deg vertical field covers ~0.3-2 m ahead."""
+  joint_velocity_limits: Mapping[str, float] | None = None
+  """Joint -> velocity limit [rad/s] where the description gives one (Oli: its URDF). MuJoCo's
+  position actuators cannot enforce it; it travels to deployment in the export's metadata."""
   description: Path | None = None
   """The robot description this spec was built from, for robots read from a path
   (``--robot-description``); None for robots shipped with mjlab."""

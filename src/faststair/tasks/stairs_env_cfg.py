@@ -64,6 +64,10 @@ CRITIC_EXTRA_TERMS = (
 """Privileged terms the critic sees after the actor's (noise-free) ones."""
 
 
+STAIRS_MIN_NCONMAX = 96
+"""Contacts per world the stair task allocates at least (see `stairs_env_cfg`)."""
+
+
 def stairs_env_cfg(
   robot: RobotSpec, stage: Stage = "pretrain", play: bool = False
 ) -> ManagerBasedRlEnvCfg:
@@ -71,6 +75,11 @@ def stairs_env_cfg(
   spec = stage_spec(stage)
   cfg = robot.velocity_env_cfg(play)
   planner = robot.planner
+  # MuJoCo Warp refuses to start when the model's rest pose (every robot at the world origin,
+  # before the first reset) already has more contacts than nconmax, and on this terrain the
+  # origin can lie inside a flight: up to 72 contacts for the G1 (mjlab's rough task: 70) over
+  # 60 terrain seeds, 117 for Oli. Contacts past nconmax at run time would be dropped too.
+  cfg.sim.nconmax = max(cfg.sim.nconmax or 0, STAIRS_MIN_NCONMAX)
 
   # Terrain: the stair curriculum (play keeps mjlab's play grid settings).
   terrain_gen = stairs_terrain_cfg()
