@@ -10,9 +10,12 @@
   acts on the direct joints, and so does ours;
 - puts a position actuator on each of the 31 direct joints (`OLI_JOINTS`, in that order), with
   the rotor inertia reflected through the gear as armature (SRDF: rotor inertia x ratio^2),
-  effort limits from the URDF (its velocity limits, which MuJoCo joints cannot enforce, are for
-  the mjlab actuator config still to come), and PD gains from the rule mjlab uses for the G1:
-  kp = armature (2 pi 10 Hz)^2, kd = 2 x 2.0 x armature (2 pi 10 Hz).
+  effort limits from the URDF, and PD gains from the rule mjlab uses for the G1:
+  kp = armature (2 pi 10 Hz)^2, kd = 2 x 2.0 x armature (2 pi 10 Hz) (`actuator_params`; the
+  URDF's velocity limits are read too, but MuJoCo's position actuators cannot enforce them).
+
+`oli_entity_spec(path)` is the same robot prepared as an mjlab entity (no actuators: mjlab's
+config adds them, see `faststair.robots.oli_mjlab`).
 
 Approximation: a crank-rod linkage maps motor torque to joint torque through a
 configuration-dependent Jacobian; the serial variant treats that map as identity and uses
