@@ -125,16 +125,21 @@ def test_export_takes_the_robot_options(oli_zero_policy, oli_description, tmp_pa
   assert not (tmp_path / "x.onnx").exists()
 
 
-def test_train_through_the_cli(oli_description, tmp_path):
+def test_train_through_the_cli(oli_description, tmp_path, monkeypatch):
   from faststair.cli import main
 
+  monkeypatch.delenv(OLI_DESCRIPTION_ENV, raising=False)
+  common = ["--num-envs", "2", "--device", "cpu", "--run-dir", str(tmp_path)]
   main(
     ["train", "pretrain", "--robot", "oli", "--robot-description", str(oli_description)]
-    + ["--num-envs", "2", "--iterations", "1", "--device", "cpu", "--run-dir", str(tmp_path)]
+    + ["--iterations", "1", *common]
   )
   kind = json.loads((tmp_path / "pretrain" / "kind.json").read_text())
   assert kind["robot"] == "oli" and kind["action_dim"] == 31
   assert (tmp_path / "pretrain" / "model_0.pt").is_file()
+  # Resuming finds the description the run recorded: no option, no environment variable.
+  main(["train", "pretrain", "--robot", "oli", "--iterations", "2", "--resume", *common])
+  assert (tmp_path / "pretrain" / "model_1.pt").is_file()
 
 
 def test_eval_defaults_to_the_papers_25_cm_stairs(oli_zero_policy, tmp_path):

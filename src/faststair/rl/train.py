@@ -12,6 +12,7 @@ the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_lora
 
 from __future__ import annotations
 
+import json
 import re
 import statistics
 import time
@@ -135,18 +136,20 @@ def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
 def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = None) -> Path:
   """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint."""
   spec = stage_spec(stage)
-  robot = robot_spec(args.robot, args.robot_description)
+  inits = dict(inits or {})
+  stage_dir = (args.run_dir / stage).resolve()
+  robot = robot_spec(
+    args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
+  )
   device = resolve_device(args.device)
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise SystemExit(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
       f"{args.num_envs}, {args.iterations}, {args.save_interval}"
     )
-  inits = dict(inits or {})
   if set(inits) != set(spec.init_from):
     raise ValueError(f"stage {stage!r} starts from {list(spec.init_from)}, got {list(inits)}")
   init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
-  stage_dir = (args.run_dir / stage).resolve()
   previous = latest_checkpoint(stage_dir)
   if previous is not None and not args.resume:
     raise SystemExit(
@@ -213,6 +216,22 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
   assert final is not None
   print(f"[faststair] {stage}: final checkpoint {final[0]}")
   return final[0]
+
+
+def _recorded_description(args: TrainArgs, stage_dir: Path, inits: dict[str, Path]) -> str | None:
+  """The robot description recorded by the run being resumed or by the checkpoints this stage
+  starts from (for robots read from a path), so later stages and resumes need not repeat
+  ``--robot-description``. Only kinds of the same robot and paths that still exist count (a
+  moved description falls back to the environment); the rest is checked later."""
+  kinds = [stage_dir / KIND_FILE] if args.resume else []
+  kinds += [Path(p).parent / KIND_FILE for p in inits.values()]
+  for path in kinds:
+    if path.is_file():
+      kind = json.loads(path.read_text())
+      recorded = kind.get("robot_description")
+      if kind.get("robot") == args.robot and recorded and Path(recorded).is_dir():
+        return recorded
+  return None
 
 
 def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[str, Path]) -> dict:
