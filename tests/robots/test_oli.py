@@ -91,8 +91,11 @@ def test_damaged_xml_is_named(tmp_path, monkeypatch, oli_description):
     load_oli_spec(copy)
   monkeypatch.setenv(OLI_DESCRIPTION_ENV, str(oli_description))
   assert resolve_description() == oli_description
-  # The parent directory (limx_oli/) is accepted too.
+  # The parent directory (limx_oli/) is accepted too, and relative paths come back absolute
+  # (checkpoints record them).
   assert resolve_description(oli_description.parent) == oli_description
+  monkeypatch.chdir(oli_description.parent.parent)
+  assert resolve_description("limx_oli") == oli_description
 
 
 def test_entity_spec_has_what_the_mjlab_task_reads(entity_model):

@@ -80,7 +80,7 @@ def resolve_description(path: str | os.PathLike | None = None) -> Path:
       f"no LimX Oli description given: pass --robot-description PATH or set {OLI_DESCRIPTION_ENV} "
       "to the HU_D04_description directory"
     )
-  root = Path(raw)
+  root = Path(raw).expanduser().resolve()  # recorded with checkpoints: absolute
   if root.name != "HU_D04_description" and (root / "HU_D04_description").is_dir():
     root = root / "HU_D04_description"
   for rel in (
