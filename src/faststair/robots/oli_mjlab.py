@@ -1,5 +1,5 @@
 """LimX Oli in mjlab: the entity (actuators, collisions, initial state), its rough-terrain
-velocity task (FastStair's baseline for Oli, wired the way mjlab wires its G1) and its
+velocity task (FastStair's baseline for Oli: mjlab's G1 velocity task with Oli's names) and its
 `RobotSpec`. Every number that depends on the robot is read from the description at `path`
 (`faststair.robots.oli`) or measured off the model (`faststair.robots.stance`).
 """
@@ -13,21 +13,9 @@ from pathlib import Path
 from mjlab.actuator import BuiltinPositionActuatorCfg
 from mjlab.entity import EntityArticulationInfoCfg, EntityCfg
 from mjlab.envs import ManagerBasedRlEnvCfg
-from mjlab.envs import mdp as envs_mdp
 from mjlab.envs.mdp.actions import JointPositionActionCfg
-from mjlab.managers.event_manager import EventTermCfg
-from mjlab.managers.reward_manager import RewardTermCfg
-from mjlab.sensor import (
-  ContactMatch,
-  ContactSensorCfg,
-  ObjRef,
-  RayCastSensorCfg,
-  RingPatternCfg,
-  TerrainHeightSensorCfg,
-)
-from mjlab.tasks.velocity import mdp
+from mjlab.sensor import ContactSensorCfg, ObjRef, RayCastSensorCfg
 from mjlab.tasks.velocity.mdp import UniformVelocityCommandCfg
-from mjlab.tasks.velocity.velocity_env_cfg import make_velocity_env_cfg
 from mjlab.utils.spec_config import CollisionCfg
 
 from faststair.planner import PlannerCfg
@@ -114,50 +102,26 @@ def oli_action_scale(root: Path) -> dict[str, float]:
 
 
 def oli_rough_env_cfg(path: str | os.PathLike | None = None, play: bool = False):
-  """Oli's rough-terrain velocity task: mjlab's `make_velocity_env_cfg` wired as mjlab's
-  ``unitree_g1_rough_env_cfg`` wires the G1 (sensors, rewards, events, play overrides)."""
+  """Oli's rough-terrain velocity task: mjlab's ``unitree_g1_rough_env_cfg`` (its sensors,
+  reward weights, pose tolerances, events and play overrides) with the G1's names, entity and
+  scales replaced by Oli's. The foot sites (``left_foot``/``right_foot``) and ankle links
+  (``*_ankle_roll_link``) have the G1's names already."""
+  from mjlab.tasks.velocity.config.g1.env_cfgs import unitree_g1_rough_env_cfg
+
   root = resolve_description(path)
-  cfg: ManagerBasedRlEnvCfg = make_velocity_env_cfg()
-  cfg.sim.mujoco.ccd_iterations = 500
-  cfg.sim.contact_sensor_maxmatch = 500
+  cfg: ManagerBasedRlEnvCfg = unitree_g1_rough_env_cfg(play)
   # Box soles and hands make up to 8 contacts a pair under multi-CCD (the G1's capsules: 2):
   # an Oli sunk into a flight reaches 117 (60 stair-terrain seeds), which the G1's 70 would
   # overflow.
   cfg.sim.nconmax = 160
   cfg.scene.entities = {"robot": oli_robot_cfg(root)}
-
   for sensor in cfg.scene.sensors or ():
     if sensor.name == "terrain_scan":
       assert isinstance(sensor, RayCastSensorCfg) and isinstance(sensor.frame, ObjRef)
       sensor.frame.name = BASE_BODY
-    if sensor.name == "foot_height_scan":
-      assert isinstance(sensor, TerrainHeightSensorCfg)
-      sensor.frame = tuple(ObjRef(type="site", name=s, entity="robot") for s in FOOT_SITES)
-      sensor.pattern = RingPatternCfg.single_ring(radius=0.03, num_samples=6)
-  feet_ground = ContactSensorCfg(
-    name="feet_ground_contact",
-    primary=ContactMatch(
-      mode="subtree", pattern=r"^(left_ankle_roll_link|right_ankle_roll_link)$", entity="robot"
-    ),
-    secondary=ContactMatch(mode="body", pattern="terrain"),
-    fields=("found", "force"),
-    reduce="netforce",
-    num_slots=1,
-    track_air_time=True,
-  )
-  self_collision = ContactSensorCfg(
-    name="self_collision",
-    primary=ContactMatch(mode="subtree", pattern=BASE_BODY, entity="robot"),
-    secondary=ContactMatch(mode="subtree", pattern=BASE_BODY, entity="robot"),
-    fields=("found", "force"),
-    reduce="none",
-    num_slots=1,
-    history_length=4,
-  )
-  cfg.scene.sensors = (*(cfg.scene.sensors or ()), feet_ground, self_collision)
-  if cfg.scene.terrain is not None and cfg.scene.terrain.terrain_generator is not None:
-    cfg.scene.terrain.terrain_generator.curriculum = True
-
+    if sensor.name == "self_collision":
+      assert isinstance(sensor, ContactSensorCfg)
+      sensor.primary.pattern = sensor.secondary.pattern = BASE_BODY
   action = cfg.actions["joint_pos"]
   assert isinstance(action, JointPositionActionCfg)
   action.scale = oli_action_scale(root)
@@ -165,73 +129,14 @@ def oli_rough_env_cfg(path: str | os.PathLike | None = None, play: bool = False)
   twist = cfg.commands["twist"]
   assert isinstance(twist, UniformVelocityCommandCfg)
   twist.viz.z_offset = 1.45  # Oli is 1.65 m tall, the G1 1.3 m (mjlab: 1.15)
-
   cfg.events["foot_friction"].params["asset_cfg"].geom_names = SOLES
   cfg.events["base_com"].params["asset_cfg"].body_names = (TORSO_BODY,)
-
-  # mjlab's G1 pose tolerances (same joint names, same reasons), plus Oli's 2-joint head.
-  cfg.rewards["pose"].params["std_standing"] = {".*": 0.05}
-  cfg.rewards["pose"].params["std_walking"] = {
-    r".*hip_pitch.*": 0.3,
-    r".*hip_roll.*": 0.15,
-    r".*hip_yaw.*": 0.15,
-    r".*knee.*": 0.35,
-    r".*ankle_pitch.*": 0.25,
-    r".*ankle_roll.*": 0.1,
-    r".*waist_yaw.*": 0.2,
-    r".*waist_roll.*": 0.08,
-    r".*waist_pitch.*": 0.1,
-    r".*head.*": 0.2,
-    r".*shoulder_pitch.*": 0.15,
-    r".*shoulder_roll.*": 0.15,
-    r".*shoulder_yaw.*": 0.1,
-    r".*elbow.*": 0.15,
-    r".*wrist.*": 0.3,
-  }
-  cfg.rewards["pose"].params["std_running"] = {
-    r".*hip_pitch.*": 0.5,
-    r".*hip_roll.*": 0.2,
-    r".*hip_yaw.*": 0.2,
-    r".*knee.*": 0.6,
-    r".*ankle_pitch.*": 0.35,
-    r".*ankle_roll.*": 0.15,
-    r".*waist_yaw.*": 0.3,
-    r".*waist_roll.*": 0.08,
-    r".*waist_pitch.*": 0.2,
-    r".*head.*": 0.3,
-    r".*shoulder_pitch.*": 0.5,
-    r".*shoulder_roll.*": 0.2,
-    r".*shoulder_yaw.*": 0.15,
-    r".*elbow.*": 0.35,
-    r".*wrist.*": 0.3,
-  }
-  cfg.rewards["upright"].params["asset_cfg"].body_names = (TORSO_BODY,)
-  cfg.rewards["body_ang_vel"].params["asset_cfg"].body_names = (TORSO_BODY,)
-  for name in ("foot_clearance", "foot_slip"):
-    cfg.rewards[name].params["asset_cfg"].site_names = FOOT_SITES
-  cfg.rewards["body_ang_vel"].weight = -0.05
-  cfg.rewards["angular_momentum"].weight = -0.02
-  cfg.rewards["air_time"].weight = 0.0
-  cfg.rewards["self_collisions"] = RewardTermCfg(
-    func=mdp.self_collision_cost,
-    weight=-1.0,
-    params={"sensor_name": self_collision.name, "force_threshold": 10.0},
-  )
-
-  if play:
-    cfg.episode_length_s = int(1e9)
-    cfg.observations["actor"].enable_corruption = False
-    cfg.events.pop("push_robot", None)
-    cfg.terminations.pop("out_of_terrain_bounds", None)
-    cfg.curriculum = {}
-    cfg.events["randomize_terrain"] = EventTermCfg(
-      func=envs_mdp.randomize_terrain, mode="reset", params={}
-    )
-    gen = cfg.scene.terrain.terrain_generator if cfg.scene.terrain is not None else None
-    if gen is not None:
-      gen.curriculum = False
-      gen.num_cols = gen.num_rows = 5
-      gen.border_width = 10.0
+  for name in ("upright", "body_ang_vel"):
+    cfg.rewards[name].params["asset_cfg"].body_names = (TORSO_BODY,)
+  # The G1 has no head joints; Oli's 2-joint head gets the waist yaw's tolerances.
+  pose = cfg.rewards["pose"].params
+  pose["std_walking"][r".*head.*"] = 0.2
+  pose["std_running"][r".*head.*"] = 0.3
   return cfg
 
 
