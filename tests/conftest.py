@@ -295,3 +295,54 @@ def one_staircase_cfg():
     return cfg
 
   return make
+
+
+class _ScriptedCommand:
+  """The foothold command's read side, on scripted values."""
+
+  def __init__(self, feet_w, swing_left, desired_w):
+    self._feet, self.swing_left, self.desired_w = feet_w, swing_left, desired_w
+
+  def feet_w(self):
+    return self._feet
+
+  def swing_foot_w(self):
+    return torch.where(self.swing_left[:, None], self._feet[:, 0], self._feet[:, 1])
+
+
+def _scripted_env(**state):
+  """A stand-in for the env with just the state reward terms read, each given by hand:
+  robot data (root_link_pos_w, root_link_lin_vel_w, heading_w, qfrc_actuator, actuator_force,
+  joint_vel, joint_acc, projected_gravity_b, qvel), actions (action, prev_action,
+  prev_prev_action), twist [B, 3], feet_w [B, 2, 3], swing_left [B], desired_w [B, 3],
+  foot_forces [B, 2, 3], step_dt."""
+  from types import SimpleNamespace as NS
+
+  from mjlab.managers.scene_entity_config import SceneEntityCfg
+
+  b = state["root_link_pos_w"].shape[0]
+  data = NS(**{k: state[k] for k in state if k not in ("twist", "step_dt", "actions")})
+  data.data = NS(qvel=state.get("qvel", torch.zeros(b, 6)))
+  data.indexing = NS(free_joint_v_adr=torch.arange(6))
+  robot = NS(data=data)
+  cmd = _ScriptedCommand(state.get("feet_w"), state.get("swing_left"), state.get("desired_w"))
+  sensors = {"feet_ground_contact": NS(data=NS(force=state.get("foot_forces")))}
+  scene = {"robot": robot, **sensors}
+  commands = NS(get_term=lambda name: cmd, get_command=lambda name: state.get("twist"))
+  actions = NS(**state.get("actions", {}))
+  env = NS(
+    scene=scene,
+    command_manager=commands,
+    action_manager=actions,
+    step_dt=state.get("step_dt", 0.02),
+    num_envs=b,
+    device="cpu",
+  )
+  env.asset_cfg = SceneEntityCfg("robot")
+  return env
+
+
+@pytest.fixture
+def scripted_env():
+  """`make(**state) -> env`: see `_scripted_env`."""
+  return _scripted_env

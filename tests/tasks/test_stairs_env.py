@@ -126,20 +126,21 @@ def test_foothold_reward_is_one_on_the_reference_and_decays(env):
   from faststair.tasks.mdp import foothold_tracking_exp
 
   cmd = env.command_manager.get_term("foothold")
-  saved = cmd.desired_w.clone()
+  cmd.ensure_planned()  # then _desired_w is what the reward reads
+  saved = cmd._desired_w.clone()
   try:
-    cmd.desired_w = cmd.swing_foot_w().clone()
+    cmd._desired_w = cmd.swing_foot_w().clone()
     torch.testing.assert_close(foothold_tracking_exp(env), torch.ones(NUM_ENVS))
     rewards = []
     for dist in (0.05, 0.1, 0.3):
-      cmd.desired_w = cmd.swing_foot_w() + torch.tensor([dist, 0.0, 0.0])
+      cmd._desired_w = cmd.swing_foot_w() + torch.tensor([dist, 0.0, 0.0])
       rewards.append(foothold_tracking_exp(env))
     torch.testing.assert_close(
       rewards[1], torch.full((NUM_ENVS,), float(torch.exp(torch.tensor(-1.0))))
     )
     assert (rewards[0] > rewards[1]).all() and (rewards[1] > rewards[2]).all()
   finally:
-    cmd.desired_w = saved
+    cmd._desired_w = saved
 
 
 def test_starts_when_the_world_origin_lies_inside_a_flight():

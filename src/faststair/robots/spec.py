@@ -50,6 +50,10 @@ class RobotSpec:
   """Bodies (regexes) whose mass and inertia are randomised: base, waist, legs."""
   swing_clearance: float = 0.08
   """Swing apex clearance over the higher of lift-off and landing [m]."""
+  control_dt: float = 0.02
+  """Policy period [s] (the stair task's decimation is control_dt / physics dt). The G1 keeps
+  mjlab's 50 Hz; Oli runs at the paper's 100 Hz. Recorded in the checkpoint and the ONNX
+  metadata; sim2sim runs the policy at it."""
   head_camera: tuple[str, tuple[float, float, float], float] = (
     "torso_link",
     (0.08, 0.0, 0.43),

@@ -28,7 +28,7 @@ from mjlab.utils.noise import UniformNoiseCfg as Unoise
 from faststair.robots import RobotSpec
 from faststair.tasks import mdp
 from faststair.tasks.mdp.events import geom_restitution
-from faststair.tasks.mdp.sensors import RaisedGridPatternCfg
+from faststair.tasks.mdp.sensors import ElevationMapSensorCfg, RaisedGridPatternCfg
 from faststair.tasks.stages import (
   ANG_VEL_Z,
   COMMAND_RESAMPLE_S,
@@ -68,6 +68,17 @@ STAIRS_MIN_NCONMAX = 96
 """Contacts per world the stair task allocates at least (see `stairs_env_cfg`)."""
 
 
+def control_decimation(control_dt: float, physics_dt: float) -> int:
+  """Physics steps per policy step; a control period that is no whole number of physics
+  steps is an error naming both."""
+  n = round(control_dt / physics_dt)
+  if n < 1 or abs(n * physics_dt - control_dt) > 1e-9:
+    raise ValueError(
+      f"control_dt {control_dt} s is not a whole number of physics steps of {physics_dt} s"
+    )
+  return n
+
+
 def stairs_env_cfg(
   robot: RobotSpec, stage: Stage = "pretrain", play: bool = False
 ) -> ManagerBasedRlEnvCfg:
@@ -80,6 +91,7 @@ def stairs_env_cfg(
   # origin can lie inside a flight: up to 72 contacts for the G1 (mjlab's rough task: 70) over
   # 60 terrain seeds, 117 for Oli. Contacts past nconmax at run time would be dropped too.
   cfg.sim.nconmax = max(cfg.sim.nconmax or 0, STAIRS_MIN_NCONMAX)
+  cfg.decimation = control_decimation(robot.control_dt, cfg.sim.mujoco.timestep)
 
   # Terrain: the stair curriculum (play keeps mjlab's play grid settings).
   terrain_gen = stairs_terrain_cfg()
@@ -91,7 +103,7 @@ def stairs_env_cfg(
   )
 
   # Elevation map: the planner's 37 x 25 yaw-aligned grid, replacing mjlab's coarser scan.
-  elevation = RayCastSensorCfg(
+  elevation = ElevationMapSensorCfg(
     name=ELEVATION_MAP,
     frame=ObjRef(type="body", name=robot.base_body, entity="robot"),
     ray_alignment="yaw",
@@ -183,7 +195,8 @@ def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None
 def _rewards(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, w: dict[str, float]) -> None:
   """mjlab's velocity rewards stay as the baseline; Table I's terms get the stage's weights."""
   r = cfg.rewards
-  r["track_linear_velocity"].weight = w["track_linear_velocity"]
+  track = r["track_linear_velocity"]
+  track.func, track.weight = mdp.track_planar_velocity_exp, w["track_linear_velocity"]
   # Table I term -> (function, params); its weight comes from the stage's column.
   terms = {
     "base_height_wrt_feet": (

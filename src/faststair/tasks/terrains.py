@@ -47,6 +47,10 @@ RandomTreadPyramidStairsCfg = _with_random_tread(BoxPyramidStairsTerrainCfg)
 RandomTreadInvertedPyramidStairsCfg = _with_random_tread(BoxInvertedPyramidStairsTerrainCfg)
 
 
+SUB_TERRAINS = ("flat", "rough", "stairs_up", "stairs_down")
+"""The training sub-terrains, by name."""
+
+
 def stairs_terrain_cfg(*, num_rows: int = 10, num_cols: int = 20) -> TerrainGeneratorCfg:
   """The training curriculum: 30 % ascending and 30 % descending stairs, rough and flat."""
   stairs = dict(step_height_range=STEP_HEIGHT_RANGE, platform_width=2.0, border_width=1.0)
@@ -59,8 +63,10 @@ def stairs_terrain_cfg(*, num_rows: int = 10, num_cols: int = 20) -> TerrainGene
     sub_terrains={
       "flat": flat(proportion=0.1),
       "rough": random_rough(proportion=0.3, noise_range=(0.01, 0.06)),
-      "stairs_up": RandomTreadPyramidStairsCfg(proportion=0.3, **stairs),
-      "stairs_down": RandomTreadInvertedPyramidStairsCfg(proportion=0.3, **stairs),
+      # Named from the robot's spawn at the patch centre: a pyramid's flights lead down from
+      # its top platform, an inverted pyramid's lead up out of its pit.
+      "stairs_up": RandomTreadInvertedPyramidStairsCfg(proportion=0.3, **stairs),
+      "stairs_down": RandomTreadPyramidStairsCfg(proportion=0.3, **stairs),
     },
     add_lights=True,
   )

@@ -15,6 +15,7 @@ from faststair.tasks.mdp.rewards import (
   foothold_tracking_exp,
   joint_power_l1,
   torque_rate_l2,
+  track_planar_velocity_exp,
 )
 
 __all__ = [
@@ -31,4 +32,5 @@ __all__ = [
   "joint_power_l1",
   "joint_torques",
   "torque_rate_l2",
+  "track_planar_velocity_exp",
 ]

@@ -16,6 +16,7 @@ from mjlab.utils.lab_api.math import matrix_from_quat
 
 from faststair.perception import DepthCameraCfg, ElevationMapper, backproject, corrupt_depth
 from faststair.perception.camera import pixel_rays
+from faststair.perception.map_obs import relative_map
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
@@ -25,11 +26,13 @@ HEAD_DEPTH = "head_depth"
 
 
 class camera_elevation_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as functions
-  """Fused camera map, heights relative to the base ``[B, H * W]`` (NaN read as 0)."""
+  """Fused camera map, heights relative to the base ``[B, H * W]``; cells the camera has not
+  seen read the stance sole's height (`faststair.perception.map_obs`), as in `elevation_map`.
+  The memory is reset on both of mjlab's reset paths (the observation manager's `reset`)."""
 
   def __init__(self, cfg, env: ManagerBasedRlEnv):
     super().__init__(env)
-    cmd = env.command_manager.get_term(cfg.params.get("command_name", "foothold"))
+    self.cmd = cmd = env.command_manager.get_term(cfg.params.get("command_name", "foothold"))
     self.sensor = env.scene[cfg.params.get("sensor_name", HEAD_DEPTH)]
     self.cam = DepthCameraCfg()
     pattern = self.sensor.cfg.pattern
@@ -60,4 +63,4 @@ class camera_elevation_map(ManagerTermBase):  # noqa: N801 - mjlab names terms a
     base = self.robot.data.root_link_pos_w
     t = float(env.common_step_counter) * env.step_dt
     self.last_map = self.mapper.update(points, valid, base, self.robot.data.heading_w, t)
-    return torch.nan_to_num(self.last_map - base[:, 2, None, None], nan=0.0).flatten(1)
+    return relative_map(self.last_map, base[:, 2], self.cmd.stance_sole_z()).flatten(1)

@@ -4,12 +4,21 @@ Every control step, for each environment (paper Sec. III-A, III-B-2):
   1. the gait clock advances: phase phi += f dt, the left foot swings for phi in [0, 1/2),
      the right one for [1/2, 1); swing duration T = 1 / (2 f), time since lift-off t;
   2. the elevation map comes from the yaw-aligned ray-cast grid (37 x 25, planner layout);
-  3. the DCM xi = c + c_dot / omega0, omega0 = sqrt(g / z0), from the base CoM state;
+  3. the DCM xi = c + c_dot / omega0, omega0 = sqrt(g / z0), of the whole-body CoM c;
   4. the VHIP slope k = (h(nominal target) - h(stance)) / T, clipped to the paper's [-1, 1];
   5. `plan_footholds` gives u_T; the target is [u_T, h_z] in the world;
   6. p_f^d = Bezier(lift-off, apex, target) at the phase of the *next* step, (t + dt) / T.
 The target is re-planned every step from the current DCM (as the paper does), so it follows
 the robot's actual state rather than a plan frozen at lift-off.
+
+Where this sits in mjlab's step (`ManagerBasedRlEnv.step`): physics, terminations, rewards,
+auto-reset, `forward()`, `command_manager.compute`, `sim.sense()`, observations. Step 1 runs in
+`compute`; steps 2-6 need the map cast at the current pose, which exists only after
+`sim.sense()`, so they run lazily on the first read of `heights_w`, `target_w` or `desired_w`
+after each sense (the observations), never on the previous step's rays. Both reset paths
+(`env.reset()` and the auto-reset inside `step()`) call `reset(env_ids)` and then `compute`;
+`reset` marks the envs and `compute` re-initialises the marked ones from their post-reset
+state (clock at phi = 0, lift-off at the swing sole) instead of advancing them.
 """
 
 from __future__ import annotations
@@ -21,6 +30,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
+from faststair.perception.map_obs import stance_sole_z
 from faststair.planner import PlannerCfg, bezier_swing, height_at, plan_footholds
 from faststair.planner.dcm import nominal_step
 
@@ -76,22 +86,31 @@ class FootholdCommand(CommandTerm):
     self.phase = torch.zeros(n, device=dev)
     self.swing_left = torch.ones(n, dtype=torch.bool, device=dev)
     self.lift_off_w = torch.zeros(n, 3, device=dev)
-    self.target_w = torch.zeros(n, 3, device=dev)
-    """Planned landing point [u_T, h_z] in the world ``[B, 3]``."""
-    self.desired_w = torch.zeros(n, 3, device=dev)
-    """Swing reference p_f^d for the next control step, world ``[B, 3]``."""
+    """Swing sole position at its lift-off, world ``[B, 3]``."""
+    self._target_w = torch.zeros(n, 3, device=dev)
+    self._desired_w = torch.zeros(n, 3, device=dev)
+    self._heights_w = torch.full((n, *cfg.planner.map_shape), torch.nan, device=dev)
     self.valid = torch.ones(n, dtype=torch.bool, device=dev)
-    self.heights_w = torch.zeros(n, *cfg.planner.map_shape, device=dev)
-    """Last noise-free elevation map (world heights, NaN = no hit) ``[B, H, W]``."""
+    self._fresh = torch.ones(n, dtype=torch.bool, device=dev)
+    """Envs reset since the last `compute`: re-initialised there, not advanced."""
+    self._planned_at = -1
+    """`sense_count` of the map the current plan was made from (-1: none yet)."""
+    self._dt: torch.Tensor | float = env.step_dt
     self.planner_ms = 0.0
     """Host wall time of the last planner call [ms]: exact on a CPU; on CUDA the launches only
     (no sync, so as not to stall the step). `faststair bench planner` times it synchronised."""
     self.metrics["planner_valid"] = torch.zeros(n, device=dev)
     self.metrics["foot_to_reference_m"] = torch.zeros(n, device=dev)
     self.metrics["planner_ms"] = torch.zeros(n, device=dev)
-    self._check_sensor_layout()
+    self._check_sensor()
 
-  def _check_sensor_layout(self) -> None:
+  def _check_sensor(self) -> None:
+    if not hasattr(self.sensor, "sense_count"):
+      raise TypeError(
+        f"FootholdCommand: sensor {self.cfg.sensor_name!r} is a {type(self.sensor).__name__}; "
+        "the planner needs an ElevationMapSensorCfg (it counts the casts, so the planner "
+        "never reads the previous step's rays)"
+      )
     h, w = self.cfg.planner.map_shape
     rays = self.sensor.num_rays_per_frame
     if rays != h * w:
@@ -99,6 +118,26 @@ class FootholdCommand(CommandTerm):
         f"FootholdCommand: sensor {self.cfg.sensor_name!r} has {rays} rays, the planner's "
         f"{self.cfg.planner.map_size} m map at {self.cfg.planner.resolution} m needs {h} x {w}"
       )
+
+  # The planner's outputs: read them, and the plan is brought up to this step's map first.
+
+  @property
+  def heights_w(self) -> torch.Tensor:
+    """Noise-free elevation map of this step (world heights, NaN = no hit) ``[B, H, W]``."""
+    self.ensure_planned()
+    return self._heights_w
+
+  @property
+  def target_w(self) -> torch.Tensor:
+    """Planned landing point [u_T, h_z] of the swing foot, world ``[B, 3]``."""
+    self.ensure_planned()
+    return self._target_w
+
+  @property
+  def desired_w(self) -> torch.Tensor:
+    """Swing reference p_f^d for the next control step, world ``[B, 3]``."""
+    self.ensure_planned()
+    return self._desired_w
 
   @property
   def command(self) -> torch.Tensor:
@@ -124,38 +163,72 @@ class FootholdCommand(CommandTerm):
     feet = self.feet_w()
     return torch.where(self.swing_left[:, None], feet[:, 0], feet[:, 1])
 
+  def stance_foot_w(self) -> torch.Tensor:
+    feet = self.feet_w()
+    return torch.where(self.swing_left[:, None], feet[:, 1], feet[:, 0])
+
+  def stance_sole_z(self) -> torch.Tensor:
+    """Height of the clock's stance sole in the world ``[B]``."""
+    return stance_sole_z(self.feet_w()[..., 2], self.swing_left)
+
+  # mjlab's CommandTerm interface.
+
+  def reset(self, env_ids: torch.Tensor | slice | None) -> dict[str, float]:
+    extras = super().reset(env_ids)
+    self._fresh[env_ids] = True
+    return extras
+
+  def compute(self, dt: float | torch.Tensor, env_ids: torch.Tensor | None = None) -> None:
+    # The auto-reset passes dt per env (0 for the freshly reset ones): keep it for the clock.
+    self._dt = dt
+    super().compute(dt, env_ids)
+
   def _resample_command(self, env_ids: torch.Tensor) -> None:
     self.freq[env_ids] = torch.empty(len(env_ids), device=self.device).uniform_(
       *self.cfg.gait_freq_range
     )
 
   def _update_metrics(self) -> None:
+    # Runs at the start of `compute`: the reference planned last step against the foot now.
     self.metrics["planner_valid"] = self.valid.float()
     self.metrics["foot_to_reference_m"] = torch.linalg.norm(
-      self.swing_foot_w() - self.desired_w, dim=-1
+      self.swing_foot_w() - self._desired_w, dim=-1
     )
     self.metrics["planner_ms"].fill_(self.planner_ms)
 
   def _update_command(self, env_ids: torch.Tensor | None) -> None:
-    if env_ids is not None:
-      # Reset: start each episode at a left lift-off from where the foot is.
-      self.phase[env_ids] = 0.0
-      self.swing_left[env_ids] = True
-      feet = self.feet_w()[env_ids]
-      self.lift_off_w[env_ids] = feet[:, 0]
-      self.target_w[env_ids] = feet[:, 0]
-      self.desired_w[env_ids] = feet[:, 0]
-      return
-    dt = self._env.step_dt
-    self.phase = torch.remainder(self.phase + self.freq * dt, 1.0)
-    swing_left = self.phase < 0.5
-    lifted = swing_left != self.swing_left
-    self.swing_left = swing_left
-    self.lift_off_w = torch.where(lifted[:, None], self.swing_foot_w(), self.lift_off_w)
-    self.replan(dt)
+    fresh = self._fresh.clone()
+    if env_ids is None:
+      # Step 1 for the envs that were not just reset: phi += f dt, lift-off when the clock
+      # hands the swing to the other foot.
+      dt = self._dt if isinstance(self._dt, torch.Tensor) else torch.full_like(self.phase, self._dt)
+      phase = torch.remainder(self.phase + self.freq * dt, 1.0)
+      self.phase = torch.where(fresh, self.phase, phase)
+      swing_left = self.phase < 0.5
+      lifted = (swing_left != self.swing_left) & ~fresh
+      self.swing_left = swing_left
+      self.lift_off_w = torch.where(lifted[:, None], self.swing_foot_w(), self.lift_off_w)
+    # Re-initialise the reset envs from their post-reset state (this runs after `forward()`,
+    # so the sole sites are where the reset put the robot): a left lift-off at phi = 0.
+    if fresh.any():
+      self.phase = torch.where(fresh, 0.0, self.phase)
+      self.swing_left = self.swing_left | fresh
+      left = self.feet_w()[:, 0]
+      self.lift_off_w = torch.where(fresh[:, None], left, self.lift_off_w)
+      self._target_w = torch.where(fresh[:, None], left, self._target_w)
+      self._desired_w = torch.where(fresh[:, None], left, self._desired_w)
+      self._fresh &= ~fresh
+    self._planned_at = -1  # the clock moved: plan again once this step's map is cast
 
-  def replan(self, dt: float) -> None:
-    """Steps 2-6 of the module docstring for every environment."""
+  def ensure_planned(self) -> None:
+    """Run steps 2-6 if the plan is older than the sensor's last cast."""
+    count = self.sensor.sense_count
+    if self._planned_at != count:
+      self._planned_at = count
+      self.replan()
+
+  def replan(self) -> None:
+    """Steps 2-6 of the module docstring for every environment, from the sensor's last cast."""
     cfg = self.planner_cfg
     data = self.robot.data
     base = data.root_link_pos_w
@@ -166,31 +239,34 @@ class FootholdCommand(CommandTerm):
       d = p_w[:, :2] - base[:, :2]
       return torch.stack((cos * d[:, 0] + sin * d[:, 1], -sin * d[:, 0] + cos * d[:, 1]), -1)
 
-    self.heights_w = self.sensor_heights()
+    self._heights_w = self.sensor_heights()
+    # The paper's DCM is of the whole-body CoM (Sec. III-A), not of the pelvis link.
+    com_w, com_vel_w = whole_body_com_w(self.robot)
     omega0 = math.sqrt(cfg.gravity / cfg.z0)
-    xi_w = data.root_com_pos_w[:, :2] + data.root_com_lin_vel_w[:, :2] / omega0
-    feet = self.feet_w()
-    stance_w = torch.where(self.swing_left[:, None], feet[:, 1], feet[:, 0])
+    xi_w = com_w[:, :2] + com_vel_w[:, :2] / omega0
+    stance_w = self.stance_foot_w()
     stance = to_map(stance_w)
     T = self.swing_time
     t = torch.minimum(self.time_in_swing, T)
     v_cmd = self._env.command_manager.get_command(self.cfg.twist_name)[:, :2]
     nominal = stance + nominal_step(v_cmd, T, cfg.step_width, self.swing_left)
-    dz = height_at(cfg, self.heights_w, nominal) - height_at(cfg, self.heights_w, stance)
+    dz = height_at(cfg, self._heights_w, nominal) - height_at(cfg, self._heights_w, stance)
     k = torch.nan_to_num(dz / T, nan=0.0).clamp(-1.0, 1.0)
     start = time.perf_counter()
-    out = plan_footholds(cfg, self.heights_w, to_map(xi_w), stance, t, T, k, v_cmd, self.swing_left)
+    out = plan_footholds(
+      cfg, self._heights_w, to_map(xi_w), stance, t, T, k, v_cmd, self.swing_left
+    )
     self.planner_ms = 1e3 * (time.perf_counter() - start)
     target_xy = base[:, :2] + torch.stack(
       (cos * out.xy[:, 0] - sin * out.xy[:, 1], sin * out.xy[:, 0] + cos * out.xy[:, 1]), -1
     )
     target_z = torch.where(out.valid, out.z, stance_w[:, 2])
-    self.target_w = torch.cat((target_xy, target_z[:, None]), -1)
+    self._target_w = torch.cat((target_xy, target_z[:, None]), -1)
     self.valid = out.valid
     # Sole sites sit on the sole (the G1's 1.5 mm above ground in stance), so the terrain
     # height is the landing sole height.
-    self.desired_w = bezier_swing(
-      self.lift_off_w, self.target_w, (t + dt) / T, self.cfg.swing_clearance
+    self._desired_w = bezier_swing(
+      self.lift_off_w, self._target_w, (t + self._env.step_dt) / T, self.cfg.swing_clearance
     )
 
   def sensor_heights(self) -> torch.Tensor:
@@ -200,3 +276,19 @@ class FootholdCommand(CommandTerm):
     z = torch.where(data.distances >= 0, data.hit_pos_w[..., 2], torch.nan)
     # mjlab's grid pattern orders rays y-major (meshgrid "xy"): [W, H] -> [H, W].
     return z.view(-1, w, h).transpose(1, 2).contiguous()
+
+
+def whole_body_com_w(robot) -> tuple[torch.Tensor, torch.Tensor]:
+  """Whole-body CoM position and velocity in the world, ``([B, 3], [B, 3])``.
+
+  c = sum_i m_i x_i / M and c_dot = sum_i m_i v_i / M over the robot's bodies, with x_i, v_i
+  each body's CoM position and velocity (from MuJoCo's `xipos` and `cvel`) and m_i the
+  per-world (randomised) masses. c equals MuJoCo's `subtree_com` of the root body; c_dot is
+  its `subtree_linvel`, which MuJoCo Warp only computes when a sensor asks for it.
+  """
+  data = robot.data
+  mass = data.model.body_mass[:, data.indexing.body_ids]  # [B or 1, nbody]
+  total = mass.sum(-1, keepdim=True)
+  pos = (mass[..., None] * data.body_com_pos_w).sum(1) / total
+  vel = (mass[..., None] * data.body_com_lin_vel_w).sum(1) / total
+  return pos, vel

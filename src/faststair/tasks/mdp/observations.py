@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 import torch
 from mjlab.managers.scene_entity_config import SceneEntityCfg
 
+from faststair.perception.map_obs import relative_map
+
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
 
@@ -24,16 +26,15 @@ def elevation_map(
   """Terrain heights relative to the base, ``[B, H * W]`` flattened from ``[B, H, W]`` (x-major).
 
   Cell (i, j) is at x = (i - (H-1)/2) res, y = (j - (W-1)/2) res of the yaw-aligned base frame:
-  the planner's layout. Cells without a hit, and a random `drop_prob` share of cells in
-  training (dropped depth pixels), read 0 (the base height: a flat-ground prior).
+  the planner's layout, ray-cast at the current pose (the command plans after this step's
+  `sim.sense()`). Cells without a hit, and a random `drop_prob` share of cells in training
+  (dropped depth pixels), read the stance sole's height (`faststair.perception.map_obs`).
   """
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
+  heights_w = cmd.heights_w
+  drop = torch.rand_like(heights_w) < drop_prob if drop_prob > 0 else None
   base_z = env.scene[asset_cfg.name].data.root_link_pos_w[:, 2]
-  rel = cmd.heights_w - base_z[:, None, None]
-  rel = torch.nan_to_num(rel, nan=0.0)
-  if drop_prob > 0:
-    rel = torch.where(torch.rand_like(rel) < drop_prob, torch.zeros_like(rel), rel)
-  return rel.flatten(1)
+  return relative_map(heights_w, base_z, cmd.stance_sole_z(), drop).flatten(1)
 
 
 def foothold_target_b(
@@ -57,9 +58,7 @@ def foothold_target_b(
 def base_height(env: ManagerBasedRlEnv, command_name: str = "foothold") -> torch.Tensor:
   """Base height over the stance sole ``[B, 1]`` (privileged)."""
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
-  feet = cmd.feet_w()
-  stance_z = torch.where(cmd.swing_left, feet[:, 1, 2], feet[:, 0, 2])
-  return (cmd.robot.data.root_link_pos_w[:, 2] - stance_z)[:, None]
+  return (cmd.robot.data.root_link_pos_w[:, 2] - cmd.stance_sole_z())[:, None]
 
 
 def joint_acc(env: ManagerBasedRlEnv, asset_cfg: SceneEntityCfg = _ROBOT) -> torch.Tensor:
@@ -68,5 +67,6 @@ def joint_acc(env: ManagerBasedRlEnv, asset_cfg: SceneEntityCfg = _ROBOT) -> tor
 
 
 def joint_torques(env: ManagerBasedRlEnv, asset_cfg: SceneEntityCfg = _ROBOT) -> torch.Tensor:
-  """Actuator torques ``[B, J]`` (privileged)."""
-  return env.scene[asset_cfg.name].data.actuator_force
+  """Joint-space actuator torques ``[B, J]`` (privileged), in joint order like `joint_pos`
+  and `joint_vel` (``actuator_force`` is in actuator order, which differs on the G1)."""
+  return env.scene[asset_cfg.name].data.qfrc_actuator

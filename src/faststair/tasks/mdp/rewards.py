@@ -49,9 +49,33 @@ def base_height_wrt_feet_exp(
 
 
 def joint_power_l1(env: ManagerBasedRlEnv, asset_cfg: SceneEntityCfg = _ROBOT) -> torch.Tensor:
-  """Mechanical power sum_j |tau_j qdot_j| [W]."""
+  """Mechanical power sum_j |tau_j qdot_j| [W], tau the joint-space actuator torque.
+
+  Joint space on both sides: ``actuator_force`` is in actuator order, ``joint_vel`` in joint
+  order, and on the G1 those differ (actuator 0 is a shoulder, joint 0 a hip).
+  """
   data = env.scene[asset_cfg.name].data
-  return torch.sum(torch.abs(data.actuator_force * data.joint_vel), dim=1)
+  return torch.sum(torch.abs(data.qfrc_actuator * data.joint_vel), dim=1)
+
+
+def track_planar_velocity_exp(
+  env: ManagerBasedRlEnv, std: float, command_name: str, asset_cfg: SceneEntityCfg = _ROBOT
+) -> torch.Tensor:
+  """exp(-||v_cmd,xy - v_xy||^2 / std^2), v_xy the base velocity in the yaw frame.
+
+  The paper tracks the commanded planar velocity. mjlab's `track_linear_velocity` also adds
+  v_z^2 to the error, but climbing at speed v needs v_z = v rise / tread: at 1.6 m/s on
+  17 x 30 cm stairs that term alone leaves 4 % of the reward. Vertical bobbing stays charged
+  by Table I's base acceleration term, which does not penalise a steady climb.
+  """
+  data = env.scene[asset_cfg.name].data
+  command = env.command_manager.get_command(command_name)[:, :2]
+  v_w = data.root_link_lin_vel_w
+  yaw = data.heading_w
+  cos, sin = torch.cos(yaw), torch.sin(yaw)
+  v_yaw = torch.stack((cos * v_w[:, 0] + sin * v_w[:, 1], -sin * v_w[:, 0] + cos * v_w[:, 1]), -1)
+  error = torch.sum(torch.square(command - v_yaw), dim=1)
+  return torch.exp(-error / std**2)
 
 
 def feet_stumble(
@@ -64,34 +88,52 @@ def feet_stumble(
 
 
 class torque_rate_l2(ManagerTermBase):  # noqa: N801 - mjlab names terms as functions
-  """sum_j ((tau_j(t) - tau_j(t - dt)) / dt)^2 ... without the 1/dt^2: sum_j (delta tau_j)^2."""
+  """sum_j (tau_j(t) - tau_j(t - dt))^2, tau the joint-space actuator torque (Table I's
+  "torque rate" without the constant 1/dt^2).
+
+  An episode's first step has no previous torque of that episode: it pays 0, rather than the
+  jump from zero (or from the previous episode's last torque) to the reset pose's torque.
+  """
 
   def __init__(self, cfg, env: ManagerBasedRlEnv):
     super().__init__(env)
     asset = env.scene[cfg.params.get("asset_cfg", _ROBOT).name]
-    self._prev = torch.zeros_like(asset.data.actuator_force)
+    self._prev = torch.zeros_like(asset.data.qfrc_actuator)
+    self._fresh = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
 
   def reset(self, env_ids: torch.Tensor | slice | None) -> None:
-    self._prev[env_ids] = 0.0
+    self._fresh[slice(None) if env_ids is None else env_ids] = True
 
   def __call__(self, env: ManagerBasedRlEnv, asset_cfg: SceneEntityCfg = _ROBOT) -> torch.Tensor:
-    tau = env.scene[asset_cfg.name].data.actuator_force
+    tau = env.scene[asset_cfg.name].data.qfrc_actuator
     out = torch.sum(torch.square(tau - self._prev), dim=1)
+    out = torch.where(self._fresh, torch.zeros_like(out), out)
     self._prev = tau.clone()
+    self._fresh[:] = False
     return out
 
 
 class base_lin_acc_l2(ManagerTermBase):  # noqa: N801
-  """||a_base||^2 with a_base = (v(t) - v(t - dt)) / dt, world frame, gravity excluded."""
+  """||a_base||^2 with a_base = (v(t) - v(t - dt)) / dt, world frame, gravity excluded.
+
+  On reset, v(t - dt) is the velocity the reset wrote. mjlab resets reward terms before its
+  `forward()`, so the cvel-derived ``root_link_lin_vel_w`` still holds the previous episode's
+  last velocity then; the free joint's ``qvel[0:3]`` (the world-frame velocity of the root
+  body's origin, the same point) is already the reset's.
+  """
 
   def __init__(self, cfg, env: ManagerBasedRlEnv):
     super().__init__(env)
-    asset = env.scene[cfg.params.get("asset_cfg", _ROBOT).name]
-    self._prev = asset.data.root_link_lin_vel_w.clone()
+    self._asset = env.scene[cfg.params.get("asset_cfg", _ROBOT).name]
+    self._prev = self._reset_velocity().clone()
+
+  def _reset_velocity(self) -> torch.Tensor:
+    data = self._asset.data
+    return data.data.qvel[:, data.indexing.free_joint_v_adr[:3]]
 
   def reset(self, env_ids: torch.Tensor | slice | None) -> None:
-    asset = self._env.scene["robot"]
-    self._prev[env_ids] = asset.data.root_link_lin_vel_w[env_ids]
+    ids = slice(None) if env_ids is None else env_ids
+    self._prev[ids] = self._reset_velocity()[ids]
 
   def __call__(self, env: ManagerBasedRlEnv, asset_cfg: SceneEntityCfg = _ROBOT) -> torch.Tensor:
     v = env.scene[asset_cfg.name].data.root_link_lin_vel_w

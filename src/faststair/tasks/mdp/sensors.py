@@ -1,4 +1,5 @@
-"""The elevation-map ray pattern: mjlab's grid, cast from above the base."""
+"""The elevation-map sensor: mjlab's ray caster on a grid cast from above the base, counting
+its casts so the planner knows when the map is of this step's pose."""
 
 from __future__ import annotations
 
@@ -6,7 +7,35 @@ from dataclasses import dataclass
 
 import mujoco
 import torch
-from mjlab.sensor import GridPatternCfg
+from mjlab.sensor import GridPatternCfg, RayCastSensorCfg
+from mjlab.sensor.raycast_sensor import RayCastSensor
+
+
+@dataclass(kw_only=True)
+class ElevationMapSensorCfg(RayCastSensorCfg):
+  """mjlab's `RayCastSensorCfg`, building an `ElevationMapSensor`."""
+
+  def build(self) -> ElevationMapSensor:
+    return ElevationMapSensor(self)
+
+
+class ElevationMapSensor(RayCastSensor):
+  """A `RayCastSensor` with `sense_count`, the number of casts so far.
+
+  mjlab casts the rays in `sim.sense()`, after `command_manager.compute` in its step; a
+  command that read `data` there would get the previous step's hits (cast at the previous
+  pose, and after a reset at the previous episode's location). The count lets the foothold
+  command plan only once this step's cast exists.
+  """
+
+  def __init__(self, cfg: ElevationMapSensorCfg) -> None:
+    super().__init__(cfg)
+    self.sense_count = 0
+    """Completed casts (`sim.sense()` calls) since the sensor was built."""
+
+  def postprocess_rays(self) -> None:
+    super().postprocess_rays()
+    self.sense_count += 1
 
 
 @dataclass

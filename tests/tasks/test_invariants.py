@@ -1,0 +1,305 @@
+"""Invariants of the stair task under mjlab's step order, stepping the real env (CPU).
+
+mjlab's `ManagerBasedRlEnv.step`: physics, terminations, rewards, auto-reset (`reset(env_ids)`
+of every manager), `forward()`, `command_manager.compute` (dt = 0 for the reset envs),
+`sim.sense()`, observations. These tests hold every stateful term to it: re-initialised on
+both reset paths, untouched for the other envs, and nothing reads the previous step's rays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from faststair.perception.map_obs import relative_map
+from faststair.robots import robot_spec
+from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+from faststair.tasks.terrains import SUB_TERRAINS, RandomTreadPyramidStairsCfg
+
+NUM_ENVS = 4
+RESET = torch.tensor([0, 2])
+KEPT = torch.tensor([1, 3])
+
+
+@pytest.fixture(scope="module")
+def env():
+  """The training config (stage 1) on 17 x 30 cm stairs, actor noise and dropout off so its
+  map can be compared with a fresh cast."""
+  from mjlab.envs import ManagerBasedRlEnv
+
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg.scene.num_envs = NUM_ENVS
+  cfg.seed = 0
+  gen = cfg.scene.terrain.terrain_generator
+  gen.seed = 0
+  gen.sub_terrains = {
+    "stairs": RandomTreadPyramidStairsCfg(
+      proportion=1.0,
+      step_height_range=(0.17, 0.17),
+      tread_range=(0.30, 0.30),
+      platform_width=0.6,
+      border_width=1.0,
+    )
+  }
+  gen.num_rows, gen.num_cols, gen.curriculum = 1, 2, False
+  cfg.scene.terrain.max_init_terrain_level = None
+  cfg.observations["actor"].enable_corruption = False
+  cfg.observations["actor"].terms["elevation_map"].params["drop_prob"] = 0.0
+  for name in ("push_robot", "force_impulse"):
+    cfg.events.pop(name, None)
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  env.reset()
+  yield env
+  env.close()
+
+
+def _actions(env, scale=0.2, seed=0):
+  g = torch.Generator().manual_seed(seed)
+  return scale * torch.randn(env.num_envs, env.action_manager.total_action_dim, generator=g)
+
+
+def _run_in(env, steps: int = 12) -> None:
+  """A few steps so the clocks are mid-stride and the feet have left their reset spots."""
+  for i in range(steps):
+    env.step(_actions(env, seed=i))
+
+
+def _term_values(env, name: str) -> torch.Tensor:
+  """The raw (unweighted) value of reward term `name` in the last step ``[B]``."""
+  rm = env.reward_manager
+  idx = rm.active_terms.index(name)
+  return rm._step_reward[:, idx] / rm._term_cfgs[idx].weight
+
+
+def _kick(env, ids: torch.Tensor, speed: float = 2.0) -> None:
+  """Give robots `ids` a fast world velocity, so a reset that keeps the old one shows."""
+  robot = env.scene["robot"]
+  vel = torch.zeros(len(ids), 6)
+  vel[:, 0] = speed
+  robot.write_root_link_velocity_to_sim(vel, env_ids=ids)
+  env.sim.forward()
+
+
+def _fresh_cast(env) -> torch.Tensor:
+  """The elevation map cast again now, at the current pose ``[B, H, W]``."""
+  env.sim.sense()
+  return env.command_manager.get_term("foothold").sensor_heights()
+
+
+def _check_reinitialised(env, before: dict, reset: torch.Tensor, kept: torch.Tensor) -> None:
+  cmd = env.command_manager.get_term("foothold")
+  feet = cmd.feet_w()
+  # Reset envs: the clock at its start, a left lift-off from where the left sole now is, and
+  # the reference next to it (the first 20 ms of a swing).
+  assert (cmd.phase[reset] == 0).all()
+  assert cmd.swing_left[reset].all()
+  torch.testing.assert_close(cmd.lift_off_w[reset], feet[reset, 0])
+  assert (torch.linalg.norm(cmd.desired_w[reset] - feet[reset, 0], dim=-1) < 0.05).all()
+  # The other envs: their clock advanced by f dt, their lift-off kept unless the clock
+  # handed the swing over in this step.
+  expected = torch.remainder(before["phase"][kept] + cmd.freq[kept] * env.step_dt, 1.0)
+  torch.testing.assert_close(cmd.phase[kept], expected)
+  same_swing = cmd.swing_left[kept] == before["swing_left"][kept]
+  torch.testing.assert_close(
+    cmd.lift_off_w[kept][same_swing], before["lift_off_w"][kept][same_swing]
+  )
+
+
+def _snapshot(env) -> dict:
+  cmd = env.command_manager.get_term("foothold")
+  return {k: getattr(cmd, k).clone() for k in ("phase", "swing_left", "lift_off_w")}
+
+
+def test_auto_reset_reinitialises_every_stateful_term(env):
+  _run_in(env)
+  _kick(env, RESET)
+  before = _snapshot(env)
+  # Force a time-out of RESET in the next step: mjlab's auto-reset path inside step().
+  env.episode_length_buf[RESET] = env.max_episode_length
+  obs, *_ = env.step(_actions(env, seed=99))
+  assert (env.episode_length_buf[RESET] == 0).all() and (env.episode_length_buf[KEPT] > 0).all()
+  _check_reinitialised(env, before, RESET, KEPT)
+
+  # The first map of the new episode is cast at the reset pose, not at the old location.
+  cmd = env.command_manager.get_term("foothold")
+  fresh = _fresh_cast(env)
+  torch.testing.assert_close(cmd.heights_w, fresh, equal_nan=True, atol=0.01, rtol=0)
+
+  # Penalties with memory: the first step of an episode carries no spike from the reset.
+  acc_term = env.reward_manager.get_term_cfg("base_lin_acc_l2").func
+  robot = env.scene["robot"]
+  torch.testing.assert_close(acc_term._prev[RESET], robot.data.root_link_lin_vel_w[RESET])
+  env.step(_actions(env, seed=100))
+  rate = _term_values(env, "torque_rate_l2")
+  assert (rate[RESET] == 0).all() and (rate[KEPT] > 0).all()
+  # The base of a robot that fell from 2 m/s to a standing reset would show ~(2 / 0.02)^2.
+  assert (_term_values(env, "base_lin_acc_l2")[RESET] < 0.25 * (2.0 / env.step_dt) ** 2).all()
+
+
+def test_explicit_reset_reinitialises_only_its_envs(env):
+  _run_in(env, 7)
+  _kick(env, RESET)
+  before = _snapshot(env)
+  env.reset(env_ids=RESET)
+  cmd = env.command_manager.get_term("foothold")
+  feet = cmd.feet_w()
+  assert (cmd.phase[RESET] == 0).all() and cmd.swing_left[RESET].all()
+  torch.testing.assert_close(cmd.lift_off_w[RESET], feet[RESET, 0])
+  # env.reset(env_ids) advances nobody else's clock.
+  torch.testing.assert_close(cmd.phase[KEPT], before["phase"][KEPT])
+  torch.testing.assert_close(cmd.lift_off_w[KEPT], before["lift_off_w"][KEPT])
+  # Then a normal step advances everyone, the reset envs from phi = 0.
+  before = _snapshot(env)
+  env.step(_actions(env, seed=5))
+  expected = torch.remainder(before["phase"] + cmd.freq * env.step_dt, 1.0)
+  torch.testing.assert_close(cmd.phase, expected)
+  rate = _term_values(env, "torque_rate_l2")
+  assert (rate[RESET] == 0).all() and (rate[KEPT] > 0).all()
+
+
+def test_maps_are_cast_at_the_current_pose_at_speed(env):
+  robot = env.scene["robot"]
+  cmd = env.command_manager.get_term("foothold")
+  om = env.observation_manager
+  names = om.active_terms["actor"]
+  dims = [d[0] for d in om.group_obs_term_dim["actor"]]
+  start = sum(dims[: names.index("elevation_map")])
+  worst = 0.0
+  for i in range(6):
+    # 1.6 m/s forward along each robot's heading: 3.2 cm per control step.
+    yaw = robot.data.heading_w
+    vel = torch.zeros(NUM_ENVS, 6)
+    vel[:, 0], vel[:, 1] = 1.6 * torch.cos(yaw), 1.6 * torch.sin(yaw)
+    robot.write_root_link_velocity_to_sim(vel)
+    obs, *_ = env.step(_actions(env, scale=0.05, seed=i))
+    fresh = _fresh_cast(env)
+    base = robot.data.root_link_pos_w
+    # The planner's map, the actor's and the critic's equal the cast at the current pose.
+    diff = (cmd.heights_w - fresh).nan_to_num(0.0).abs()
+    assert torch.equal(torch.isnan(cmd.heights_w), torch.isnan(fresh))
+    assert float(diff.max()) < 0.01, f"planner map {float(diff.max()):.3f} m off a fresh cast"
+    worst = max(worst, float(diff.max()))
+    want = relative_map(fresh, base[:, 2], cmd.stance_sole_z()).flatten(1)
+    for group in ("actor", "critic"):
+      got = obs[group][:, start : start + want.shape[1]]
+      assert float((got - want).abs().max()) < 0.01, group
+  assert worst < 0.01
+
+
+def test_clock_does_not_advance_for_envs_reset_with_dt_zero(env):
+  cmd = env.command_manager.get_term("foothold")
+  env.episode_length_buf[:] = env.max_episode_length
+  env.step(_actions(env))
+  assert (cmd.phase == 0).all()
+  env.step(_actions(env))
+  torch.testing.assert_close(cmd.phase, cmd.freq * env.step_dt)
+
+
+def test_joint_space_torque_is_in_joint_order(env):
+  """qfrc_actuator[:, j] is the force of the actuator that drives joint j; actuator_force is
+  in actuator order, which on the G1 is not the joint order."""
+  robot = env.scene["robot"]
+  model = env.sim.mj_model
+  joint_of_actuator = model.actuator_trnid[:, 0]
+  dof = torch.as_tensor(model.jnt_dofadr[joint_of_actuator])
+  first_dof = int(robot.indexing.joint_v_adr[0])
+  order = dof - first_dof  # joint index of each actuator
+  assert not torch.equal(order, torch.arange(len(order)))  # the orders differ on the G1
+  _run_in(env, 2)
+  data = robot.data
+  torch.testing.assert_close(
+    data.qfrc_actuator[:, order], data.actuator_force, atol=1e-4, rtol=1e-4
+  )
+
+
+def test_dcm_uses_the_whole_body_com(env):
+  """The planner's CoM is MuJoCo's subtree CoM of the root, and its velocity the CoM's rate of
+  change, not the pelvis link's CoM."""
+  from faststair.tasks.mdp.foothold_command import whole_body_com_w
+
+  robot = env.scene["robot"]
+  root = robot.indexing.root_body_id
+  com, _ = whole_body_com_w(robot)
+  torch.testing.assert_close(com, robot.data.data.subtree_com[:, root], atol=1e-5, rtol=0)
+  assert (torch.linalg.norm(com - robot.data.root_com_pos_w, dim=-1) > 0.01).all()
+  # c_dot against MuJoCo's own subtree_linvel of the root (the G1's angular-momentum sensor
+  # makes MuJoCo Warp compute it) while the robot moves.
+  for i in range(3):
+    env.step(_actions(env, scale=0.3, seed=40 + i))
+    _, vel = whole_body_com_w(robot)
+    want = robot.data.data.subtree_linvel[:, root]
+    assert float(torch.linalg.norm(want, dim=-1).min()) > 0.0
+    torch.testing.assert_close(vel, want, atol=1e-4, rtol=1e-4)
+    pelvis = robot.data.root_com_lin_vel_w
+    assert float(torch.linalg.norm(pelvis - want, dim=-1).max()) > 1e-3
+
+
+@pytest.fixture(scope="module")
+def all_terrains_env():
+  """Every training terrain type, one column each, three difficulty rows up to 25 cm stairs;
+  zero actions, no pushes: what a freshly spawned robot meets."""
+  from mjlab.envs import ManagerBasedRlEnv
+  from mjlab.sensor import ContactMatch, ContactSensorCfg
+
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg.scene.num_envs = 12
+  cfg.seed = 3
+  gen = cfg.scene.terrain.terrain_generator
+  gen.seed = 3
+  for sub in gen.sub_terrains.values():
+    sub.proportion = 1.0 / len(gen.sub_terrains)
+  gen.num_rows, gen.num_cols = 3, len(gen.sub_terrains)
+  cfg.scene.terrain.max_init_terrain_level = 2
+  for name in ("push_robot", "force_impulse"):
+    cfg.events.pop(name, None)
+  cfg.scene.sensors = (
+    *cfg.scene.sensors,
+    ContactSensorCfg(
+      name="non_sole_contact",
+      primary=ContactMatch(
+        mode="body", pattern=r".*", entity="robot", exclude=(r".*_ankle_roll_link",)
+      ),
+      secondary=ContactMatch(mode="body", pattern="terrain"),
+      fields=("found",),
+      reduce="netforce",
+      num_slots=1,
+    ),
+  )
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  env.reset()
+  yield env
+  env.close()
+
+
+def test_spawns_are_valid_on_every_terrain_type(all_terrains_env):
+  env = all_terrains_env
+  terrain = env.scene.terrain
+  assert tuple(env.cfg.scene.terrain.terrain_generator.sub_terrains) == SUB_TERRAINS
+  assert set(terrain.terrain_types.tolist()) == set(range(len(SUB_TERRAINS)))
+  contact = env.scene["non_sole_contact"]
+  zero = torch.zeros(env.num_envs, env.action_manager.total_action_dim)
+  for _ in range(math.ceil(0.5 / env.step_dt)):
+    _, _, terminated, timed_out, _ = env.step(zero)
+    assert not (terminated | timed_out).any(), terrain.terrain_types[terminated | timed_out]
+    touching = contact.data.found.reshape(env.num_envs, -1).any(-1)
+    assert not touching.any(), terrain.terrain_types[touching]
+
+
+def test_random_actions_on_every_terrain_type_stay_finite(all_terrains_env):
+  env = all_terrains_env
+  cmd = env.command_manager.get_term("foothold")
+  contact = env.scene["non_sole_contact"]
+  touched = torch.zeros(env.num_envs, dtype=torch.bool)
+  for i in range(200):
+    obs, rew, *_ = env.step(_actions(env, scale=0.5, seed=i))
+    touched |= contact.data.found.reshape(env.num_envs, -1).any(-1)
+    for group, value in obs.items():
+      assert torch.isfinite(value).all(), (group, i)
+    assert torch.isfinite(rew).all(), i
+    assert torch.isfinite(cmd.target_w).all() and torch.isfinite(cmd.desired_w).all(), i
+    raw = env.reward_manager._step_reward
+    assert torch.isfinite(raw).all(), i
+  # Robots flailing for 4 s fall: the spawn test's contact sensor does see non-sole contacts.
+  assert touched.any()
