@@ -12,6 +12,7 @@ import sys
 import tyro
 
 from faststair.bench.env import BenchEnvArgs
+from faststair.bench.learning import BenchLearningArgs
 from faststair.bench.perception import BenchPerceptionArgs
 from faststair.bench.planner import BenchPlannerArgs
 from faststair.bench.policy import BenchPolicyArgs
@@ -51,6 +52,7 @@ COMMANDS: dict[str, type | dict[str, type]] = {
     "env": BenchEnvArgs,
     "policy": BenchPolicyArgs,
     "perception": BenchPerceptionArgs,
+    "learning": BenchLearningArgs,
   },
   "plot": {
     "planner": PlotPlannerArgs,
@@ -97,7 +99,7 @@ def main(argv: list[str] | None = None) -> None:
   args = tyro.cli(entry, args=argv, prog=prog)
   try:
     args.run()
-  except (ValueError, FileNotFoundError) as e:
+  except (ValueError, FileNotFoundError, NotADirectoryError) as e:
     # Bad input (a wrong checkpoint, a missing file, an unknown robot): the message names it.
     # FASTSTAIR_DEBUG=1 shows the traceback instead.
     if os.environ.get("FASTSTAIR_DEBUG"):

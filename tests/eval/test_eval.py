@@ -136,3 +136,87 @@ def test_eval_both_ways(tmp_path, zero_policy):
     res["hold"]["perception"] == "ground-truth" and res["hold (camera)"]["perception"] == "camera"
   )
   assert all(np.isfinite(r["mae"]).all() for r in res.values())
+
+
+def _touchdown_script(steps):
+  """Run `update_touchdowns` over scripted steps of one robot; each step is (swing_left,
+  target xy, (left down, right down) after the step, (left xy, right xy) after the step).
+  Returns the counted (foot, error, late) touchdowns in order."""
+  import torch
+
+  from faststair.eval.mjlab_eval import update_touchdowns
+
+  planned = torch.full((1, 2, 2), torch.nan)
+  was_down = torch.tensor([[True, True]])
+  out = []
+  for swing_left, target, down, feet in steps:
+    down = torch.tensor([down])
+    planned, err, late = update_touchdowns(
+      planned,
+      torch.tensor([target]),
+      torch.tensor([swing_left]),
+      was_down,
+      down,
+      torch.tensor([feet]),
+      torch.tensor([True]),
+    )
+    out += [(f, float(err[0, f]), bool(late[0, f])) for f in (0, 1) if not err[0, f].isnan()]
+    was_down = down
+  return out
+
+
+def test_late_landing_counts_against_its_own_swing_target():
+  """A left foot that lands after the clock has switched to the right swing is compared with
+  the last target planned for the left swing (not dropped, not the right swing's target)."""
+  left_t0, left_t1, right_t = (0.30, 0.10), (0.34, 0.12), (0.70, -0.10)
+  left_land, right_land = (0.40, 0.09), (0.66, -0.13)
+  stand = (0.0, -0.10)
+  counted = _touchdown_script(
+    [
+      # Left swing: lifted, target re-planned from t0 to t1 while in the air.
+      (True, left_t0, (False, True), ((0.1, 0.1), stand)),
+      (True, left_t1, (False, True), ((0.2, 0.1), stand)),
+      # The clock switches to the right swing; the left foot lands one step late.
+      (False, right_t, (True, True), (left_land, stand)),
+      # The right foot lifts and lands on time, within its swing.
+      (False, right_t, (True, False), (left_land, (0.3, -0.1))),
+      (False, right_t, (True, True), (left_land, right_land)),
+    ]
+  )
+  assert [(f, late) for f, _, late in counted] == [(0, True), (1, False)]
+  np.testing.assert_allclose(counted[0][1], np.hypot(*np.subtract(left_land, left_t1)), rtol=1e-5)
+  np.testing.assert_allclose(counted[1][1], np.hypot(*np.subtract(right_land, right_t)), rtol=1e-5)
+
+
+def test_touchdown_bookkeeping_masks():
+  """No target before a foot's first swing; robots outside `count` are not counted; a foot
+  keeps its latched target over the other foot's whole swing."""
+  import torch
+
+  from faststair.eval.mjlab_eval import update_touchdowns
+
+  # The right foot touches down during the first (left) swing: it has no swing target yet.
+  assert (
+    _touchdown_script(
+      [
+        (True, (0.3, 0.1), (True, False), ((0, 0), (0, 0))),
+        (True, (0.3, 0.1), (True, True), ((0, 0), (0.05, 0))),
+      ]
+    )
+    == []
+  )
+  # Two robots, the left foot lands long after its swing for both; only robot 0 counts.
+  planned = torch.tensor([[[0.3, 0.1], [0.0, -0.1]], [[0.5, 0.1], [0.0, -0.1]]])
+  feet = torch.tensor([[[0.3, 0.2], [0.0, -0.1]], [[0.5, 0.4], [0.0, -0.1]]])
+  _, err, late = update_touchdowns(
+    planned,
+    torch.tensor([[0.9, -0.1], [0.9, -0.1]]),
+    torch.tensor([False, False]),
+    torch.tensor([[False, False], [False, False]]),
+    torch.tensor([[True, False], [True, False]]),
+    feet,
+    torch.tensor([True, False]),
+  )
+  np.testing.assert_allclose(err[0, 0].item(), torch.linalg.norm(feet[0, 0] - planned[0, 0]))
+  assert err[1].isnan().all() and err[0, 1].isnan()
+  assert late.tolist() == [[True, False], [False, False]]

@@ -1,5 +1,7 @@
 """Network sizes per stage, and the baselines' task differences."""
 
+import pytest
+
 from faststair.rl.ppo_cfg import DOUBLE_HIDDEN, EXPERT_HIDDEN, stairs_ppo_cfg
 from faststair.robots import robot_spec
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
@@ -37,3 +39,11 @@ def test_lora_stage_names_its_models_so_rsl_rl_and_mjlab_play_rebuild_them():
   assert resolve_callable(cfg.actor.class_name) is DualExpertModel
   assert resolve_callable(cfg.critic.class_name) is DualExpertCritic
   assert stairs_ppo_cfg("pretrain").actor.class_name == "MLPModel"
+
+
+def test_rollout_and_discount_horizons_are_kept_in_seconds_at_100_hz():
+  at_50, at_100 = stairs_ppo_cfg("pretrain", control_dt=0.02), stairs_ppo_cfg(control_dt=0.01)
+  assert (at_50.num_steps_per_env, at_100.num_steps_per_env) == (24, 48)
+  # The discount over one second: 0.99^50 at 50 Hz, the same product at 100 Hz.
+  assert at_100.algorithm.gamma**100 == pytest.approx(at_50.algorithm.gamma**50)
+  assert at_100.algorithm.lam**100 == pytest.approx(at_50.algorithm.lam**50)

@@ -44,7 +44,7 @@ def test_entity_has_31_actuators_in_the_documented_order(oli):
 
 
 def test_stands_for_a_second_in_mjlab(oli, default_pose_rollout):
-  traj = default_pose_rollout(oli, 50)  # 50 x 20 ms
+  traj = default_pose_rollout(oli, round(1.0 / oli.control_dt))  # 100 x 10 ms
   z0 = oli.base_height
   assert np.all(traj[:, 1] > z0 - 0.08)  # PD sag under 54 kg, no collapse
   assert abs(traj[-1, 0]) < 0.05  # no tipping

@@ -70,8 +70,8 @@ def test_tower_has_33_steps_of_17_cm():
   geom = np.zeros(1, dtype=np.int32)
   tops = []
   for n in range(33):
-    a = (n + 1) * layout.step_angle
-    z = (n + 1) * 0.17 + 0.5  # from just above the step: the turn above is 5 m higher
+    a = layout.riser_angle(n) + 0.5 * layout.step_angle  # mid-tread of step n
+    z = (n + 1) * 0.17 + 0.5  # from just above the step
     p = np.array([layout.walk_radius * math.cos(a), layout.walk_radius * math.sin(a), z])
     tops.append(z - mujoco.mj_ray(model, data, p, np.array([0, 0, -1.0]), group, 1, -1, geom))
   np.testing.assert_allclose(tops, 0.17 * np.arange(1, 34), atol=1e-6)

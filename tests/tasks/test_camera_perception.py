@@ -26,3 +26,30 @@ def test_camera_map_matches_the_ray_cast_truth_on_stairs(one_staircase_cfg):
     assert torch.isfinite(obs["actor"]).all()
   finally:
     env.close()
+
+
+def test_camera_memory_restarts_on_auto_reset_only_for_the_reset_env(one_staircase_cfg):
+  from mjlab.envs import ManagerBasedRlEnv
+
+  robot = robot_spec("g1")
+  cfg = use_camera_perception(one_staircase_cfg(0.15), robot)
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  try:
+    env.reset()
+    zero = torch.zeros(2, env.action_manager.total_action_dim)
+    for _ in range(4):
+      env.step(zero)
+    term = env.observation_manager._group_obs_class_term_cfgs["actor"][0].func
+    mapper = term.mapper
+    before = env.common_step_counter * env.step_dt
+    env.episode_length_buf[0] = env.max_episode_length  # env 0 times out in the next step
+    env.step(zero)
+    assert env.episode_length_buf[0] == 0 and env.episode_length_buf[1] > 0
+    stamps = mapper.stamp
+    # The reset env remembers only what its camera saw after the reset; the other env keeps
+    # the cells it saw earlier.
+    seen0 = torch.isfinite(stamps[0])
+    assert seen0.any() and (stamps[0][seen0] > before).all()
+    assert (stamps[1][torch.isfinite(stamps[1])] < before).any()
+  finally:
+    env.close()

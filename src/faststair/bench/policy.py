@@ -1,8 +1,10 @@
 """`faststair bench policy`: ONNX Runtime latency of one control step, single-threaded.
 
 The paper's robot runs its policy at 100 Hz on an RK3588; one inference must take well under
-the 10 ms control period. Without --onnx the bench exports an untrained unified (dual-expert
-LoRA) policy of the G1's size, so it runs on a fresh install.
+the 10 ms control period. The budget reported is the policy's own control period (its
+metadata's ``control_dt``: 10 ms for Oli, 20 ms for the G1 at mjlab's 50 Hz). Without --onnx
+the bench exports an untrained unified (dual-expert LoRA) policy of the G1's size, so it runs
+on a fresh install.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ def _untrained_unified_policy(path: Path) -> Path:
 
   from faststair.rl.export import build_actor, export_policy
   from faststair.rl.lora import LORA_ALPHA, LORA_RANK
+  from faststair.robots import robot_spec
   from faststair.utils.io import write_json_atomic
 
   kind = {
@@ -51,7 +54,7 @@ def _untrained_unified_policy(path: Path) -> Path:
     "actor_obs_terms": ["all"],
     "switch": {"obs_index": 0, "vx": 0.8},
     "lora": {"rank": LORA_RANK, "alpha": LORA_ALPHA},
-    "deployment": {"control_dt": 0.02, "observation_dims": [1023]},
+    "deployment": {"control_dt": robot_spec("g1").control_dt, "observation_dims": [1023]},
   }
   ckpt = path / "model_0.pt"
   torch.save({"actor_state_dict": build_actor(kind).state_dict()}, ckpt)
@@ -70,6 +73,9 @@ def bench_policy(args: BenchPolicyArgs) -> dict:
     opts.intra_op_num_threads = args.threads
     opts.inter_op_num_threads = 1
     sess = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+    from faststair.rl.export import read_metadata
+
+    control_dt = read_metadata(path).get("control_dt")  # None: not a FastStair export
     inp = sess.get_inputs()[0]
     obs = np.random.default_rng(0).standard_normal((1, inp.shape[1])).astype(np.float32)
     for _ in range(args.warmup):
@@ -87,11 +93,14 @@ def bench_policy(args: BenchPolicyArgs) -> dict:
     "median_us": float(statistics.median(us)),
     "p99_us": float(np.percentile(us, 99)),
     "max_us": float(us.max()),
+    "control_dt_s": control_dt,
+    "budget_us": 1e6 * control_dt if control_dt else None,
   }
+  budget = f" (budget {1e3 * control_dt:.0f} ms at {1 / control_dt:.0f} Hz)" if control_dt else ""
   print(
     f"ONNX Runtime, {args.threads} thread(s), {args.runs} runs: median "
     f"{result['median_us']:.0f} us, p99 {result['p99_us']:.0f} us, max {result['max_us']:.0f} us "
-    "per control step (budget 10 ms at 100 Hz)"
+    f"per control step{budget}"
   )
   if args.out is not None:
     args.out.write_text(json.dumps(result, indent=2) + "\n")

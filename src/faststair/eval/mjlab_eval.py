@@ -12,7 +12,8 @@ is any FastStair checkpoint; several (``--policy name=CKPT``) are compared side 
   robot, the mean absolute error between commanded and measured forward velocity (yaw frame)
   until it falls or the episode ends.
 - foothold: at v in {0.4, 0.6, 0.8, 1.0} m/s, the mean planar distance between the planner's
-  target for a swing and the sole's position when that foot touches down.
+  target for a swing and the sole's position when that foot touches down, late landings (after
+  the clock has switched feet) included (`update_touchdowns`).
 """
 
 from __future__ import annotations
@@ -200,9 +201,12 @@ def rollout(
   count = torch.zeros(n, device=device)
   was_down = contact.data.found.bool().clone()
   foot_err: list[torch.Tensor] = []
+  late = torch.zeros((), dtype=torch.long, device=device)
+  planned = torch.full((n, 2, 2), torch.nan, device=device)
   steps = int(round(args.duration / env.step_dt))
   with torch.inference_mode():
     for _ in range(steps):
+      # The swing in effect during this step: its foot and its (re-planned) target.
       target, swing_left = foothold.target_w[:, :2].clone(), foothold.swing_left.clone()
       actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
       obs, _, terminated, truncated, _ = env.step(actions)
@@ -210,13 +214,20 @@ def rollout(
       err = (twist.command[:, 0] - robot.data.root_link_lin_vel_b[:, 0]).abs()
       abs_err += torch.where(alive, err, torch.zeros_like(err))
       count += alive.float()
-      # Touchdowns of the swing foot: distance to the target planned for that swing.
+      # Touchdowns of either foot against the target of that foot's own swing. A robot that
+      # ended its episode in this step is already reset: its feet are the new episode's.
       down = contact.data.found.bool()
-      feet = foothold.feet_w()[:, :, :2]
-      for side in (0, 1):
-        touched = down[:, side] & ~was_down[:, side] & alive & (swing_left == (side == 0))
-        if touched.any():
-          foot_err.append(torch.linalg.norm(feet[touched, side] - target[touched], dim=-1))
+      planned, td_err, td_late = update_touchdowns(
+        planned,
+        target,
+        swing_left,
+        was_down,
+        down,
+        foothold.feet_w()[:, :, :2],
+        alive & ~(terminated | truncated),
+      )
+      foot_err.append(td_err[~td_err.isnan()])
+      late += td_late.sum()
       was_down = down.clone()
       reached = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values >= edge
       alive, success, fell = update_outcome(alive, success, fell, reached, terminated, truncated)
@@ -226,7 +237,39 @@ def rollout(
     "fell": fell.cpu().numpy(),
     "velocity_mae": (abs_err / count.clamp_min(1)).cpu().numpy(),
     "foothold_error": torch.cat(foot_err).cpu().numpy() if foot_err else np.zeros(0),
+    "late_touchdowns": int(late),
   }
+
+
+def update_touchdowns(planned, target, swing_left, was_down, down, feet, count):
+  """One step of the foothold bookkeeping, per robot and foot (left, right).
+
+  Args:
+    planned: ``[N, 2, 2]`` per foot, the planar target of its current or last swing (NaN
+      before its first swing).
+    target, swing_left: ``[N, 2]``, ``[N]`` the command's target and swing foot in effect
+      during this step (read before ``env.step``).
+    was_down, down: ``[N, 2]`` bool, foot contact before and after the step.
+    feet: ``[N, 2, 2]`` planar sole positions after the step.
+    count: ``[N]`` bool, robots whose touchdowns count in this step.
+
+  Returns ``(planned, error, late)``: the updated targets; ``[N, 2]`` the planar distance
+  ||p_sole - u_T|| of each foot that touched down in this step (contact onset), NaN where none
+  counted; ``[N, 2]`` bool, those touchdowns that came after the clock had switched to the
+  other foot.
+
+  The swing foot's target is latched every step, so once the clock switches feet it holds
+  the last target planned for that swing (the planner re-plans u_T every step). Every
+  touchdown of a foot is compared with that latched target, whenever it happens: a late
+  landing, made after its swing time ran out, is the large error the metric must not drop.
+  A foot has no target before its first swing of the episode (the stance foot at a reset).
+  """
+  swing = torch.stack((swing_left, ~swing_left), dim=1)
+  planned = torch.where(swing[..., None], target[:, None, :], planned)
+  touched = down & ~was_down & count[:, None] & ~planned.isnan().any(dim=-1)
+  dist = torch.linalg.norm(feet - planned, dim=-1)
+  error = torch.where(touched, dist, torch.full_like(dist, torch.nan))
+  return planned, error, touched & ~swing
 
 
 def update_outcome(alive, success, fell, reached, terminated, truncated):
@@ -283,9 +326,13 @@ def run_eval(which: str, args: EvalArgs) -> dict:
         res[f"{v:g}"] = {
           "mean_m": float(e.mean()) if e.size else float("nan"),
           "touchdowns": int(e.size),
+          "late_touchdowns": r["late_touchdowns"],
         }
         mean = res[f"{v:g}"]["mean_m"]
-        print(f"[eval foothold] {name} at {v:g} m/s: {mean:.3f} m over {e.size} touchdowns")
+        print(
+          f"[eval foothold] {name} at {v:g} m/s: {mean:.3f} m over {e.size} touchdowns "
+          f"({r['late_touchdowns']} late)"
+        )
     results["policies"][name] = res
   args.out.mkdir(parents=True, exist_ok=True)
   (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n")

@@ -34,6 +34,12 @@ def _fmt(x, pct=False) -> str:
   return f"{100 * x:.1f} %" if pct else f"{x:.3f}"
 
 
+def _foothold_cell(r: dict) -> str:
+  late = r.get("late_touchdowns")  # absent in results written before late landings counted
+  late_ = "" if late is None else f", {late} late"
+  return f"{_fmt(r['mean_m'])} ({r['touchdowns']}{late_})"
+
+
 def _section_eval(res: dict, path: Path, base: Path) -> list[str]:
   a, pol = res["args"], res["policies"]
   fig = os.path.relpath(path.parent / f"{res['eval']}.png", base)
@@ -66,11 +72,14 @@ def _section_eval(res: dict, path: Path, base: Path) -> list[str]:
     lines += [
       "### Foothold tracking (mean planar error [m])",
       "",
+      "Every touchdown against the target planned for its swing; in brackets the touchdowns and,",
+      "of them, the late ones (landed after the gait clock had switched feet).",
+      "",
       "| policy | " + " | ".join(f"{s} m/s" for s in speeds) + " |",
       "|---|" + "---|" * len(speeds),
     ]
     for name, r in pol.items():
-      lines.append(f"| {name} | " + " | ".join(_fmt(r[s]["mean_m"]) for s in speeds) + " |")
+      lines.append(f"| {name} | " + " | ".join(_foothold_cell(r[s]) for s in speeds) + " |")
   lines += ["", f"![{res['eval']}]({fig})", ""]
   if res.get("command"):
     lines += ["```bash", res["command"], "```", ""]

@@ -3,8 +3,9 @@
 The graph maps the raw actor observation ``obs [1, D]`` to joint-position actions
 ``actions [1, A]`` (observation normalisation and, for the unified policy, both experts and
 the v_x switch inside). The metadata carries the joint order, default pose, action scale, PD
-gains, observation layout (term names, dims, scales) and control rate, from the checkpoint's
-``kind.json``.
+gains, observation layout (term names, dims, scales) and control rate (``control_dt``,
+``control_rate_hz``, ``decimation``: the robot's, 50 Hz for the G1, 100 Hz for Oli), from the
+checkpoint's ``kind.json``.
 """
 
 from __future__ import annotations
@@ -121,13 +122,25 @@ def export_policy(
 
 def onnx_metadata(kind: dict, checkpoint: Path) -> dict[str, str]:
   """String metadata: every deployment field as JSON, plus the policy's identity."""
-  meta = {k: json.dumps(v) for k, v in kind["deployment"].items()}
+  deployment = dict(kind["deployment"])
+  if "physics_dt" in deployment:
+    from faststair.robots.spec import control_decimation
+
+    # A kind.json of another version or written by hand: the period must still be a whole
+    # number of physics steps, and the decimation the one it implies.
+    n = control_decimation(deployment["control_dt"], deployment["physics_dt"])
+    if deployment.setdefault("decimation", n) != n:
+      raise ValueError(
+        f"{checkpoint}: kind.json says decimation {deployment['decimation']}, its control_dt "
+        f"{deployment['control_dt']} s at {deployment['physics_dt']} s physics steps is {n}"
+      )
+  meta = {k: json.dumps(v) for k, v in deployment.items()}
   meta.update(
     faststair_stage=kind["stage"],
     faststair_robot=kind["robot"],
     faststair_robot_description=kind.get("robot_description") or "",
     faststair_checkpoint=str(Path(checkpoint).resolve()),
-    control_rate_hz=f"{1.0 / kind['deployment']['control_dt']:.1f}",
+    control_rate_hz=f"{1.0 / deployment['control_dt']:.1f}",
     observation_layout=json.dumps(
       list(zip(kind["actor_obs_terms"], kind["deployment"]["observation_dims"], strict=True))
     ),

@@ -13,10 +13,22 @@ DOUBLE_HIDDEN = (1024, 256, 128)
 observation (the first layer dominates the count; see tests/rl/test_ppo_cfg.py)."""
 
 
-def stairs_ppo_cfg(stage: Stage = "pretrain", robot: str = "g1") -> RslRlOnPolicyRunnerCfg:
+REFERENCE_CONTROL_DT = 0.02
+"""The policy period [s] the PPO settings below were tuned at (mjlab's G1, 50 Hz)."""
+
+
+def stairs_ppo_cfg(
+  stage: Stage = "pretrain", robot: str = "g1", control_dt: float = REFERENCE_CONTROL_DT
+) -> RslRlOnPolicyRunnerCfg:
   """Asymmetric actor-critic PPO: the actor reads the deployable group, the critic the
-  privileged one (mjlab's default ``obs_groups``)."""
+  privileged one (mjlab's default ``obs_groups``).
+
+  At another control period (Oli's 100 Hz) the rollout length and the discounts keep their
+  horizons in seconds: steps per rollout 24 x 0.02 / dt, gamma^(dt / 0.02), lambda likewise
+  (0.99 per 20 ms is a ~2 s horizon, at 100 Hz 0.99 per step would halve it).
+  """
   spec = stage_spec(stage)
+  ratio = control_dt / REFERENCE_CONTROL_DT
   hidden = DOUBLE_HIDDEN if spec.double_actor else EXPERT_HIDDEN
   cfg = RslRlOnPolicyRunnerCfg(
     actor=RslRlModelCfg(
@@ -40,8 +52,8 @@ def stairs_ppo_cfg(stage: Stage = "pretrain", robot: str = "g1") -> RslRlOnPolic
       num_mini_batches=4,
       learning_rate=1.0e-3 if not spec.init_from else 3.0e-4,
       schedule="adaptive",
-      gamma=0.99,
-      lam=0.95,
+      gamma=0.99**ratio,
+      lam=0.95**ratio,
       desired_kl=0.01,
       max_grad_norm=1.0,
     ),
@@ -49,7 +61,7 @@ def stairs_ppo_cfg(stage: Stage = "pretrain", robot: str = "g1") -> RslRlOnPolic
     logger="tensorboard",
     upload_model=False,
     save_interval=50,
-    num_steps_per_env=24,
+    num_steps_per_env=round(24 / ratio),
     max_iterations=20_000,
   )
   if stage == "lora":

@@ -174,7 +174,7 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
   env_cfg = stairs_env_cfg(robot, stage)
   env_cfg.scene.num_envs = args.num_envs
   env_cfg.seed = args.seed
-  agent_cfg = stairs_ppo_cfg(stage, robot.name)
+  agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
   agent_cfg.seed = args.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval
@@ -242,6 +242,11 @@ def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[
 
   om = env.observation_manager
   actor_terms = list(om.active_terms["actor"])
+  if abs(env.step_dt - robot.control_dt) > 1e-9:
+    raise ValueError(
+      f"the task steps every {env.step_dt} s, robot {robot.name!r} is controlled every "
+      f"{robot.control_dt} s (RobotSpec.control_dt)"
+    )
   deployment = get_base_metadata(env, str(inits) if inits else "local")
   # Effort limits (the actuators' force range) and velocity limits (the robot's description,
   # where it has them) in the metadata's joint order, for the robot-side driver to enforce.
@@ -257,8 +262,14 @@ def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[
     joint_velocity_limits=[vel.get(n) for n in names] if vel else None,
     action_joint_names=list(env.action_manager.get_term("joint_pos").target_names),
     observation_dims=[int(d[0]) for d in om.group_obs_term_dim["actor"]],
+    # The policy period is the task's (robot.control_dt through its decimation); deployment
+    # must run at it, and sim2sim refuses a period that is no whole number of physics steps.
     control_dt=float(env.step_dt),
     physics_dt=float(env.physics_dt),
+    decimation=int(env.cfg.decimation),
+    # rsl_rl clips the actions it sends to the env (and so what the `actions` term reads);
+    # None: unclipped.
+    clip_actions=agent_cfg.clip_actions,
   )
   return {
     "format": FORMAT,

@@ -27,7 +27,7 @@ from faststair.robots.oli import (
   oli_entity_spec,
   resolve_description,
 )
-from faststair.robots.spec import RobotSpec
+from faststair.robots.spec import RobotSpec, control_decimation
 from faststair.robots.stance import Stance, measure_stance
 
 BASE_BODY = "base_link"
@@ -35,6 +35,9 @@ TORSO_BODY = "waist_pitch_link"
 FOOT_SITES = ("left_foot", "right_foot")
 SOLES = (LEFT_SOLE, RIGHT_SOLE)
 SOLE_EXPR = r"^(left|right)_sole_collision$"
+CONTROL_DT = 0.01
+"""Oli's policy period [s]: the paper's 100 Hz (Sec. IV-B), in the stair task and in Oli's
+velocity task alike (see `oli_rough_env_cfg`)."""
 
 # Self-collisions with condim 1, soles condim 3 with priority (mjlab's G1 FULL_COLLISION).
 # The MJCF's 1 mm default contact margin goes: MuJoCo Warp's multi-CCD needs margin 0.
@@ -110,6 +113,11 @@ def oli_rough_env_cfg(path: str | os.PathLike | None = None, play: bool = False)
 
   root = resolve_description(path)
   cfg: ManagerBasedRlEnvCfg = unitree_g1_rough_env_cfg(play)
+  # Oli's velocity task runs at the stair task's 100 Hz, not mjlab's 50 Hz: it is Oli's
+  # baseline and the reference `faststair bench env` times the stair task against, and at
+  # another rate the two would differ in physics steps per env step, not only in what
+  # FastStair adds.
+  cfg.decimation = control_decimation(CONTROL_DT, cfg.sim.mujoco.timestep)
   # Box soles and hands make up to 8 contacts a pair under multi-CCD (the G1's capsules: 2):
   # an Oli sunk into a flight reaches 117 (60 stair-terrain seeds), which the G1's 70 would
   # overflow.
@@ -162,6 +170,7 @@ def oli(description: str | os.PathLike | None = None) -> RobotSpec:
       foot_size=(round(stance.foot_size[0], 3), round(stance.foot_size[1], 3)),
     ),
     base_height=round(stance.base_height, 3),
+    control_dt=CONTROL_DT,
     randomized_bodies=(
       BASE_BODY,
       "waist_.*_link",

@@ -70,6 +70,17 @@ class RobotSpec:
   (``--robot-description``); None for robots shipped with mjlab."""
 
 
+def control_decimation(control_dt: float, physics_dt: float) -> int:
+  """Physics steps per policy step; a control period that is no whole number of physics
+  steps is an error naming both."""
+  n = round(control_dt / physics_dt)
+  if n < 1 or abs(n * physics_dt - control_dt) > 1e-9:
+    raise ValueError(
+      f"control_dt {control_dt} s is not a whole number of physics steps of {physics_dt} s"
+    )
+  return n
+
+
 def g1(description: str | os.PathLike | None = None) -> RobotSpec:
   """Unitree G1 (29 DoF) from mjlab's asset zoo.
 

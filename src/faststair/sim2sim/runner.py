@@ -2,9 +2,15 @@
 
 The robot is built from the same description as in training (mjlab's entity config, compiled
 by plain MuJoCo, not MuJoCo Warp), the scene's stairs are box geoms, the policy runs at its
-control rate and MuJoCo's position actuators close the PD loop at the physics rate. The actor
-observation is rebuilt term by term from the policy's metadata (names, sizes, scales), the
-elevation map by ray casting (`faststair.sim2sim.raycast`).
+control rate (its metadata's ``control_dt``: 50 Hz for the G1, 100 Hz for Oli; decimation =
+control_dt / physics dt, a whole number) and MuJoCo's position actuators close the PD loop at
+the physics rate. The actor observation is rebuilt term by term from the policy's metadata
+(names, sizes, clips, scales) exactly as mjlab builds it in training (`faststair.tasks`), from
+the state after the control step's last physics step (``mj_forward`` refreshes sensors and
+sites, as mjlab's step does before its observations); the elevation map by ray casting
+(`faststair.sim2sim.raycast`) or through the head camera, both turned into the observation by
+`faststair.perception.map_obs.relative_map` (unknown cells at the clock's stance sole).
+`tests/sim2sim/test_parity.py` holds the two observations equal term by term.
 
 Scenes:
 - stairs15: a 15 cm flight up, a landing, the flight down; the forward command goes from 0 up
@@ -26,6 +32,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from faststair.perception.map_obs import relative_map, stance_sole_z
 from faststair.robots.spec import RobotDescription, RobotSpec
 from faststair.sim2sim.raycast import ElevationMap
 from faststair.sim2sim.scenes import StairsLayout, TowerLayout, add_stairs, add_tower
@@ -89,15 +96,19 @@ class Sim2Sim:
   def __init__(
     self,
     policy: Path,
-    scene: str,
+    scene: str | mujoco.MjModel,
     gait_freq: float = 1.25,
     perception: str = "ground-truth",
     robot_description: Path | None = None,
     robot: str | None = None,
   ):
+    """`scene`: a scene name (``stairs15``, ``tower``), or a compiled model that already holds
+    the robot (entity ``robot``, e.g. an mjlab env's ``sim.mj_model``) and its terrain (geom
+    group 0), used as it is: the parity test runs sim2sim on mjlab's own terrain."""
     import onnxruntime as ort
 
     from faststair.rl.export import read_metadata
+    from faststair.robots.spec import control_decimation
 
     if not Path(policy).is_file():
       raise FileNotFoundError(f"policy not found: {policy}")
@@ -120,14 +131,26 @@ class Sim2Sim:
       )
     recorded = self.meta.get("faststair_robot_description") or None
     self.robot = robot_spec(self.meta["faststair_robot"], robot_description or recorded)
-    self.model, self.layout = build_model(self.robot, scene)
+    if isinstance(scene, mujoco.MjModel):
+      self.model, self.layout = scene, None
+    else:
+      self.model, self.layout = build_model(self.robot, scene)
     self.control_dt = float(self.meta["control_dt"])
     if abs(self.model.opt.timestep - float(self.meta["physics_dt"])) > 1e-9:
       raise ValueError(
         f"the policy was trained at a {self.meta['physics_dt']} s physics step, the robot's "
         f"task now uses {self.model.opt.timestep} s"
       )
-    self.decimation = max(1, round(self.control_dt / self.model.opt.timestep))
+    # Physics steps per policy step as in training; a period that is no whole number of
+    # physics steps is refused rather than rounded (the policy would run at another rate).
+    self.decimation = control_decimation(self.control_dt, self.model.opt.timestep)
+    if self.decimation != self.meta.get("decimation", self.decimation):
+      raise ValueError(
+        f"{policy} was trained at decimation {self.meta['decimation']}, its control_dt "
+        f"{self.control_dt} s is {self.decimation} physics steps of {self.model.opt.timestep} s"
+      )
+    self.clip_actions = self.meta.get("clip_actions")
+    self._check_observation_processing()
     self.data = mujoco.MjData(self.model)
     self.gait_freq = gait_freq
     self._index()
@@ -159,12 +182,35 @@ class Sim2Sim:
     scale = self.meta["action_scale"]
     self.act_scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), (len(self.act_names),))
     self.gyro = self.model.sensor("robot/imu_ang_vel")
+    # The map hangs from the base body's frame, as mjlab's ray sensor does.
+    self.base_body = m.body(f"robot/{self.robot.base_body}").id
+    self.sole_sites = np.array([m.site(f"robot/{s}").id for s in self.robot.foot_sites])
+
+  def _check_observation_processing(self) -> None:
+    """mjlab's pipeline per term is compute, noise, clip, scale, delay, history; sim2sim does
+    the clip and the scale (noise is training-only), and refuses a history it would not keep."""
+    names = [n for n, _ in self.meta["observation_layout"]]
+    history = self.meta.get("observation_terms_history_length") or [0] * len(names)
+    kept = {n: h for n, h in zip(names, history, strict=True) if h}
+    if kept:
+      raise ValueError(f"sim2sim keeps no observation history; the policy's terms have {kept}")
+    clips = self.meta.get("observation_terms_clip") or [None] * len(names)
+    self.obs_clip = [
+      None if c is None or (c[0] == -math.inf and c[1] == math.inf) else tuple(c) for c in clips
+    ]
 
   def reset(self) -> None:
-    mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
-    if isinstance(self.layout, TowerLayout):
-      r, yaw = self.layout.walk_radius, math.pi / 2
-      self.data.qpos[0:2] = (r, 0.0)
+    if self.model.nkey:
+      mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
+    else:
+      mujoco.mj_resetData(self.model, self.data)
+    if self.layout is None:  # a given model: where its keyframe stands the robot
+      yaw = self.base_yaw()
+    elif isinstance(self.layout, TowerLayout):
+      # On the ground at angle 0 on the walking radius, facing the climb; the first riser is
+      # the layout's run-up ahead, so no robot geom touches a step at t = 0.
+      x, y, yaw = self.layout.start_pose
+      self.data.qpos[0:2] = (x, y)
     else:
       yaw = 0.0
       self.data.qpos[0:2] = (0.0, 0.0)
@@ -200,9 +246,41 @@ class Sim2Sim:
   def lowest_sole(self) -> float:
     return min(self.data.site(f"robot/{s}").xpos[2] for s in self.robot.foot_sites)
 
+  @property
+  def swing_left(self) -> bool:
+    """The clock's swing foot, as in training: the left one for phase in [0, 1/2)."""
+    return self.phase < 0.5
+
+  def stance_sole_z(self) -> float:
+    """Height of the clock's stance sole (the right one while the left swings)."""
+    import torch
+
+    feet_z = torch.tensor(self.data.site_xpos[self.sole_sites, 2])[None]
+    return float(stance_sole_z(feet_z, torch.tensor([self.swing_left]))[0])
+
+  def set_state(
+    self,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    *,
+    last_action: np.ndarray | None = None,
+    phase: float | None = None,
+  ) -> None:
+    """Put the robot in a given state (e.g. one copied from training) and refresh everything
+    derived from it (sensors, sites, contacts), as mjlab's step does before its observations.
+    `last_action` is in the policy's action order, `phase` the gait clock's in [0, 1)."""
+    self.data.qpos[:] = qpos
+    self.data.qvel[:] = qvel
+    if last_action is not None:
+      self.last_action = np.asarray(last_action, dtype=np.float32).copy()
+    if phase is not None:
+      self.phase = float(phase) % 1.0
+    mujoco.mj_forward(self.model, self.data)
+
   # --- observation ------------------------------------------------------------------------
-  def observation(self, command: np.ndarray) -> np.ndarray:
-    base = self.data.qpos[0:3]
+  def observation_terms(self, command: np.ndarray) -> dict[str, np.ndarray]:
+    """The actor's terms by name, in the metadata's order, clipped and scaled as mjlab does
+    (``[dim]`` each, float32 like the observation)."""
     terms = {
       "command": lambda: command,
       "base_ang_vel": lambda: self.data.sensordata[self.gyro.adr[0] : self.gyro.adr[0] + 3],
@@ -213,27 +291,47 @@ class Sim2Sim:
       "gait_clock": lambda: np.array(
         [math.sin(2 * math.pi * self.phase), math.cos(2 * math.pi * self.phase)]
       ),
-      "elevation_map": lambda: np.nan_to_num(self.world_map() - base[2], nan=0.0).ravel(),
+      "elevation_map": self.map_observation,
     }
-    parts = []
+    out = {}
     scales = self.meta["observation_terms_scale"]
-    for (name, dim), scale in zip(self.meta["observation_layout"], scales, strict=True):
+    layout = self.meta["observation_layout"]
+    for (name, dim), scale, clip in zip(layout, scales, self.obs_clip, strict=True):
       if name not in terms:
         raise ValueError(f"sim2sim cannot build the observation term {name!r}")
-      value = np.asarray(terms[name](), dtype=np.float64) * np.asarray(scale, dtype=np.float64)
+      value = np.asarray(terms[name](), dtype=np.float64)
+      if clip is not None:
+        value = np.clip(value, *clip)
+      value = value * np.asarray(scale, dtype=np.float64)
       if value.shape != (dim,):
         raise ValueError(
           f"observation term {name!r} has {value.shape}, the policy expects ({dim},)"
         )
-      parts.append(value)
-    obs = np.concatenate(parts).astype(np.float32)[None]
+      out[name] = value.astype(np.float32)
+    return out
+
+  def observation(self, command: np.ndarray) -> np.ndarray:
+    """The actor observation ``[1, D]`` the policy takes."""
+    obs = np.concatenate(list(self.observation_terms(command).values()))[None]
     if obs.shape[1] != self.obs_dim:
       raise ValueError(f"observation has {obs.shape[1]} values, the policy takes {self.obs_dim}")
     return obs
 
+  def map_observation(self) -> np.ndarray:
+    """The ``elevation_map`` term ``[H * W]``: training's `relative_map` of the world map
+    (ray-cast or camera), unknown cells at the clock's stance sole."""
+    import torch
+
+    heights = torch.tensor(self.world_map())[None]
+    base_z = torch.tensor([self.data.xpos[self.base_body, 2]])
+    stance_z = torch.tensor([self.stance_sole_z()], dtype=torch.float64)
+    return relative_map(heights, base_z, stance_z)[0].numpy().ravel()
+
   def world_map(self) -> np.ndarray:
     """The policy's elevation map (world heights ``[H, W]``, NaN = unknown)."""
-    base, yaw = self.data.qpos[0:3], self.base_yaw()
+    base = self.data.xpos[self.base_body]
+    rot = self.data.xmat[self.base_body].reshape(3, 3)
+    yaw = math.atan2(rot[1, 0], rot[0, 0])  # mjlab's yaw alignment: the body x axis, levelled
     truth = self.emap.world_heights(self.data, base, yaw)
     if self.perception == "ground-truth":
       return truth
@@ -252,10 +350,16 @@ class Sim2Sim:
     obs = self.observation(command)
     action = self.session.run(None, {self.input_name: obs})[0][0]
     compute = time.perf_counter() - start
+    if self.clip_actions is not None:
+      action = np.clip(action, -self.clip_actions, self.clip_actions)
     self.data.ctrl[self.act_ids] = self.act_default + self.act_scale * action
     self.last_action = action.astype(np.float32)
     for _ in range(self.decimation):
       mujoco.mj_step(self.model, self.data)
+    # mj_step computes sensors and sites before integrating: without this the next
+    # observation's gyro, sole heights and map would be one physics step old (mjlab calls
+    # forward() before its observations).
+    mujoco.mj_forward(self.model, self.data)
     self.time += self.control_dt
     self.phase = (self.phase + self.gait_freq * self.control_dt) % 1.0
     return compute
@@ -278,16 +382,33 @@ def build_model(robot: RobotSpec, scene: str) -> tuple[mujoco.MjModel, StairsLay
   return model, layout
 
 
-def tower_command(sim: Sim2Sim, v: float) -> np.ndarray:
-  """Follow the walking circle counter-clockwise: yaw rate v / R plus heading and radius
-  corrections, clipped to the training band of +-1 rad/s."""
+def tower_command(
+  sim: Sim2Sim, v: float, *, yaw_rate_limit: float = 0.8, feedforward_limit: float = 0.7
+) -> np.ndarray:
+  """The twist [v_x, 0, w_z] that follows the tower's walking circle counter-clockwise.
+
+  With the base at radius r and angle theta, heading psi, and R the walking radius:
+    v_x = min(v, feedforward_limit * R), 0 once the base is up on the top landing;
+    w_z = clip(v_x / R + 2 wrap(psi_d - psi), -yaw_rate_limit, yaw_rate_limit),
+    psi_d = theta + pi / 2 + atan(1.5 (r - R)),
+  i.e. the circle's own yaw rate v_x / R plus a heading correction towards the tangent, turned
+  inwards when the base is outside the circle (outwards when inside). The clip at 0.8 rad/s
+  keeps the command 0.2 rad/s inside the trained band (ANG_VEL_Z = +-1 rad/s), so the
+  policy's own yaw tracking error has headroom too; the speed cap keeps the feed-forward v_x / R
+  at most 0.7 rad/s, 0.1 rad/s under the clip for the corrections whatever --max-speed asks
+  (on the default tower, R = 2.4 m, the cap is 1.68 m/s, so 1.6 m/s runs uncapped at
+  v / R = 0.67 rad/s). Stopping on the landing keeps the robot from running off its end.
+  """
   layout = sim.layout
-  x, y = sim.data.qpos[0:2]
-  r, angle = math.hypot(x, y), math.atan2(y, x)
-  tangent = angle + math.pi / 2
-  desired = tangent + math.atan(1.5 * (r - layout.walk_radius))
+  x, y, z = sim.data.qpos[0:3]
+  r, angle = math.hypot(x, y), layout.angle_of(x, y)
+  R = layout.walk_radius
+  v = min(v, feedforward_limit * R)
+  if angle >= layout.riser_angle(layout.steps) and z > layout.top_height:
+    v = 0.0
+  desired = angle + math.pi / 2 + math.atan(1.5 * (r - R))
   err = math.atan2(math.sin(desired - sim.base_yaw()), math.cos(desired - sim.base_yaw()))
-  wz = float(np.clip(v / layout.walk_radius + 2.0 * err, -1.0, 1.0))
+  wz = float(np.clip(v / R + 2.0 * err, -yaw_rate_limit, yaw_rate_limit))
   return np.array([v, 0.0, wz])
 
 

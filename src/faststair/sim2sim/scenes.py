@@ -41,13 +41,25 @@ class StairsLayout:
 
 @dataclass(frozen=True)
 class TowerLayout:
+  """A one-turn-or-less spiral staircase climbing counter-clockwise (seen from above).
+
+  Angles are about the column's axis (the world z axis) from the +x axis. The robot starts on
+  the ground at angle 0 on the walking radius, facing along the circle; riser n (n = 0 ..
+  steps - 1) lies on the radial line at ``start_angle + n * step_angle`` and step n's tread,
+  ``(n + 1) * rise`` high, spans the sector up to the next riser; past the last riser a landing
+  at the top height spans ``top_angle``.
+  """
+
   rise: float
   steps: int
   inner_radius: float
   outer_radius: float
   step_angle: float
-  """Angle each step turns [rad]."""
+  """Angle each tread spans [rad]: tread / walking radius."""
   start_angle: float = 0.0
+  """Angle of the first riser [rad]: the run-up from the start, run_up / walking radius."""
+  top_angle: float = 0.0
+  """Angle the top landing spans [rad]."""
 
   @property
   def walk_radius(self) -> float:
@@ -56,6 +68,33 @@ class TowerLayout:
   @property
   def top_height(self) -> float:
     return self.steps * self.rise
+
+  def riser_angle(self, n: int) -> float:
+    """Angle of riser n [rad]; ``riser_angle(steps)`` is where the top landing begins."""
+    return self.start_angle + n * self.step_angle
+
+  @property
+  def end_angle(self) -> float:
+    """Angle where the top landing ends [rad] (< 2 pi: nothing is built over the start)."""
+    return self.riser_angle(self.steps) + self.top_angle
+
+  @property
+  def start_pose(self) -> tuple[float, float, float]:
+    """(x, y, yaw) of the robot's start: angle 0 on the walking radius, facing the tangent."""
+    return self.walk_radius, 0.0, math.pi / 2
+
+  def angle_of(self, x: float, y: float) -> float:
+    """Angle of (x, y) in [0, 2 pi) [rad]."""
+    return math.atan2(y, x) % (2 * math.pi)
+
+  def height_at(self, x: float, y: float) -> float:
+    """Terrain height at world (x, y) on the ring between the radii (0 off the staircase)."""
+    if not self.inner_radius <= math.hypot(x, y) <= self.outer_radius:
+      return 0.0
+    a = self.angle_of(x, y)
+    if a < self.start_angle or a > self.end_angle:
+      return 0.0
+    return self.rise * min(math.floor((a - self.start_angle) / self.step_angle) + 1, self.steps)
 
 
 def _floor(spec: mujoco.MjSpec) -> None:
@@ -115,24 +154,65 @@ def add_tower(
   *,
   rise: float = 0.17,
   steps: int = 33,
-  inner_radius: float = 0.8,
-  outer_radius: float = 2.4,
+  inner_radius: float = 1.6,
+  outer_radius: float = 3.2,
   tread: float = 0.32,
+  run_up: float = 0.5,
+  top_length: float = 1.6,
 ) -> TowerLayout:
-  """A spiral staircase around a central column: `steps` steps of `rise`, each a slab one rise
-  thick turned by the angle that gives `tread` on the walking radius (the paper's Canton Tower
-  run: 33 steps of 17 cm). Slabs, not solid blocks, so the flight one turn up leaves headroom.
-  The robot starts at angle 0 on the ground before the first step."""
+  """A spiral staircase around a central column (the paper's Canton Tower run: 33 steps of
+  17 cm), climbing counter-clockwise from a run-up on the ground.
+
+  Geometry: walking radius R = (inner + outer) / 2 = 2.4 m, each tread spans the angle
+  alpha = tread / R (0.32 m on R), 33 steps turn 4.4 rad, so the spiral and its landing stay
+  under one turn and nothing hangs over the start. At 1.6 m/s the circle asks a yaw rate of
+  v / R = 0.67 rad/s, headroom under the trained +-1 rad/s for the follower's corrections
+  (`faststair.sim2sim.runner.tower_command`). The first riser is `run_up` of arc ahead of the
+  start, so the robot starts on the ground clear of the first step; past the last step a
+  landing of `top_length` arc at the top height.
+
+  Each step is a slab one rise thick (the underside of the spiral is open) whose back face lies
+  on its riser's radial line: a box in the riser's frame (x radial, y along the climb) that
+  covers the sector [riser n, riser n + 1] between the radii, x in [inner cos alpha, outer],
+  y in [0, outer sin alpha]. What it covers beyond the next riser lies under step n + 1, so
+  every tread is exactly its sector and every riser is radial. The landing's slabs are the
+  same boxes at the top height, the last one laid back from the landing's end.
+  """
   walk = 0.5 * (inner_radius + outer_radius)
-  layout = TowerLayout(rise, steps, inner_radius, outer_radius, step_angle=tread / walk)
+  alpha = tread / walk
+  landing = max(1, math.ceil(top_length / tread))
+  layout = TowerLayout(
+    rise,
+    steps,
+    inner_radius,
+    outer_radius,
+    step_angle=alpha,
+    start_angle=run_up / walk,
+    top_angle=landing * alpha,
+  )
+  if layout.end_angle >= 2 * math.pi:
+    raise ValueError(
+      f"the tower turns {layout.end_angle:.2f} rad >= 2 pi: widen the walking radius or use "
+      "fewer steps (the layout assumes one turn at most)"
+    )
   _floor(spec)
-  radial = outer_radius - inner_radius
+  x0, x1, y1 = inner_radius * math.cos(alpha), outer_radius, outer_radius * math.sin(alpha)
+  half = ((x1 - x0) / 2, y1 / 2, rise / 2)
+
+  def slab(name: str, a: float, top: float, sign: float = 1.0) -> None:
+    """The box with its face on the radial line at angle a, covering the next alpha of angle
+    (sign +1) or the previous alpha (sign -1)."""
+    cx, cy = (x0 + x1) / 2, sign * y1 / 2
+    c = (cx * math.cos(a) - cy * math.sin(a), cx * math.sin(a) + cy * math.cos(a), top - rise / 2)
+    _box(spec, name, c, half, yaw=a)
+
   for n in range(steps):
-    angle = layout.start_angle + (n + 1) * layout.step_angle
-    # Tangential width covers the arc at the outer radius, so neighbours overlap inside.
-    half_t = 0.5 * layout.step_angle * outer_radius * 1.05
-    c = (walk * math.cos(angle), walk * math.sin(angle), (n + 0.5) * rise)
-    _box(spec, f"terrain_step_{n}", c, (radial / 2, half_t, rise / 2), yaw=angle)
+    slab(f"terrain_step_{n}", layout.riser_angle(n), (n + 1) * rise)
+  # The landing: the last slab hangs back from the end angle, so the landing ends on a radial
+  # line too (a forward slab would overhang it by up to outer sin alpha inside).
+  for k in range(landing - 1):
+    slab(f"terrain_top_{k}", layout.riser_angle(steps + k), layout.top_height)
+  slab(f"terrain_top_{landing - 1}", layout.end_angle, layout.top_height, sign=-1.0)
   spec.worldbody.add_geom(
     name="terrain_column",
     type=mujoco.mjtGeom.mjGEOM_CYLINDER,

@@ -49,7 +49,7 @@ def register_all() -> None:
       if task_id(stage, robot_name) in known:
         continue
       train, play = stairs_env_cfg(robot, stage), stairs_env_cfg(robot, stage, play=True)
-      rl = stairs_ppo_cfg(stage, robot_name)
+      rl = stairs_ppo_cfg(stage, robot_name, robot.control_dt)
       register_mjlab_task(task_id(stage, robot_name), train, play, rl, FastStairRunner)
       register_mjlab_task(task_id(stage, robot_name, play=True), play, play, rl, FastStairRunner)
 

@@ -26,6 +26,7 @@ from mjlab.terrains import TerrainEntityCfg
 from mjlab.utils.noise import UniformNoiseCfg as Unoise
 
 from faststair.robots import RobotSpec
+from faststair.robots.spec import control_decimation
 from faststair.tasks import mdp
 from faststair.tasks.mdp.events import geom_restitution
 from faststair.tasks.mdp.sensors import ElevationMapSensorCfg, RaisedGridPatternCfg
@@ -66,17 +67,6 @@ CRITIC_EXTRA_TERMS = (
 
 STAIRS_MIN_NCONMAX = 96
 """Contacts per world the stair task allocates at least (see `stairs_env_cfg`)."""
-
-
-def control_decimation(control_dt: float, physics_dt: float) -> int:
-  """Physics steps per policy step; a control period that is no whole number of physics
-  steps is an error naming both."""
-  n = round(control_dt / physics_dt)
-  if n < 1 or abs(n * physics_dt - control_dt) > 1e-9:
-    raise ValueError(
-      f"control_dt {control_dt} s is not a whole number of physics steps of {physics_dt} s"
-    )
-  return n
 
 
 def stairs_env_cfg(

@@ -83,7 +83,9 @@ def rollout(args: PlotEpisodeArgs) -> dict:
     from faststair.rl.ppo_cfg import stairs_ppo_cfg
     from faststair.rl.runner import FastStairRunner
 
-    runner = FastStairRunner(vec, asdict(stairs_ppo_cfg("pretrain", robot.name)), None, args.device)
+    runner = FastStairRunner(
+      vec, asdict(stairs_ppo_cfg("pretrain", robot.name, robot.control_dt)), None, args.device
+    )
     runner.load(str(args.checkpoint))
     policy = runner.get_inference_policy(args.device)
   else:

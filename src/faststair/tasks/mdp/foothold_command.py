@@ -191,9 +191,9 @@ class FootholdCommand(CommandTerm):
   def _update_metrics(self) -> None:
     # Runs at the start of `compute`: the reference planned last step against the foot now.
     self.metrics["planner_valid"] = self.valid.float()
-    self.metrics["foot_to_reference_m"] = torch.linalg.norm(
-      self.swing_foot_w() - self._desired_w, dim=-1
-    )
+    # A freshly reset env has no reference of this episode yet: 0, not last episode's.
+    error = torch.linalg.norm(self.swing_foot_w() - self._desired_w, dim=-1)
+    self.metrics["foot_to_reference_m"] = torch.where(self._fresh, 0.0, error)
     self.metrics["planner_ms"].fill_(self.planner_ms)
 
   def _update_command(self, env_ids: torch.Tensor | None) -> None:

@@ -1,0 +1,384 @@
+"""`faststair bench learning`: does the stage-1 wiring teach anything? A learned run beside a
+frozen control, over seeds.
+
+A wiring check, like an RL library's "does it learn" test, not stair running: on a 2-core CPU
+the stair task steps ~70-150 env-steps/s, 1/500 of what stage 1 gets on a GPU. Each seed runs
+the same preset twice from the same initial policy and the same env seed: once with PPO
+updating it ("learned"), once with it frozen at its initialisation, normalisers included
+("control"). Per iteration both write the mean length of the episodes that ended, the
+termination rate, the episode return, the per-step foothold and velocity-tracking rewards and
+the termination causes; the JSON and a PNG of the curves go to ``--out``. The learned curves
+must separate from the control by more than the seed-to-seed spread.
+
+The preset (`wiring_preset`, documented in docs/learning.md) is stage 1 with what a CPU budget
+cannot afford removed; with ``--num-envs 4096 --device cuda`` the same code is the real
+learning curve of that preset.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+import time
+from collections import deque
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Literal
+
+import torch
+
+from faststair.robots.spec import RobotDescription
+
+PRESETS = ("wiring", "stage1")
+
+
+@dataclass(kw_only=True)
+class BenchLearningArgs:
+  """Learned vs frozen-control curves of a reduced stage-1 preset, over seeds."""
+
+  preset: Literal["wiring", "stage1"] = "wiring"
+  """wiring: the reduced stage 1 of docs/learning.md; stage1: stage 1 as `train` runs it."""
+  num_envs: int = 64
+  iterations: int = 60
+  """PPO iterations per run (the stage's rollout of 24 env steps at 50 Hz each, as in training)."""
+  seeds: tuple[int, ...] = (0, 1)
+  device: str = "auto"
+  """cpu, cuda, cuda:N or auto."""
+  robot: str = "g1"
+  robot_description: RobotDescription = None
+  clip_reward_at_zero: bool | None = None
+  """Override the preset's clipping of each step's total reward at zero."""
+  alive_bonus: float | None = None
+  """Override the preset's per-step alive reward (mjlab's `is_alive`); 0 removes it."""
+  termination_penalty: float | None = None
+  """Override the preset's termination penalty (mjlab's `is_terminated`, a negative weight)."""
+  init_std: float | None = None
+  """Override the preset's initial action std (the actor's Gaussian)."""
+  output_init_gain: float | None = None
+  """Override the preset's scale of the actor's initial last-layer weights."""
+  control: bool = True
+  """Also run the frozen-policy control of every seed."""
+  out: Path = Path("bench_learning")
+  """Directory for learning.json and learning.png."""
+
+  def run(self) -> dict:
+    return bench_learning(self)
+
+
+@dataclass(kw_only=True)
+class Preset:
+  """What the wiring check changes in stage 1 (everything else is `train pretrain`'s)."""
+
+  flat: bool = True
+  """Flat ground only: stairs cannot be learned in a CPU budget, standing and stepping can."""
+  lin_vel_x: tuple[float, float] = (0.0, 0.5)
+  """Forward command band [m/s]: the low end of stage 1's."""
+  lin_vel_y: tuple[float, float] = (0.0, 0.0)
+  ang_vel_z: tuple[float, float] = (-0.2, 0.2)
+  init_std: float = 0.3
+  """Initial action std: 1.0 with the G1's action scale knocks the robot over by itself."""
+  output_init_gain: float = 1.0
+  """Scale of the actor's last-layer weights at initialisation (bias zeroed when < 1): 0.01
+  starts the policy at the default pose, the "small policy output layer" of Andrychowicz et
+  al. 2021 (What matters in on-policy RL), instead of a random posture that falls."""
+  alive_bonus: float = 0.0
+  """Weight of mjlab's `is_alive` (per second, as every mjlab reward)."""
+  termination_penalty: float = 0.0
+  """Weight of mjlab's `is_terminated` (a fall ends the episode with this one-off charge)."""
+  episode_length_s: float = 10.0
+  """Episodes time out after this: long enough to show standing, short enough to end inside
+  a run so the mean episode length can grow to its cap."""
+  pushes: bool = False
+  """mjlab's velocity kicks and FastStair's force impulses."""
+  clip_reward_at_zero: bool = False
+  """legged_gym's ``only_positive_rewards``: the total reward of a step is max(r, 0), so a
+  robot never earns by ending its episode early."""
+
+
+PRESET_DEFAULTS = {
+  # The reduced stage 1 the closing measurements chose (docs/learning.md): Table I's weights
+  # are kept; what makes episode length grow at CPU scale is the smaller initial std and the
+  # termination penalty that makes ending an episode early cost more than living.
+  "wiring": Preset(termination_penalty=-200.0),
+  "stage1": Preset(
+    flat=False,
+    lin_vel_x=(-0.3, 1.0),
+    lin_vel_y=(-0.3, 0.3),
+    ang_vel_z=(-1.0, 1.0),
+    init_std=1.0,
+    episode_length_s=20.0,
+    pushes=True,
+  ),
+}
+
+
+def wiring_preset(robot, preset: Preset):
+  """(env cfg, agent cfg) of stage 1 reduced by `preset`."""
+  from mjlab.envs import mdp as envs_mdp
+  from mjlab.managers.reward_manager import RewardTermCfg
+  from mjlab.terrains.config import flat
+
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  env_cfg = stairs_env_cfg(robot, "pretrain")
+  agent_cfg = stairs_ppo_cfg("pretrain", robot.name, robot.control_dt)
+  if preset.flat:
+    gen = env_cfg.scene.terrain.terrain_generator
+    gen.sub_terrains = {"flat": flat(proportion=1.0)}
+    gen.num_rows, gen.num_cols, gen.curriculum = 2, 2, False
+    env_cfg.curriculum.pop("terrain_levels", None)
+    env_cfg.scene.terrain.max_init_terrain_level = None
+  twist = env_cfg.commands["twist"].ranges
+  twist.lin_vel_x, twist.lin_vel_y, twist.ang_vel_z = (
+    preset.lin_vel_x,
+    preset.lin_vel_y,
+    preset.ang_vel_z,
+  )
+  # Yaw from the band above, not from mjlab's heading controller (which can ask up to its
+  # own ang_vel_z limit to turn towards a random heading).
+  env_cfg.commands["twist"].heading_command = False
+  twist.heading = None
+  if not preset.pushes:
+    env_cfg.events.pop("push_robot", None)
+    env_cfg.events.pop("force_impulse", None)
+  env_cfg.episode_length_s = preset.episode_length_s
+  if preset.alive_bonus:
+    env_cfg.rewards["alive"] = RewardTermCfg(func=envs_mdp.is_alive, weight=preset.alive_bonus)
+  if preset.termination_penalty:
+    env_cfg.rewards["termination"] = RewardTermCfg(
+      func=envs_mdp.is_terminated, weight=preset.termination_penalty
+    )
+  agent_cfg.actor.distribution_cfg["init_std"] = preset.init_std
+  return env_cfg, agent_cfg
+
+
+def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool, device: str):
+  """One run; returns its per-iteration rows."""
+  from mjlab.envs import ManagerBasedRlEnv
+  from mjlab.rl import MjlabOnPolicyRunner, RslRlVecEnvWrapper
+
+  env_cfg, agent_cfg = wiring_preset(robot, preset)
+  env_cfg.scene.num_envs = args.num_envs
+  env_cfg.seed = agent_cfg.seed = seed
+  agent_cfg.logger = "tensorboard"
+  env = ManagerBasedRlEnv(cfg=env_cfg, device=device)
+  if preset.clip_reward_at_zero:
+    compute = env.reward_manager.compute
+    env.reward_manager.compute = lambda dt: compute(dt).clamp_(min=0.0)
+  vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
+  torch.manual_seed(seed)
+  runner = MjlabOnPolicyRunner(vec_env, asdict(agent_cfg), log_dir=None, device=device)
+  alg = runner.alg
+  if preset.output_init_gain != 1.0:
+    last = [m for m in alg.actor.mlp.modules() if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():
+      last.weight.mul_(preset.output_init_gain)
+      last.bias.zero_()
+  if not learn:
+    # Frozen at its initialisation: no gradient steps and no normaliser updates.
+    alg.actor.update_normalization = lambda obs: None
+    alg.critic.update_normalization = lambda obs: None
+
+    def frozen_update():
+      alg.storage.clear()
+      return {}
+
+    alg.update = frozen_update
+
+  terms = env.reward_manager.active_terms
+  term_index = {n: terms.index(n) for n in ("foothold", "track_linear_velocity")}
+  causes = list(env.termination_manager.active_terms)
+  rows: list[dict] = []
+  obs = vec_env.get_observations().to(device)
+  alg.train_mode()
+  # Mean over the last num_envs episodes that ended (rsl_rl's rolling-buffer convention): the
+  # envs start together, so per-iteration means of the few episodes ending in it would swing.
+  ended_len: deque[float] = deque(maxlen=args.num_envs)
+  ended_ret: deque[float] = deque(maxlen=args.num_envs)
+  ep_return = torch.zeros(args.num_envs, device=device)
+  ep_len = torch.zeros(args.num_envs, device=device)
+  for it in range(args.iterations):
+    start = time.perf_counter()
+    per_step = {n: 0.0 for n in term_index}
+    reward_sum = 0.0
+    cause_counts = dict.fromkeys(causes, 0)
+    terminations = 0
+    with torch.inference_mode():
+      for _ in range(agent_cfg.num_steps_per_env):
+        actions = alg.act(obs)
+        obs, rewards, dones, extras = vec_env.step(actions.to(device))
+        alg.process_env_step(obs, rewards, dones, extras)
+        step_reward = env.reward_manager._step_reward
+        for n, i in term_index.items():
+          per_step[n] += float(step_reward[:, i].mean()) / agent_cfg.num_steps_per_env
+        ep_return += rewards
+        reward_sum += float(rewards.mean())
+        ep_len += 1
+        done = dones > 0
+        terminated = env.termination_manager.terminated
+        terminations += int(terminated.sum())
+        for c in causes:
+          cause_counts[c] += int(env.termination_manager.get_term(c).sum())
+        if done.any():
+          ended_len += ep_len[done].tolist()
+          ended_ret += ep_return[done].tolist()
+          ep_len[done] = 0
+          ep_return[done] = 0
+      alg.compute_returns(obs)
+    alg.update()
+    elapsed = time.perf_counter() - start
+    steps = agent_cfg.num_steps_per_env * args.num_envs
+    rows.append(
+      {
+        "iteration": it,
+        "env_steps": steps,
+        "episode_length": statistics.mean(ended_len) if ended_len else math.nan,
+        "episode_return": statistics.mean(ended_ret) if ended_ret else math.nan,
+        "termination_rate": terminations / steps,
+        "reward_per_step": reward_sum / agent_cfg.num_steps_per_env,
+        "foothold_reward": per_step["foothold"],
+        "tracking_reward": per_step["track_linear_velocity"],
+        "terminations": cause_counts,
+        "env_steps_per_s": steps / elapsed,
+        "action_std": float(alg.get_policy().output_std.detach().mean()),
+      }
+    )
+    r = rows[-1]
+    print(
+      f"[bench learning] seed {seed} {'learned' if learn else 'control'} it {it:4d}  "
+      f"ep len {r['episode_length']:6.1f}  term/step {r['termination_rate']:.4f}  "
+      f"r/step {r['reward_per_step']:+.4f}  "
+      f"foothold {r['foothold_reward']:.3f}  track {r['tracking_reward']:.3f}  "
+      f"{r['env_steps_per_s']:5.0f} env-steps/s",
+      flush=True,
+    )
+  env.close()
+  return rows
+
+
+def _tail_mean(rows: list[dict], key: str, frac: float = 0.25) -> float:
+  vals = [r[key] for r in rows[-max(1, int(len(rows) * frac)) :] if not math.isnan(r[key])]
+  return statistics.mean(vals) if vals else math.nan
+
+
+def separation(runs: dict, key: str) -> dict:
+  """Learned minus control of `key` over the last quarter of each run, per seed, against the
+  seed-to-seed spread (max - min over seeds of either arm)."""
+  learned = [_tail_mean(r["learned"], key) for r in runs.values()]
+  control = [_tail_mean(r["control"], key) for r in runs.values() if "control" in r]
+  if not control:
+    return {"learned": learned}
+  gap = statistics.mean(learned) - statistics.mean(control)
+  spread = max(max(learned) - min(learned), max(control) - min(control))
+  return {
+    "learned": learned,
+    "control": control,
+    "gap": gap,
+    "seed_spread": spread,
+    "separated": abs(gap) > spread,
+  }
+
+
+def bench_learning(args: BenchLearningArgs) -> dict:
+  from faststair.rl.train import resolve_device
+  from faststair.robots import robot_spec
+
+  if args.num_envs < 1 or args.iterations < 1 or not args.seeds:
+    raise ValueError(
+      f"--num-envs and --iterations must be >= 1 and --seeds non-empty, got "
+      f"{args.num_envs}, {args.iterations}, {args.seeds}"
+    )
+  if args.out.exists() and not args.out.is_dir():
+    raise NotADirectoryError(f"--out {args.out} exists and is not a directory")
+  args.out.mkdir(parents=True, exist_ok=True)
+  device = resolve_device(args.device)
+  robot = robot_spec(args.robot, args.robot_description)
+  preset = PRESET_DEFAULTS[args.preset]
+  overrides = {
+    "clip_reward_at_zero": args.clip_reward_at_zero,
+    "alive_bonus": args.alive_bonus,
+    "termination_penalty": args.termination_penalty,
+    "init_std": args.init_std,
+    "output_init_gain": args.output_init_gain,
+  }
+  preset = Preset(**{**asdict(preset), **{k: v for k, v in overrides.items() if v is not None}})
+  start = time.time()
+  runs: dict[str, dict] = {}
+  for seed in args.seeds:
+    runs[str(seed)] = {"learned": _run(robot, preset, args, seed, True, device)}
+    if args.control:
+      runs[str(seed)]["control"] = _run(robot, preset, args, seed, False, device)
+  result = {
+    "preset": args.preset,
+    "preset_values": asdict(preset),
+    "robot": robot.name,
+    "device": device,
+    "num_envs": args.num_envs,
+    "iterations": args.iterations,
+    "env_steps_per_run": args.iterations * runs[str(args.seeds[0])]["learned"][0]["env_steps"],
+    "wall_s": time.time() - start,
+    "runs": runs,
+    "separation": {
+      key: separation(runs, key)
+      for key in ("episode_length", "termination_rate", "episode_return", "foothold_reward")
+    },
+  }
+  (args.out / "learning.json").write_text(json.dumps(result, indent=1) + "\n")
+  _plot(result, args.out / "learning.png")
+  for key, s in result["separation"].items():
+    if "gap" in s:
+      print(
+        f"[bench learning] {key}: learned - control {s['gap']:+.4g} over the last quarter, "
+        f"seed spread {s['seed_spread']:.4g}: {'separated' if s['separated'] else 'NOT separated'}"
+      )
+  print(f"[bench learning] wrote {args.out / 'learning.json'} and learning.png")
+  return result
+
+
+def _plot(result: dict, path: Path) -> None:
+  import matplotlib
+
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
+
+  keys = (
+    ("episode_length", "mean length of ended episodes [steps]"),
+    ("termination_rate", "terminations per env-step"),
+    ("foothold_reward", "foothold reward per step (weighted)"),
+    ("tracking_reward", "velocity tracking per step (weighted)"),
+    ("env_steps_per_s", "env-steps/s"),
+  )
+  fig, axes = plt.subplots(2, 3, figsize=(15, 8))
+  colours = {"learned": "tab:blue", "control": "tab:grey"}
+  for ax, (key, title) in zip(axes.flat, keys, strict=False):
+    for seed, run in result["runs"].items():
+      for arm, rows in run.items():
+        ax.plot(
+          [r["iteration"] for r in rows],
+          [r[key] for r in rows],
+          color=colours[arm],
+          ls="-" if seed == next(iter(result["runs"])) else "--",
+          label=f"{arm} seed {seed}",
+        )
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel("PPO iteration")
+  axes.flat[0].legend(fontsize=8)
+  ax = axes.flat[5]
+  for seed, run in result["runs"].items():
+    for arm, rows in run.items():
+      totals: dict[str, int] = {}
+      for r in rows:
+        for c, n in r["terminations"].items():
+          totals[c] = totals.get(c, 0) + n
+      ax.bar([f"{arm[0]}{seed}:{c[:8]}" for c in totals], list(totals.values()), color=colours[arm])
+  ax.set_title("termination causes (whole run)", fontsize=10)
+  ax.tick_params(axis="x", rotation=60, labelsize=7)
+  fig.suptitle(
+    f"bench learning: preset {result['preset']}, {result['robot']}, {result['num_envs']} envs, "
+    f"{result['device']}"
+  )
+  fig.tight_layout()
+  fig.savefig(path, dpi=80)
+  plt.close(fig)

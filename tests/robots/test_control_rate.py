@@ -1,0 +1,149 @@
+"""The control rate is the robot's (`RobotSpec.control_dt`): the G1 at mjlab's 50 Hz, Oli at the
+paper's 100 Hz, in the stair task, in Oli's velocity task, in the checkpoint kind, in the ONNX
+metadata and in sim2sim; a period that is no whole number of physics steps is refused."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from faststair.robots import robot_spec
+
+PHYSICS_DT = 0.005
+
+
+@pytest.fixture(scope="module")
+def oli(oli_description):
+  return robot_spec("oli", oli_description)
+
+
+def _step_dt(cfg) -> float:
+  """What mjlab's `ManagerBasedRlEnv.step_dt` is for this config."""
+  return cfg.sim.mujoco.timestep * cfg.decimation
+
+
+def test_stair_tasks_run_at_the_robots_rate(oli):
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  g1 = robot_spec("g1")
+  for play in (False, True):
+    g1_cfg, oli_cfg = stairs_env_cfg(g1, play=play), stairs_env_cfg(oli, play=play)
+    assert g1_cfg.sim.mujoco.timestep == oli_cfg.sim.mujoco.timestep == PHYSICS_DT
+    assert (g1_cfg.decimation, _step_dt(g1_cfg)) == (4, pytest.approx(0.02))
+    assert (oli_cfg.decimation, _step_dt(oli_cfg)) == (2, pytest.approx(0.01))
+
+
+def test_olis_velocity_task_runs_at_100_hz_beside_the_g1s_50(oli):
+  # Oli's velocity task is its baseline and `bench env`'s reference: at the stair task's rate.
+  assert _step_dt(oli.velocity_env_cfg(False)) == pytest.approx(0.01)
+  assert _step_dt(oli.velocity_env_cfg(True)) == pytest.approx(0.01)
+  assert _step_dt(robot_spec("g1").velocity_env_cfg(False)) == pytest.approx(0.02)
+
+
+def test_a_period_that_is_no_whole_number_of_physics_steps_is_refused():
+  from faststair.robots.spec import control_decimation
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  odd = dataclasses.replace(robot_spec("g1"), control_dt=0.012)
+  with pytest.raises(ValueError, match=r"control_dt 0.012 s is not a whole number .* 0.005 s"):
+    stairs_env_cfg(odd)
+  with pytest.raises(ValueError, match="not a whole number"):
+    control_decimation(0.001, PHYSICS_DT)  # shorter than one physics step
+  assert control_decimation(0.01, PHYSICS_DT) == 2
+
+
+def test_checkpoint_kind_refuses_a_task_stepping_at_another_rate(oli):
+  from types import SimpleNamespace
+
+  from faststair.rl.train import checkpoint_kind
+
+  env = SimpleNamespace(
+    observation_manager=SimpleNamespace(active_terms={"actor": []}), step_dt=0.02
+  )
+  with pytest.raises(ValueError, match=r"steps every 0.02 s, robot 'oli' .* every 0.01 s"):
+    checkpoint_kind(oli, "pretrain", env, None, {})
+
+
+def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):
+  from faststair.rl.export import read_metadata
+  from faststair.sim2sim.runner import Sim2Sim
+
+  ckpt, policy = oli_zero_policy
+  deployment = json.loads((ckpt.parent / "kind.json").read_text())["deployment"]
+  assert deployment["control_dt"] == pytest.approx(0.01) and deployment["decimation"] == 2
+  meta = read_metadata(policy)
+  assert meta["control_rate_hz"] == 100.0
+  assert (meta["control_dt"], meta["physics_dt"], meta["decimation"]) == (
+    pytest.approx(0.01),
+    pytest.approx(PHYSICS_DT),
+    2,
+  )
+  sim = Sim2Sim(policy, "stairs15")
+  assert (sim.control_dt, sim.decimation) == (pytest.approx(0.01), 2)
+  # One control step: two physics steps (MuJoCo's clock) and one 10 ms tick of the gait clock.
+  sim.step(np.zeros(3))
+  assert sim.data.time == pytest.approx(0.01, abs=1e-12)
+  assert sim.time == pytest.approx(0.01) and sim.phase == pytest.approx(sim.gait_freq * 0.01)
+
+
+def test_the_g1s_export_stays_at_50_hz(zero_policy):
+  from faststair.rl.export import read_metadata
+  from faststair.sim2sim.runner import Sim2Sim
+
+  _, policy = zero_policy
+  meta = read_metadata(policy)
+  assert (meta["control_rate_hz"], meta["decimation"]) == (50.0, 4)
+  sim = Sim2Sim(policy, "stairs15")
+  sim.step(np.zeros(3))
+  assert sim.decimation == 4 and sim.data.time == pytest.approx(0.02, abs=1e-12)
+
+
+def _with_metadata(src, dst, **values) -> None:
+  import onnx
+
+  model = onnx.load(str(src))
+  for entry in model.metadata_props:
+    if entry.key in values:
+      entry.value = json.dumps(values[entry.key])
+  onnx.save(model, str(dst))
+
+
+def test_sim2sim_refuses_a_rate_it_cannot_run(zero_policy, tmp_path):
+  from faststair.sim2sim.runner import Sim2Sim
+
+  _, policy = zero_policy
+  _with_metadata(policy, tmp_path / "odd.onnx", control_dt=0.012)
+  with pytest.raises(ValueError, match="control_dt 0.012 s is not a whole number"):
+    Sim2Sim(tmp_path / "odd.onnx", "stairs15")
+  # A decimation that disagrees with control_dt / physics_dt: the metadata contradicts itself.
+  _with_metadata(policy, tmp_path / "mixed.onnx", decimation=2)
+  with pytest.raises(ValueError, match="trained at decimation 2"):
+    Sim2Sim(tmp_path / "mixed.onnx", "stairs15")
+
+
+def test_export_refuses_a_kind_whose_rate_is_no_whole_number_of_physics_steps(tmp_path):
+  from faststair.rl.export import onnx_metadata
+
+  kind = {
+    "stage": "pretrain",
+    "robot": "g1",
+    "actor_obs_terms": ["all"],
+    "switch": None,
+    "deployment": {"control_dt": 0.012, "physics_dt": PHYSICS_DT, "observation_dims": [3]},
+  }
+  with pytest.raises(ValueError, match="not a whole number"):
+    onnx_metadata(kind, tmp_path / "model_0.pt")
+  kind["deployment"]["control_dt"] = 0.01
+  assert json.loads(onnx_metadata(kind, tmp_path / "model_0.pt")["decimation"]) == 2
+
+
+def test_bench_policy_budget_is_the_policys_control_period(oli_zero_policy, capsys):
+  from faststair.bench.policy import BenchPolicyArgs
+
+  _, policy = oli_zero_policy
+  res = BenchPolicyArgs(onnx=policy, runs=20, warmup=2).run()
+  assert res["control_dt_s"] == pytest.approx(0.01) and res["budget_us"] == pytest.approx(1e4)
+  assert "budget 10 ms at 100 Hz" in capsys.readouterr().out
