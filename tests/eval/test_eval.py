@@ -167,7 +167,8 @@ def _touchdown_script(steps):
 
 def test_late_landing_counts_against_its_own_swing_target():
   """A left foot that lands after the clock has switched to the right swing is compared with
-  the last target planned for the left swing (not dropped, not the right swing's target)."""
+  the last target planned for the left swing (not dropped, not the right swing's target), and
+  counted once however its contact chatters."""
   left_t0, left_t1, right_t = (0.30, 0.10), (0.34, 0.12), (0.70, -0.10)
   left_land, right_land = (0.40, 0.09), (0.66, -0.13)
   stand = (0.0, -0.10)
@@ -177,6 +178,9 @@ def test_late_landing_counts_against_its_own_swing_target():
       (True, left_t0, (False, True), ((0.1, 0.1), stand)),
       (True, left_t1, (False, True), ((0.2, 0.1), stand)),
       # The clock switches to the right swing; the left foot lands one step late.
+      (False, right_t, (True, True), (left_land, stand)),
+      # Contact chatter: the left sole bounces; one landing, counted once.
+      (False, right_t, (False, True), (left_land, stand)),
       (False, right_t, (True, True), (left_land, stand)),
       # The right foot lifts and lands on time, within its swing.
       (False, right_t, (True, False), (left_land, (0.3, -0.1))),

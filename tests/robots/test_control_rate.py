@@ -147,3 +147,24 @@ def test_bench_policy_budget_is_the_policys_control_period(oli_zero_policy, caps
   res = BenchPolicyArgs(onnx=policy, runs=20, warmup=2).run()
   assert res["control_dt_s"] == pytest.approx(0.01) and res["budget_us"] == pytest.approx(1e4)
   assert "budget 10 ms at 100 Hz" in capsys.readouterr().out
+
+
+def test_a_checkpoint_of_another_rate_is_refused_before_training_starts(zero_policy, tmp_path):
+  """A G1 stage-1 checkpoint whose kind says 100 Hz cannot initialise a 50 Hz expert: the
+  error names the file and both rates, before any env is built."""
+  import shutil
+
+  from faststair.rl.train import TrainExpertLowArgs
+
+  src = zero_policy[0].parent
+  moved = tmp_path / "pretrain"
+  shutil.copytree(src, moved)
+  kind = json.loads((moved / "kind.json").read_text())
+  kind["deployment"]["control_dt"] = 0.01
+  (moved / "kind.json").write_text(json.dumps(kind))
+  args = TrainExpertLowArgs(
+    init=moved / zero_policy[0].name, run_dir=tmp_path / "run", device="cpu", num_envs=1
+  )
+  with pytest.raises(ValueError, match=r"0\.01 s control period \(100 Hz\).*0\.02 s \(50 Hz\)"):
+    args.run()
+  assert not (tmp_path / "run").exists()

@@ -53,3 +53,24 @@ def test_camera_memory_restarts_on_auto_reset_only_for_the_reset_env(one_stairca
     assert (stamps[1][torch.isfinite(stamps[1])] < before).any()
   finally:
     env.close()
+
+
+def test_partial_reset_leaves_the_other_envs_camera_memory_untouched(one_staircase_cfg):
+  from mjlab.envs import ManagerBasedRlEnv
+
+  robot = robot_spec("g1")
+  cfg = use_camera_perception(one_staircase_cfg(0.15), robot)
+  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  try:
+    env.reset()
+    zero = torch.zeros(2, env.action_manager.total_action_dim)
+    for _ in range(3):
+      env.step(zero)
+    mapper = env.observation_manager._group_obs_class_term_cfgs["actor"][0].func.mapper
+    kept = mapper.heights[1].clone(), mapper.stamp[1].clone()
+    env.reset(env_ids=torch.tensor([0]))
+    torch.testing.assert_close(mapper.heights[1], kept[0], equal_nan=True)
+    torch.testing.assert_close(mapper.stamp[1], kept[1])
+    assert torch.isfinite(mapper.stamp[0]).any()  # the reset env took its first frame
+  finally:
+    env.close()

@@ -143,7 +143,7 @@ def test_joint_power_multiplies_each_joint_by_its_own_torque(state, scripted_env
   torch.testing.assert_close(mdp.joint_power_l1(scripted_env(**state)), torch.full((B,), 30.0))
 
 
-def test_torque_rate_is_zero_on_an_episodes_first_step_then_the_squared_change(state, scripted_env):
+def test_torque_rate_is_zero_on_an_episodes_first_step_then_the_squared_rate(state, scripted_env):
   from types import SimpleNamespace as NS
 
   env = scripted_env(**_one_joint_moves_another_carries_torque(state))
@@ -151,10 +151,12 @@ def test_torque_rate_is_zero_on_an_episodes_first_step_then_the_squared_change(s
   term.reset(torch.arange(B))
   torch.testing.assert_close(term(env), torch.zeros(B))  # no previous torque this episode
   state["qfrc_actuator"] = torch.tensor([[0.0, 1.0, 13.0, 0.0]] * B)
-  torch.testing.assert_close(term(scripted_env(**state)), torch.full((B,), 1.0 + 9.0))
+  # (1 N m and 3 N m in 20 ms)^2: 50^2 + 150^2 = 25000.
+  torch.testing.assert_close(term(scripted_env(**state)), torch.full((B,), 25000.0))
   term.reset(torch.tensor([0]))
-  out = term(scripted_env(**state))
-  torch.testing.assert_close(out, torch.tensor([0.0, 0.0]))
+  state["qfrc_actuator"] = torch.tensor([[0.0, 1.0, 12.0, 0.0]] * B)
+  # Robot 0 starts a new episode (0); robot 1 goes on: (1 N m / 20 ms)^2 = 2500.
+  torch.testing.assert_close(term(scripted_env(**state)), torch.tensor([0.0, 2500.0]))
 
 
 def test_base_lin_acc_starts_from_the_reset_velocity(state, scripted_env):

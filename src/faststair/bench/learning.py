@@ -72,6 +72,9 @@ class Preset:
 
   flat: bool = True
   """Flat ground only: stairs cannot be learned in a CPU budget, standing and stepping can."""
+  commands: bool = True
+  """Replace stage 1's twist command by the bands below (False: keep stage 1's, with mjlab's
+  heading controller)."""
   lin_vel_x: tuple[float, float] = (0.0, 0.5)
   """Forward command band [m/s]: the low end of stage 1's."""
   lin_vel_y: tuple[float, float] = (0.0, 0.0)
@@ -97,15 +100,16 @@ class Preset:
 
 
 PRESET_DEFAULTS = {
-  # The reduced stage 1 the closing measurements chose (docs/learning.md): Table I's weights
-  # are kept; what makes episode length grow at CPU scale is the smaller initial std and the
-  # termination penalty that makes ending an episode early cost more than living.
-  "wiring": Preset(termination_penalty=-200.0),
+  # The reduced stage 1 chosen from the CPU measurements in docs/learning.md: Table I's weights
+  # and mjlab's reward set are kept. The G1 falls in ~1.4 s from its default pose with zero
+  # actions (mjlab's own flat G1 task too), so what a CPU budget can show is balance being
+  # learned: the policy starts at the default pose (small output layer) with a small std.
+  # A termination penalty, an alive bonus or clipping each step's reward at zero did not
+  # lengthen episodes within 25 iterations (docs/learning.md); they stay options.
+  "wiring": Preset(output_init_gain=0.01),
   "stage1": Preset(
     flat=False,
-    lin_vel_x=(-0.3, 1.0),
-    lin_vel_y=(-0.3, 0.3),
-    ang_vel_z=(-1.0, 1.0),
+    commands=False,
     init_std=1.0,
     episode_length_s=20.0,
     pushes=True,
@@ -130,16 +134,17 @@ def wiring_preset(robot, preset: Preset):
     gen.num_rows, gen.num_cols, gen.curriculum = 2, 2, False
     env_cfg.curriculum.pop("terrain_levels", None)
     env_cfg.scene.terrain.max_init_terrain_level = None
-  twist = env_cfg.commands["twist"].ranges
-  twist.lin_vel_x, twist.lin_vel_y, twist.ang_vel_z = (
-    preset.lin_vel_x,
-    preset.lin_vel_y,
-    preset.ang_vel_z,
-  )
-  # Yaw from the band above, not from mjlab's heading controller (which can ask up to its
-  # own ang_vel_z limit to turn towards a random heading).
-  env_cfg.commands["twist"].heading_command = False
-  twist.heading = None
+  if preset.commands:
+    twist = env_cfg.commands["twist"].ranges
+    twist.lin_vel_x, twist.lin_vel_y, twist.ang_vel_z = (
+      preset.lin_vel_x,
+      preset.lin_vel_y,
+      preset.ang_vel_z,
+    )
+    # Yaw from the band above, not from mjlab's heading controller (which can ask up to its
+    # own ang_vel_z limit to turn towards a random heading).
+    env_cfg.commands["twist"].heading_command = False
+    twist.heading = None
   if not preset.pushes:
     env_cfg.events.pop("push_robot", None)
     env_cfg.events.pop("force_impulse", None)
@@ -155,7 +160,8 @@ def wiring_preset(robot, preset: Preset):
 
 
 def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool, device: str):
-  """One run; returns its per-iteration rows."""
+  """One run: ``{"rows": per-iteration rows, "actor_change": ||theta_end - theta_0||}`` (the
+  actor's parameters and observation normaliser; exactly 0 for the frozen control)."""
   from mjlab.envs import ManagerBasedRlEnv
   from mjlab.rl import MjlabOnPolicyRunner, RslRlVecEnvWrapper
 
@@ -187,6 +193,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
 
     alg.update = frozen_update
 
+  initial = torch.cat([t.detach().flatten().clone() for t in alg.actor.state_dict().values()])
   terms = env.reward_manager.active_terms
   term_index = {n: terms.index(n) for n in ("foothold", "track_linear_velocity")}
   causes = list(env.termination_manager.active_terms)
@@ -201,32 +208,41 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
   ep_len = torch.zeros(args.num_envs, device=device)
   for it in range(args.iterations):
     start = time.perf_counter()
-    per_step = {n: 0.0 for n in term_index}
-    reward_sum = 0.0
-    cause_counts = dict.fromkeys(causes, 0)
-    terminations = 0
+    # Accumulated on the device and read once per iteration: no host sync per env step.
+    per_step = torch.zeros(len(term_index), device=device)
+    reward_sum = torch.zeros((), device=device)
+    cause_counts = torch.zeros(len(causes), device=device)
+    terminated = torch.zeros((), device=device)
+    ended = []  # per step: (length, return) of the episodes that ended, NaN elsewhere
     with torch.inference_mode():
       for _ in range(agent_cfg.num_steps_per_env):
         actions = alg.act(obs)
         obs, rewards, dones, extras = vec_env.step(actions.to(device))
         alg.process_env_step(obs, rewards, dones, extras)
-        step_reward = env.reward_manager._step_reward
-        for n, i in term_index.items():
-          per_step[n] += float(step_reward[:, i].mean()) / agent_cfg.num_steps_per_env
+        per_step += env.reward_manager._step_reward[:, list(term_index.values())].mean(0)
         ep_return += rewards
-        reward_sum += float(rewards.mean())
+        reward_sum += rewards.mean()
         ep_len += 1
         done = dones > 0
-        terminated = env.termination_manager.terminated
-        terminations += int(terminated.sum())
-        for c in causes:
-          cause_counts[c] += int(env.termination_manager.get_term(c).sum())
-        if done.any():
-          ended_len += ep_len[done].tolist()
-          ended_ret += ep_return[done].tolist()
-          ep_len[done] = 0
-          ep_return[done] = 0
+        tm = env.termination_manager
+        cause_counts += torch.stack([tm.get_term(c).sum() for c in causes]).float()
+        terminated += tm.terminated.sum()
+        nan = torch.full_like(ep_len, math.nan)
+        ended.append(
+          torch.stack((torch.where(done, ep_len, nan), torch.where(done, ep_return, nan)))
+        )
+        ep_len = torch.where(done, 0.0, ep_len)
+        ep_return = torch.where(done, 0.0, ep_return)
       alg.compute_returns(obs)
+    ended_now = torch.stack(ended, 1).flatten(1).cpu()  # [2, T * B]
+    keep = ~ended_now[0].isnan()
+    ended_len.extend(ended_now[0, keep].tolist())
+    ended_ret.extend(ended_now[1, keep].tolist())
+    counts = dict(zip(causes, cause_counts.cpu().long().tolist(), strict=True))
+    terminations = int(terminated)
+    per_step_h = dict(
+      zip(term_index, (per_step / agent_cfg.num_steps_per_env).tolist(), strict=True)
+    )
     alg.update()
     elapsed = time.perf_counter() - start
     steps = agent_cfg.num_steps_per_env * args.num_envs
@@ -237,10 +253,10 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
         "episode_length": statistics.mean(ended_len) if ended_len else math.nan,
         "episode_return": statistics.mean(ended_ret) if ended_ret else math.nan,
         "termination_rate": terminations / steps,
-        "reward_per_step": reward_sum / agent_cfg.num_steps_per_env,
-        "foothold_reward": per_step["foothold"],
-        "tracking_reward": per_step["track_linear_velocity"],
-        "terminations": cause_counts,
+        "reward_per_step": float(reward_sum) / agent_cfg.num_steps_per_env,
+        "foothold_reward": per_step_h["foothold"],
+        "tracking_reward": per_step_h["track_linear_velocity"],
+        "terminations": counts,
         "env_steps_per_s": steps / elapsed,
         "action_std": float(alg.get_policy().output_std.detach().mean()),
       }
@@ -255,7 +271,12 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
       flush=True,
     )
   env.close()
-  return rows
+  final = torch.cat([t.detach().flatten() for t in alg.actor.state_dict().values()])
+  return {
+    "rows": rows,
+    "actor_change": float(torch.linalg.norm(final - initial)),
+    "actor_init_norm": float(torch.linalg.norm(initial)),
+  }
 
 
 def _tail_mean(rows: list[dict], key: str, frac: float = 0.25) -> float:
@@ -306,10 +327,15 @@ def bench_learning(args: BenchLearningArgs) -> dict:
   preset = Preset(**{**asdict(preset), **{k: v for k, v in overrides.items() if v is not None}})
   start = time.time()
   runs: dict[str, dict] = {}
+  actor_change: dict[str, dict] = {}
+  actor_init: dict[str, dict] = {}
   for seed in args.seeds:
-    runs[str(seed)] = {"learned": _run(robot, preset, args, seed, True, device)}
-    if args.control:
-      runs[str(seed)]["control"] = _run(robot, preset, args, seed, False, device)
+    arms = {"learned": True, "control": False} if args.control else {"learned": True}
+    for arm, learn in arms.items():
+      out = _run(robot, preset, args, seed, learn, device)
+      runs.setdefault(str(seed), {})[arm] = out["rows"]
+      actor_change.setdefault(str(seed), {})[arm] = out["actor_change"]
+      actor_init.setdefault(str(seed), {})[arm] = out["actor_init_norm"]
   result = {
     "preset": args.preset,
     "preset_values": asdict(preset),
@@ -320,6 +346,8 @@ def bench_learning(args: BenchLearningArgs) -> dict:
     "env_steps_per_run": args.iterations * runs[str(args.seeds[0])]["learned"][0]["env_steps"],
     "wall_s": time.time() - start,
     "runs": runs,
+    "actor_change": actor_change,
+    "actor_init_norm": actor_init,
     "separation": {
       key: separation(runs, key)
       for key in ("episode_length", "termination_rate", "episode_return", "foothold_reward")
@@ -366,15 +394,18 @@ def _plot(result: dict, path: Path) -> None:
     ax.set_xlabel("PPO iteration")
   axes.flat[0].legend(fontsize=8)
   ax = axes.flat[5]
+  labels, values, colors = [], [], []
   for seed, run in result["runs"].items():
     for arm, rows in run.items():
-      totals: dict[str, int] = {}
-      for r in rows:
-        for c, n in r["terminations"].items():
-          totals[c] = totals.get(c, 0) + n
-      ax.bar([f"{arm[0]}{seed}:{c[:8]}" for c in totals], list(totals.values()), color=colours[arm])
+      for c in rows[0]["terminations"]:
+        n = sum(r["terminations"][c] for r in rows)
+        if n:
+          labels.append(f"{arm} {seed}\n{c}")
+          values.append(n)
+          colors.append(colours[arm])
+  ax.bar(labels, values, color=colors)
   ax.set_title("termination causes (whole run)", fontsize=10)
-  ax.tick_params(axis="x", rotation=60, labelsize=7)
+  ax.tick_params(axis="x", labelsize=7)
   fig.suptitle(
     f"bench learning: preset {result['preset']}, {result['robot']}, {result['num_envs']} envs, "
     f"{result['device']}"

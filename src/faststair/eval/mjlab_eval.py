@@ -120,6 +120,7 @@ def eval_env_cfg(
   camera: bool = False,
 ):
   """The play task of the checkpoint's stage on one staircase, N robots at its centre."""
+  from faststair.rl.checkpoints import require_control_dt
   from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
   from faststair.tasks.terrains import (
@@ -130,6 +131,7 @@ def eval_env_cfg(
   if kind["robot"] != args.robot:
     raise ValueError(f"the policy was trained for {kind['robot']!r}, --robot is {args.robot!r}")
   robot = robot_spec(args.robot, args.robot_description or kind.get("robot_description"))
+  require_control_dt(kind, robot.control_dt, f"the {kind['stage']} checkpoint")
   cfg = stairs_env_cfg(robot, kind["stage"], play=True)
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed
@@ -262,13 +264,17 @@ def update_touchdowns(planned, target, swing_left, was_down, down, feet, count):
   the last target planned for that swing (the planner re-plans u_T every step). Every
   touchdown of a foot is compared with that latched target, whenever it happens: a late
   landing, made after its swing time ran out, is the large error the metric must not drop.
-  A foot has no target before its first swing of the episode (the stance foot at a reset).
+  A foot has no target before its first swing of the episode (the stance foot at a reset),
+  nor after its landing was counted once the swing has ended (one touchdown per swing).
   """
   swing = torch.stack((swing_left, ~swing_left), dim=1)
   planned = torch.where(swing[..., None], target[:, None, :], planned)
   touched = down & ~was_down & count[:, None] & ~planned.isnan().any(dim=-1)
   dist = torch.linalg.norm(feet - planned, dim=-1)
   error = torch.where(touched, dist, torch.full_like(dist, torch.nan))
+  # One touchdown per swing: a landing's contact chatter, or a later scuff of the stance foot,
+  # is not another landing on that swing's target. The foot's next swing latches a new one.
+  planned = torch.where((touched & ~swing)[..., None], torch.nan, planned)
   return planned, error, touched & ~swing
 
 

@@ -45,6 +45,20 @@ def require_kind(checkpoint: Path, stage: str, robot: str, for_stage: str) -> di
   return kind
 
 
+def require_control_dt(kind: dict, control_dt: float, source: Path | str) -> None:
+  """Insist that a checkpoint's policy period (``deployment.control_dt``) is the task's: a
+  policy trained at 50 Hz, fine-tuned, resumed or evaluated at 100 Hz would see another MDP
+  (and a resume would switch its rollout length and discount mid-run)."""
+  recorded = (kind.get("deployment") or {}).get("control_dt")
+  if recorded is None:
+    raise ValueError(f"{source}: its kind records no deployment.control_dt (an older format)")
+  if abs(float(recorded) - control_dt) > 1e-9:
+    raise ValueError(
+      f"{source} was trained at a {recorded} s control period ({1 / float(recorded):g} Hz); "
+      f"this robot's task runs at {control_dt} s ({1 / control_dt:g} Hz)"
+    )
+
+
 def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
   """``torch.load`` of an rsl_rl checkpoint, with an error that names the file if it is not one."""
   import pickle

@@ -25,7 +25,9 @@ def stairs_ppo_cfg(
 
   At another control period (Oli's 100 Hz) the rollout length and the discounts keep their
   horizons in seconds: steps per rollout 24 x 0.02 / dt, gamma^(dt / 0.02), lambda likewise
-  (0.99 per 20 ms is a ~2 s horizon, at 100 Hz 0.99 per step would halve it).
+  (0.99 per 20 ms is a ~2 s horizon, at 100 Hz 0.99 per step would halve it). The four
+  mini-batches stay four, so at 100 Hz each holds twice the samples: as many gradient steps
+  per iteration, half as many per second of experience.
   """
   spec = stage_spec(stage)
   ratio = control_dt / REFERENCE_CONTROL_DT

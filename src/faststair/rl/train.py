@@ -21,7 +21,13 @@ from pathlib import Path
 
 import torch
 
-from faststair.rl.checkpoints import FORMAT, KIND_FILE, load_checkpoint, require_kind
+from faststair.rl.checkpoints import (
+  FORMAT,
+  KIND_FILE,
+  load_checkpoint,
+  require_control_dt,
+  require_kind,
+)
 from faststair.robots import RobotDescription, RobotSpec, robot_spec
 from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.io import write_json_atomic
@@ -150,7 +156,12 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
   if set(inits) != set(spec.init_from):
     raise ValueError(f"stage {stage!r} starts from {list(spec.init_from)}, got {list(inits)}")
   init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
+  for s, k in init_kinds.items():
+    require_control_dt(k, robot.control_dt, inits[s])
   previous = latest_checkpoint(stage_dir)
+  if args.resume and previous is not None and (stage_dir / KIND_FILE).is_file():
+    kind_path = stage_dir / KIND_FILE
+    require_control_dt(json.loads(kind_path.read_text()), robot.control_dt, kind_path)
   if previous is not None and not args.resume:
     raise SystemExit(
       f"{stage_dir} already holds {previous[0].name}; pass --resume to continue it, or choose "

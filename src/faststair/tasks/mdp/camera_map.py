@@ -45,11 +45,14 @@ class camera_elevation_map(ManagerTermBase):  # noqa: N801 - mjlab names terms a
     self.last_map = torch.full(
       (env.num_envs, *cmd.cfg.planner.map_shape), torch.nan, device=env.device
     )
+    self._reset_since_fused = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+    self._fused_at_step: int | None = None
 
   def reset(self, env_ids: torch.Tensor | slice | None) -> None:
     if env_ids is None or isinstance(env_ids, slice):
       env_ids = torch.arange(self._env.num_envs, device=self._env.device)
     self.mapper.reset(env_ids)
+    self._reset_since_fused[env_ids] = True
 
   def __call__(self, env: ManagerBasedRlEnv, **_) -> torch.Tensor:
     data = self.sensor.data
@@ -60,6 +63,13 @@ class camera_elevation_map(ManagerTermBase):  # noqa: N801 - mjlab names terms a
     cam_pos = data.pos_w + torch.einsum("bij,j->bi", body_rot, self.mount_pos)
     cam_rot = body_rot @ self.cam_to_body
     points, valid = backproject(depth, self.cam, cam_pos, cam_rot)
+    # mjlab computes every env's observations after a partial env.reset(env_ids); within the
+    # same control step only the reset envs take a frame, so the others' memories are
+    # untouched (no second, differently corrupted frame at the same time stamp).
+    if self._fused_at_step == env.common_step_counter:
+      valid = valid & self._reset_since_fused[:, None]
+    self._fused_at_step = env.common_step_counter
+    self._reset_since_fused[:] = False
     base = self.robot.data.root_link_pos_w
     t = float(env.common_step_counter) * env.step_dt
     self.last_map = self.mapper.update(points, valid, base, self.robot.data.heading_w, t)

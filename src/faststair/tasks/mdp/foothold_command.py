@@ -209,23 +209,36 @@ class FootholdCommand(CommandTerm):
       self.swing_left = swing_left
       self.lift_off_w = torch.where(lifted[:, None], self.swing_foot_w(), self.lift_off_w)
     # Re-initialise the reset envs from their post-reset state (this runs after `forward()`,
-    # so the sole sites are where the reset put the robot): a left lift-off at phi = 0.
-    if fresh.any():
-      self.phase = torch.where(fresh, 0.0, self.phase)
-      self.swing_left = self.swing_left | fresh
-      left = self.feet_w()[:, 0]
-      self.lift_off_w = torch.where(fresh[:, None], left, self.lift_off_w)
-      self._target_w = torch.where(fresh[:, None], left, self._target_w)
-      self._desired_w = torch.where(fresh[:, None], left, self._desired_w)
-      self._fresh &= ~fresh
+    # so the sole sites are where the reset put the robot): a left lift-off at phi = 0. Masked
+    # rather than branched on `fresh.any()`, which would stall the step on a host sync.
+    self.phase = torch.where(fresh, 0.0, self.phase)
+    self.swing_left = self.swing_left | fresh
+    left = self.feet_w()[:, 0]
+    self.lift_off_w = torch.where(fresh[:, None], left, self.lift_off_w)
+    self._target_w = torch.where(fresh[:, None], left, self._target_w)
+    self._desired_w = torch.where(fresh[:, None], left, self._desired_w)
+    self._fresh &= ~fresh
     self._planned_at = -1  # the clock moved: plan again once this step's map is cast
 
   def ensure_planned(self) -> None:
-    """Run steps 2-6 if the plan is older than the sensor's last cast."""
+    """Run steps 2-6 if the plan is older than the sensor's last cast.
+
+    The plan is made only from a cast of the current state: read between a physics step (or a
+    reset) and the next `sim.sense()`, it would be of a map cast at another pose, so that read
+    is an error. In mjlab's step the observations read it right after the cast; a task whose
+    observations do not read the planner (its rewards would be the first readers, a step late)
+    must add one that does.
+    """
     count = self.sensor.sense_count
-    if self._planned_at != count:
-      self._planned_at = count
-      self.replan()
+    if self._planned_at == count:
+      return
+    if not self.sensor.current:
+      raise RuntimeError(
+        "FootholdCommand: the plan was read before this step's ray cast (sim.sense()); "
+        "observe `elevation_map` or `foothold_target_b`, which read it right after the cast"
+      )
+    self._planned_at = count
+    self.replan()
 
   def replan(self) -> None:
     """Steps 2-6 of the module docstring for every environment, from the sensor's last cast."""

@@ -88,11 +88,14 @@ def feet_stumble(
 
 
 class torque_rate_l2(ManagerTermBase):  # noqa: N801 - mjlab names terms as functions
-  """sum_j (tau_j(t) - tau_j(t - dt))^2, tau the joint-space actuator torque (Table I's
-  "torque rate" without the constant 1/dt^2).
+  """sum_j ((tau_j(t) - tau_j(t - dt)) / dt)^2 [N^2 m^2 / s^2], tau the joint-space actuator
+  torque, dt the control period.
 
-  An episode's first step has no previous torque of that episode: it pays 0, rather than the
-  jump from zero (or from the previous episode's last torque) to the reset pose's torque.
+  A rate, so one weight means the same at 50 and 100 Hz; Table I's -1.5e-7 sits beside the
+  joint-acceleration L2's -5e-7, the scale of a squared rate (without 1/dt^2 the term would be
+  ~2500 times weaker at 50 Hz and do nothing). An episode's first step has no previous torque
+  of that episode: it pays 0, rather than the jump from zero (or from the previous episode's
+  last torque) to the reset pose's torque.
   """
 
   def __init__(self, cfg, env: ManagerBasedRlEnv):
@@ -106,7 +109,7 @@ class torque_rate_l2(ManagerTermBase):  # noqa: N801 - mjlab names terms as func
 
   def __call__(self, env: ManagerBasedRlEnv, asset_cfg: SceneEntityCfg = _ROBOT) -> torch.Tensor:
     tau = env.scene[asset_cfg.name].data.qfrc_actuator
-    out = torch.sum(torch.square(tau - self._prev), dim=1)
+    out = torch.sum(torch.square((tau - self._prev) / env.step_dt), dim=1)
     out = torch.where(self._fresh, torch.zeros_like(out), out)
     self._prev = tau.clone()
     self._fresh[:] = False

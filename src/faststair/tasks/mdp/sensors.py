@@ -32,10 +32,22 @@ class ElevationMapSensor(RayCastSensor):
     super().__init__(cfg)
     self.sense_count = 0
     """Completed casts (`sim.sense()` calls) since the sensor was built."""
+    self.current = True
+    """True from a cast until the next physics substep or reset: the hits are of the state now.
+    (True before the first cast too, so the managers' set-up may read the empty buffers.)"""
 
   def postprocess_rays(self) -> None:
     super().postprocess_rays()
     self.sense_count += 1
+    self.current = True
+
+  def update(self, dt: float) -> None:
+    super().update(dt)
+    self.current = False
+
+  def reset(self, env_ids: torch.Tensor | slice | None = None) -> None:
+    super().reset(env_ids)
+    self.current = False
 
 
 @dataclass
