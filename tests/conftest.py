@@ -214,6 +214,31 @@ def oli_zero_policy(tmp_path_factory, oli_description):
   return _zero_policy(tmp_path_factory.mktemp("oli_zero_policy"), robot)
 
 
+SIM2SIM_UNMATCHED_EVENTS = (
+  "randomize_terrain",
+  "pd_gains",
+  "link_inertia",
+  "restitution",
+  "foot_friction",
+  "encoder_bias",
+  "base_com",
+)
+"""Training randomisations a plain-MuJoCo run does not reproduce."""
+
+
+def _without_randomisation(cfg):
+  """`cfg` without `SIM2SIM_UNMATCHED_EVENTS` (in place; returned for chaining)."""
+  for name in SIM2SIM_UNMATCHED_EVENTS:
+    cfg.events.pop(name, None)
+  return cfg
+
+
+@pytest.fixture(scope="session")
+def without_randomisation():
+  """`strip(cfg) -> cfg`: see `_without_randomisation`."""
+  return _without_randomisation
+
+
 def _flat_env(robot):
   """`robot`'s play task in mjlab (MuJoCo Warp, CPU) on flat ground, one robot, without the
   randomisations that would make a run differ from a plain-MuJoCo one; reset."""
@@ -227,16 +252,7 @@ def _flat_env(robot):
   gen = cfg.scene.terrain.terrain_generator
   gen.sub_terrains = {"flat": flat(proportion=1.0)}
   gen.num_rows = gen.num_cols = 1
-  for name in (
-    "randomize_terrain",
-    "pd_gains",
-    "link_inertia",
-    "restitution",
-    "foot_friction",
-    "encoder_bias",
-    "base_com",
-  ):
-    cfg.events.pop(name, None)
+  _without_randomisation(cfg)
   cfg.events["reset_base"].params["pose_range"] = {}
   env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
   env.reset()
@@ -269,28 +285,44 @@ def default_pose_rollout():
   return rollout
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def one_staircase_cfg():
-  """`make(rise, play=True, num_envs=2, seed=0)`: the G1 stair task on a single seeded
-  staircase of `rise` with a small top platform, so the robots stand on the flights."""
+  """`make(rise, play=True, num_envs=2, seed=0, robot=None, tread=None, num_cols=1)`: the
+  stair task (the G1's unless `robot` is given) on a single seeded staircase of `rise` (and
+  treads of `tread`, else the training range) with a small top platform, so the robots stand
+  on the flights; `num_cols` copies of it side by side."""
 
-  def make(rise: float = 0.15, *, play: bool = True, num_envs: int = 2, seed: int = 0):
+  def make(
+    rise: float = 0.15,
+    *,
+    play: bool = True,
+    num_envs: int = 2,
+    seed: int = 0,
+    robot=None,
+    tread: float | None = None,
+    num_cols: int = 1,
+  ):
     from faststair.robots import robot_spec
     from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-    from faststair.tasks.terrains import RandomTreadPyramidStairsCfg
+    from faststair.tasks.terrains import TREAD_RANGE, RandomTreadPyramidStairsCfg
 
-    cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=play)
+    cfg = stairs_env_cfg(robot or robot_spec("g1"), "pretrain", play=play)
     cfg.scene.num_envs = num_envs
     cfg.seed = seed
     gen = cfg.scene.terrain.terrain_generator
     gen.seed = seed
     gen.sub_terrains = {
       "stairs": RandomTreadPyramidStairsCfg(
-        proportion=1.0, step_height_range=(rise, rise), platform_width=0.6, border_width=1.0
+        proportion=1.0,
+        step_height_range=(rise, rise),
+        tread_range=(tread, tread) if tread else TREAD_RANGE,
+        platform_width=0.6,
+        border_width=1.0,
       )
     }
-    gen.num_rows = gen.num_cols = 1
+    gen.num_rows, gen.num_cols = 1, num_cols
     gen.curriculum = False
+    cfg.scene.terrain.max_init_terrain_level = None
     cfg.events.pop("randomize_terrain", None)
     return cfg
 

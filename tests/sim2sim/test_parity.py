@@ -28,37 +28,13 @@ SNAPSHOT_PHASES = ((0.2, 0.3), (0.7, 0.8))
 """Clock windows of the two snapshots: mid left swing, mid right swing."""
 
 
-def _staircase_env(robot, seed: int = 3):
+def _staircase_env(robot, make_cfg, strip, seed: int = 3):
   """`robot`'s play task on one pyramid staircase (spawned on its top platform, random
   heading), without the randomisations plain MuJoCo would not reproduce, and with a fixed,
   non-zero twist command whose three components differ (an order or sign slip shows)."""
   from mjlab.envs import ManagerBasedRlEnv
 
-  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-  from faststair.tasks.terrains import RandomTreadPyramidStairsCfg
-
-  cfg = stairs_env_cfg(robot, "pretrain", play=True)
-  cfg.scene.num_envs = 1
-  cfg.seed = seed
-  gen = cfg.scene.terrain.terrain_generator
-  gen.seed = seed
-  gen.sub_terrains = {
-    "stairs": RandomTreadPyramidStairsCfg(
-      proportion=1.0, step_height_range=(RISE, RISE), platform_width=0.6, border_width=1.0
-    )
-  }
-  gen.num_rows = gen.num_cols = 1
-  gen.curriculum = False
-  for name in (
-    "randomize_terrain",
-    "pd_gains",
-    "link_inertia",
-    "restitution",
-    "foot_friction",
-    "encoder_bias",
-    "base_com",
-  ):
-    cfg.events.pop(name, None)
+  cfg = strip(make_cfg(RISE, num_envs=1, seed=seed, robot=robot))
   cfg.events["reset_base"].params["pose_range"] = {"yaw": (-math.pi, math.pi)}
   twist = cfg.commands["twist"]
   twist.heading_command = False
@@ -121,7 +97,11 @@ def case(request):
   else:
     robot = robot_spec("g1")
     _, policy = request.getfixturevalue("zero_policy")
-  env = _staircase_env(robot)
+  env = _staircase_env(
+    robot,
+    request.getfixturevalue("one_staircase_cfg"),
+    request.getfixturevalue("without_randomisation"),
+  )
   # Rays start 1 m above the base, ~base_height above the stance sole: this length reaches
   # the platform and the first step down, not the second.
   max_distance = 1.0 + robot.base_height + 1.5 * RISE

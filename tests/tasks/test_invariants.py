@@ -16,7 +16,7 @@ import torch
 from faststair.perception.map_obs import relative_map
 from faststair.robots import robot_spec
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-from faststair.tasks.terrains import SUB_TERRAINS, RandomTreadPyramidStairsCfg
+from faststair.tasks.terrains import SUB_TERRAINS
 
 NUM_ENVS = 4
 RESET = torch.tensor([0, 2])
@@ -24,27 +24,12 @@ KEPT = torch.tensor([1, 3])
 
 
 @pytest.fixture(scope="module")
-def env():
+def env(one_staircase_cfg):
   """The training config (stage 1) on 17 x 30 cm stairs, actor noise and dropout off so its
-  map can be compared with a fresh cast."""
+  map can be compared with a fresh cast, no pushes."""
   from mjlab.envs import ManagerBasedRlEnv
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
-  cfg.scene.num_envs = NUM_ENVS
-  cfg.seed = 0
-  gen = cfg.scene.terrain.terrain_generator
-  gen.seed = 0
-  gen.sub_terrains = {
-    "stairs": RandomTreadPyramidStairsCfg(
-      proportion=1.0,
-      step_height_range=(0.17, 0.17),
-      tread_range=(0.30, 0.30),
-      platform_width=0.6,
-      border_width=1.0,
-    )
-  }
-  gen.num_rows, gen.num_cols, gen.curriculum = 1, 2, False
-  cfg.scene.terrain.max_init_terrain_level = None
+  cfg = one_staircase_cfg(0.17, play=False, num_envs=NUM_ENVS, tread=0.30, num_cols=2)
   cfg.observations["actor"].enable_corruption = False
   cfg.observations["actor"].terms["elevation_map"].params["drop_prob"] = 0.0
   for name in ("push_robot", "force_impulse"):

@@ -6,34 +6,17 @@ import torch
 from faststair.robots import robot_spec
 from faststair.tasks.stages import TABLE_I
 from faststair.tasks.stairs_env_cfg import ACTOR_TERMS, CRITIC_EXTRA_TERMS, stairs_env_cfg
-from faststair.tasks.terrains import RandomTreadPyramidStairsCfg
 
 NUM_ENVS = 4
 
 
 @pytest.fixture(scope="module")
-def env():
+def env(one_staircase_cfg):
+  """Stage 1 (training config) on 17 x 30 cm stairs, robots placed on the flights: a 5-cell
+  foot fits a 6-cell tread in two places."""
   from mjlab.envs import ManagerBasedRlEnv
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
-  cfg.scene.num_envs = NUM_ENVS
-  cfg.seed = 0
-  gen = cfg.scene.terrain.terrain_generator
-  gen.seed = 0
-  # Stairs only, 17 cm rise (difficulty (0.17 - 0.03) / 0.22) and 30 cm treads, robots placed
-  # on the flights: a 5-cell foot fits a 6-cell tread in two places.
-  gen.sub_terrains = {
-    "stairs": RandomTreadPyramidStairsCfg(
-      proportion=1.0,
-      step_height_range=(0.03, 0.25),
-      tread_range=(0.30, 0.30),
-      platform_width=0.6,
-      border_width=1.0,
-    )
-  }
-  gen.difficulty_range = (0.14 / 0.22, 0.14 / 0.22)
-  gen.num_rows, gen.num_cols, gen.curriculum = 1, 2, False
-  cfg.scene.terrain.max_init_terrain_level = None
+  cfg = one_staircase_cfg(0.17, play=False, num_envs=NUM_ENVS, tread=0.30, num_cols=2)
   env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
   env.reset()
   yield env
