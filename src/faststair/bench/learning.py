@@ -160,8 +160,8 @@ def wiring_preset(robot, preset: Preset):
 
 
 def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool, device: str):
-  """One run: ``{"rows": per-iteration rows, "actor_change": ||theta_end - theta_0||}`` (the
-  actor's parameters and observation normaliser; exactly 0 for the frozen control)."""
+  """One run: ``{"rows": per-iteration rows, "actor_change": ||theta_end - theta_0||, ...}``
+  (`_actor_state`: exactly 0 for the frozen control)."""
   from mjlab.envs import ManagerBasedRlEnv
   from mjlab.rl import MjlabOnPolicyRunner, RslRlVecEnvWrapper
 
@@ -193,7 +193,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
 
     alg.update = frozen_update
 
-  initial = torch.cat([t.detach().flatten().clone() for t in alg.actor.state_dict().values()])
+  initial = _actor_state(alg.actor).clone()
   terms = env.reward_manager.active_terms
   term_index = {n: terms.index(n) for n in ("foothold", "track_linear_velocity")}
   causes = list(env.termination_manager.active_terms)
@@ -271,12 +271,24 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
       flush=True,
     )
   env.close()
-  final = torch.cat([t.detach().flatten() for t in alg.actor.state_dict().values()])
+  final = _actor_state(alg.actor)
   return {
     "rows": rows,
     "actor_change": float(torch.linalg.norm(final - initial)),
     "actor_init_norm": float(torch.linalg.norm(initial)),
   }
+
+
+def _actor_state(actor: torch.nn.Module) -> torch.Tensor:
+  """The actor's weights, action std and observation-normaliser statistics, flattened; the
+  normaliser's sample count is left out (it only counts, and would dominate the norm)."""
+  return torch.cat(
+    [
+      t.detach().flatten().float()
+      for name, t in actor.state_dict().items()
+      if not name.endswith("count")
+    ]
+  )
 
 
 def _tail_mean(rows: list[dict], key: str, frac: float = 0.25) -> float:
