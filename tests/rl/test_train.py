@@ -61,3 +61,20 @@ def test_bad_arguments_are_named():
     TrainPretrainArgs(device="tpu", iterations=1).run()
   with pytest.raises(ValueError, match="unknown robot 'h1'"):
     TrainPretrainArgs(robot="h1", iterations=1).run()
+
+
+def test_max_minutes_writes_a_checkpoint_stops_and_resumes(tmp_path, capsys):
+  """A budget smaller than the start-up: the first iteration is trained, written and the run
+  stops (long before its 1000 iterations); --resume then continues from that checkpoint."""
+  args = dict(num_envs=4, device="cpu", run_dir=tmp_path, save_interval=50)
+  final = TrainPretrainArgs(iterations=1000, max_minutes=0.001, **args).run()
+  out = capsys.readouterr().out
+  assert "--max-minutes 0.001 reached after iteration 0" in out
+  assert final.name == "model_0.pt"
+  assert sorted(p.name for p in (tmp_path / "pretrain").glob("model_*.pt")) == ["model_0.pt"]
+  assert not list((tmp_path / "pretrain").glob(".*.tmp"))
+  TrainPretrainArgs(iterations=2, resume=True, **args).run()
+  assert "resuming pretrain from" in capsys.readouterr().out
+  assert latest_checkpoint(tmp_path / "pretrain")[1] == 1
+  with pytest.raises(ValueError, match="--max-minutes must be > 0, got 0"):
+    TrainPretrainArgs(iterations=1, max_minutes=0, **args).run()

@@ -55,6 +55,9 @@ class TrainArgs:
   seed: int = 42
   save_interval: int = 50
   """Iterations between checkpoints (the final one is always written)."""
+  max_minutes: float | None = None
+  """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
+  before the next iteration would overrun it; ``--resume`` continues (a 10-minute GPU call)."""
 
 
 @dataclass(kw_only=True)
@@ -141,6 +144,7 @@ def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
 
 def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = None) -> Path:
   """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint."""
+  started = time.monotonic()
   spec = stage_spec(stage)
   inits = dict(inits or {})
   stage_dir = (args.run_dir / stage).resolve()
@@ -148,6 +152,8 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
     args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
   )
   device = resolve_device(args.device)
+  if args.max_minutes is not None and not args.max_minutes > 0:
+    raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise SystemExit(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
@@ -221,12 +227,53 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
     print(f"[faststair] {stage}: initialising actor and critic from {path}")
     runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
   _print_progress_lines(runner, env)
-  runner.learn(num_learning_iterations=args.iterations - start_iter, init_at_random_ep_len=True)
+  if args.max_minutes is not None:
+    _stop_within(runner, stage_dir, started, 60.0 * args.max_minutes)
+  try:
+    runner.learn(num_learning_iterations=args.iterations - start_iter, init_at_random_ep_len=True)
+  except _BudgetSpent as stop:
+    if runner.logger.writer is not None:
+      runner.logger.writer.close()
+    print(
+      f"[faststair] {stage}: --max-minutes {args.max_minutes:g} reached after iteration "
+      f"{stop.iteration} ({stop.elapsed_s:.0f} s); wrote {stop.path.name}, continue with "
+      "--resume",
+      flush=True,
+    )
   env.close()
   final = latest_checkpoint(stage_dir)
   assert final is not None
   print(f"[faststair] {stage}: final checkpoint {final[0]}")
   return final[0]
+
+
+class _BudgetSpent(Exception):
+  """Raised from the per-iteration log once the next iteration would overrun the budget."""
+
+  def __init__(self, iteration: int, path: Path, elapsed_s: float):
+    super().__init__(iteration)
+    self.iteration, self.path, self.elapsed_s = iteration, path, elapsed_s
+
+
+def _stop_within(runner, stage_dir: Path, started: float, budget_s: float) -> None:
+  """After each iteration's log: if another iteration and a checkpoint write (each timed on
+  the last one, with a 50 % margin) would not fit in `budget_s` since `started`, write
+  ``model_<it>.pt`` and stop."""
+  log = runner.logger.log
+  save_s = [0.0]
+
+  def log_then_check(*, it, collect_time, learn_time, **kw):
+    log(it=it, collect_time=collect_time, learn_time=learn_time, **kw)
+    elapsed = time.monotonic() - started
+    if elapsed + 1.5 * (collect_time + learn_time + save_s[0]) < budget_s:
+      return
+    path = stage_dir / f"model_{it}.pt"
+    t = time.monotonic()
+    runner.save(str(path))
+    save_s[0] = time.monotonic() - t
+    raise _BudgetSpent(it, path, time.monotonic() - started)
+
+  runner.logger.log = log_then_check
 
 
 def _recorded_description(args: TrainArgs, stage_dir: Path, inits: dict[str, Path]) -> str | None:
