@@ -33,6 +33,7 @@ import torch
 from faststair.perception.map_obs import stance_sole_z
 from faststair.planner import PlannerCfg, bezier_swing, height_at, plan_footholds
 from faststair.planner.dcm import nominal_step
+from faststair.tasks.mdp.sensors import ElevationMapSensor
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
@@ -105,7 +106,7 @@ class FootholdCommand(CommandTerm):
     self._check_sensor()
 
   def _check_sensor(self) -> None:
-    if not hasattr(self.sensor, "sense_count"):
+    if not isinstance(self.sensor, ElevationMapSensor):
       raise TypeError(
         f"FootholdCommand: sensor {self.cfg.sensor_name!r} is a {type(self.sensor).__name__}; "
         "the planner needs an ElevationMapSensorCfg (it counts the casts, so the planner "
