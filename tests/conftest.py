@@ -341,10 +341,13 @@ class _ScriptedCommand:
   def swing_foot_w(self):
     return torch.where(self.swing_left[:, None], self._feet[:, 0], self._feet[:, 1])
 
+  def stance_sole_z(self):
+    return torch.where(self.swing_left, self._feet[:, 1, 2], self._feet[:, 0, 2])
+
 
 def _scripted_env(**state):
   """A stand-in for the env with just the state reward terms read, each given by hand:
-  robot data (root_link_pos_w, root_link_lin_vel_w, heading_w, qfrc_actuator, actuator_force,
+  robot data (root_link_pos_w, root_link_quat_w, root_link_lin_vel_w, qfrc_actuator, actuator_force,
   joint_vel, joint_acc, projected_gravity_b, qvel), actions (action, prev_action,
   prev_prev_action), twist [B, 3], feet_w [B, 2, 3], swing_left [B], desired_w [B, 3],
   foot_forces [B, 2, 3], step_dt."""

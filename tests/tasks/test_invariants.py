@@ -248,7 +248,7 @@ def test_torques_are_in_joint_order_where_joint_order_is_read(env):
 
 
 def test_dcm_uses_the_whole_body_com(env, monkeypatch):
-  """The planner's CoM is MuJoCo's subtree CoM of the root, its velocity MuJoCo's
+  """The planner's CoM is the mass-weighted mean of the body CoMs, its velocity MuJoCo's
   subtree_linvel, and `replan` reads them (not the pelvis link's CoM)."""
   from faststair.tasks.mdp import foothold_command
 
@@ -256,7 +256,9 @@ def test_dcm_uses_the_whole_body_com(env, monkeypatch):
   robot = env.scene["robot"]
   root = robot.indexing.root_body_id
   com, _ = foothold_command.whole_body_com_w(robot)
-  torch.testing.assert_close(com, robot.data.data.subtree_com[:, root], atol=1e-5, rtol=0)
+  mass = robot.data.model.body_mass[:, robot.data.indexing.body_ids]
+  weighted = (mass[..., None] * robot.data.body_com_pos_w).sum(1) / mass.sum(-1, keepdim=True)
+  torch.testing.assert_close(com, weighted, atol=1e-5, rtol=0)
   assert (torch.linalg.norm(com - robot.data.root_com_pos_w, dim=-1) > 0.01).all()
   impl, calls = foothold_command.whole_body_com_w, []
 

@@ -30,7 +30,7 @@ def state():
   return dict(
     root_link_pos_w=torch.tensor([[0.0, 0.0, 0.75]] * B),
     root_link_lin_vel_w=_zeros(B, 3),
-    heading_w=_zeros(B),
+    root_link_quat_w=torch.tensor([[1.0, 0.0, 0.0, 0.0]] * B),
     qfrc_actuator=_zeros(B, J),
     actuator_force=_zeros(B, J),
     joint_vel=_zeros(B, J),
@@ -71,7 +71,13 @@ def test_the_task_wires_the_functions_tested_here():
 def test_planar_velocity_tracking_lets_a_robot_climb_at_speed(state, scripted_env):
   # Climbing 17 x 30 cm stairs at the commanded 1.6 m/s, heading 30 deg: v_z = 1.6 * 17 / 30.
   yaw, v = math.radians(30.0), 1.6
-  state["heading_w"] = torch.full((B,), yaw)
+  # Heading 30 deg, pitched 10 deg nose-up: the yaw frame ignores the pitch.
+  half, pitch = yaw / 2, math.radians(10.0) / 2
+  q_yaw = torch.tensor([math.cos(half), 0.0, 0.0, math.sin(half)])
+  q_pitch = torch.tensor([math.cos(pitch), 0.0, -math.sin(pitch), 0.0])
+  from mjlab.utils.lab_api.math import quat_mul
+
+  state["root_link_quat_w"] = quat_mul(q_yaw[None], q_pitch[None]).expand(B, 4)
   state["root_link_lin_vel_w"] = torch.tensor(
     [[v * math.cos(yaw), v * math.sin(yaw), v * 0.17 / 0.30]] * B
   )

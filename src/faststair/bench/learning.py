@@ -39,8 +39,8 @@ class BenchLearningArgs:
 
   preset: Literal["wiring", "stage1"] = "wiring"
   """wiring: the reduced stage 1 of docs/learning.md; stage1: stage 1 as `train` runs it."""
-  num_envs: int = 64
-  iterations: int = 60
+  num_envs: int = 32
+  iterations: int = 80
   """PPO iterations per run (the stage's rollout of 24 env steps at 50 Hz each, as in training)."""
   seeds: tuple[int, ...] = (0, 1)
   device: str = "auto"

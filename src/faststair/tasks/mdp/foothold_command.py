@@ -295,14 +295,13 @@ class FootholdCommand(CommandTerm):
 def whole_body_com_w(robot) -> tuple[torch.Tensor, torch.Tensor]:
   """Whole-body CoM position and velocity in the world, ``([B, 3], [B, 3])``.
 
-  c = sum_i m_i x_i / M and c_dot = sum_i m_i v_i / M over the robot's bodies, with x_i, v_i
-  each body's CoM position and velocity (from MuJoCo's `xipos` and `cvel`) and m_i the
-  per-world (randomised) masses. c equals MuJoCo's `subtree_com` of the root body; c_dot is
-  its `subtree_linvel`, which MuJoCo Warp only computes when a sensor asks for it.
+  c is MuJoCo's `subtree_com` of the root body; c_dot = sum_i m_i v_i / M over the robot's
+  bodies, v_i each body's CoM velocity (from `cvel`) and m_i the per-world (randomised)
+  masses: MuJoCo's `subtree_linvel` of the root, which MuJoCo Warp only computes when a
+  sensor asks for it.
   """
   data = robot.data
+  com = data.data.subtree_com[:, data.indexing.root_body_id]
   mass = data.model.body_mass[:, data.indexing.body_ids]  # [B or 1, nbody]
-  total = mass.sum(-1, keepdim=True)
-  pos = (mass[..., None] * data.body_com_pos_w).sum(1) / total
-  vel = (mass[..., None] * data.body_com_lin_vel_w).sum(1) / total
-  return pos, vel
+  vel = (mass[..., None] * data.body_com_lin_vel_w).sum(1) / mass.sum(-1, keepdim=True)
+  return com, vel

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import torch
 from mjlab.managers.manager_base import ManagerTermBase
 from mjlab.managers.scene_entity_config import SceneEntityCfg
+from mjlab.utils.lab_api.math import quat_apply_inverse, yaw_quat
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
@@ -42,9 +43,7 @@ def base_height_wrt_feet_exp(
   (terrain under the base is a step higher or lower than the feet) is not penalised.
   """
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
-  feet = cmd.feet_w()
-  stance_z = torch.where(cmd.swing_left, feet[:, 1, 2], feet[:, 0, 2])
-  height = env.scene[asset_cfg.name].data.root_link_pos_w[:, 2] - stance_z
+  height = env.scene[asset_cfg.name].data.root_link_pos_w[:, 2] - cmd.stance_sole_z()
   return torch.exp(-torch.square(height - target) / std**2)
 
 
@@ -70,11 +69,8 @@ def track_planar_velocity_exp(
   """
   data = env.scene[asset_cfg.name].data
   command = env.command_manager.get_command(command_name)[:, :2]
-  v_w = data.root_link_lin_vel_w
-  yaw = data.heading_w
-  cos, sin = torch.cos(yaw), torch.sin(yaw)
-  v_yaw = torch.stack((cos * v_w[:, 0] + sin * v_w[:, 1], -sin * v_w[:, 0] + cos * v_w[:, 1]), -1)
-  error = torch.sum(torch.square(command - v_yaw), dim=1)
+  v_yaw = quat_apply_inverse(yaw_quat(data.root_link_quat_w), data.root_link_lin_vel_w)
+  error = torch.sum(torch.square(command - v_yaw[:, :2]), dim=1)
   return torch.exp(-error / std**2)
 
 
