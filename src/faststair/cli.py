@@ -18,6 +18,7 @@ from faststair.bench.planner import BenchPlannerArgs
 from faststair.bench.policy import BenchPolicyArgs
 from faststair.eval.mjlab_eval import EvalFootholdArgs, EvalSuccessArgs, EvalVelocityArgs
 from faststair.eval.report import ReportArgs
+from faststair.rl.chunk import ChunkCommitArgs, ChunkRunArgs
 from faststair.rl.export import ExportArgs
 from faststair.rl.pipeline import PipelineArgs
 from faststair.rl.train import (
@@ -43,6 +44,7 @@ COMMANDS: dict[str, type | dict[str, type]] = {
     "baseline": TrainBaselineArgs,
     "pretrained": TrainPretrainedArgs,
   },
+  "chunk": {"run": ChunkRunArgs, "commit": ChunkCommitArgs},
   "export": ExportArgs,
   "sim2sim": Sim2SimArgs,
   "eval": {"success": EvalSuccessArgs, "velocity": EvalVelocityArgs, "foothold": EvalFootholdArgs},

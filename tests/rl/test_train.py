@@ -35,7 +35,7 @@ def test_first_run_writes_checkpoints_configs_and_kind(run_dir):
 
 
 def test_refuses_to_overwrite_without_resume(run_dir):
-  with pytest.raises(SystemExit, match="already holds model_2.pt; pass --resume"):
+  with pytest.raises(ValueError, match="already holds model_2.pt; pass --resume"):
     TrainPretrainArgs(num_envs=8, iterations=3, device="cpu", run_dir=run_dir).run()
 
 
@@ -57,7 +57,7 @@ def test_resume_continues_to_the_total(run_dir, capsys):
 
 
 def test_bad_arguments_are_named():
-  with pytest.raises(SystemExit, match="--device must be cpu, cuda"):
+  with pytest.raises(ValueError, match="--device must be cpu, cuda"):
     TrainPretrainArgs(device="tpu", iterations=1).run()
   with pytest.raises(ValueError, match="unknown robot 'h1'"):
     TrainPretrainArgs(robot="h1", iterations=1).run()

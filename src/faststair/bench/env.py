@@ -2,7 +2,9 @@
 
 Both tasks are built for the same robot, number of environments and device, and stepped with
 the same (zero, i.e. default-pose) actions, so the ratio isolates what FastStair adds per step:
-the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms. For
+the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms.
+The planner's ms/step is timed after the throughput, in steps CUDA-synchronised around the
+planner call alone (so the stalls do not bias the throughput). For
 a robot other than the G1 the G1's two tasks are timed too and reported beside it.
 """
 
@@ -51,18 +53,21 @@ def _throughput(cfg, device: str, steps: int, warmup: int) -> dict:
   for _ in range(warmup):
     env.step(actions)
   sync()
-  planner_ms = []
   start = time.perf_counter()
   for _ in range(steps):
     env.step(actions)
-    if "foothold" in env.command_manager.active_terms:
-      planner_ms.append(env.command_manager.get_term("foothold").planner_ms)
   sync()
   elapsed = time.perf_counter() - start
-  env.close()
   out = {"env_steps_per_s": env.num_envs * steps / elapsed, "ms_per_step": 1e3 * elapsed / steps}
-  if planner_ms:
+  if "foothold" in env.command_manager.active_terms:
+    command = env.command_manager.get_term("foothold")
+    command.cfg.sync_planner_timing = True
+    planner_ms = []
+    for _ in range(min(steps, 50)):
+      env.step(actions)
+      planner_ms.append(command.planner_ms)
     out["planner_ms_per_step"] = sum(planner_ms) / len(planner_ms)
+  env.close()
   return out
 
 
@@ -91,7 +96,7 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str) -> dict:
 
 
 def bench_env(args: BenchEnvArgs) -> dict:
-  from faststair.rl.train import resolve_device
+  from faststair.rl.launch import resolve_device
   from faststair.robots import robot_spec
 
   if args.num_envs < 1 or args.steps < 1:

@@ -315,7 +315,7 @@ def separation(runs: dict, key: str) -> dict:
 
 
 def bench_learning(args: BenchLearningArgs) -> dict:
-  from faststair.rl.train import resolve_device
+  from faststair.rl.launch import resolve_device
   from faststair.robots import robot_spec
 
   if args.num_envs < 1 or args.iterations < 1 or not args.seeds:

@@ -182,7 +182,7 @@ def rollout(
   from mjlab.envs import ManagerBasedRlEnv
 
   from faststair.rl.export import load_actor
-  from faststair.rl.train import resolve_device
+  from faststair.rl.launch import resolve_device
 
   device = resolve_device(args.device)
   actor, kind = load_actor(checkpoint)

@@ -1,6 +1,19 @@
 """Checkpoint kinds: each stage directory carries a ``kind.json`` describing its checkpoints
 (stage, robot, observation layout, network, deployment metadata), so that a stage given the
-wrong kind of checkpoint refuses it before building anything."""
+wrong kind of checkpoint refuses it before building anything.
+
+Two forms of ``model_<iter>.pt``:
+
+- **full** (what `faststair train` writes): rsl_rl's actor and critic state dicts (weights and
+  observation normalisers), Adam's moments and step counts, the iteration and the infos. A
+  resume from it continues the optimiser exactly.
+- **compact** (what is committed under ``checkpoints/`` and returned from a GPU chunk; see
+  `compact_state`): the same without the optimiser, about a third of the size (5.7 MB for a
+  G1 stage-1 checkpoint instead of 17.1 MB). Its infos keep the adapted learning rate and the
+  run's counters. Resuming from it re-estimates Adam's moments (`FastStairRunner.load`): the
+  only approximate part, since the env, its curriculum levels and the RNG streams restart on
+  every resume, full or compact, as in mjlab's own.
+"""
 
 from __future__ import annotations
 
@@ -74,3 +87,48 @@ def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
   if not isinstance(state, dict) or "actor_state_dict" not in state:
     raise ValueError(f"{checkpoint} holds no actor_state_dict: not an rsl_rl checkpoint")
   return state
+
+
+INFOS_KEY = "faststair"
+"""Key of FastStair's own entries in a checkpoint's ``infos``: ``learning_rate`` (the adaptive
+schedule's current value), ``env_steps`` and ``train_s`` (cumulative over resumes) and
+``form`` (``"full"`` or ``"compact"``)."""
+
+
+def is_compact(state: dict) -> bool:
+  """Whether a loaded checkpoint holds no optimiser state (the committed form)."""
+  return "optimizer_state_dict" not in state
+
+
+def compact_state(state: dict) -> dict:
+  """The committed form of a loaded full (or compact) checkpoint: weights and normalisers,
+  iteration and infos, with the learning rate moved into the infos; no optimiser moments."""
+  for key in ("actor_state_dict", "critic_state_dict", "iter"):
+    if key not in state:
+      raise ValueError(f"not an rsl_rl checkpoint: it has no {key!r}")
+  infos = dict(state.get("infos") or {})
+  ours = dict(infos.get(INFOS_KEY) or {})
+  if not is_compact(state):
+    ours["learning_rate"] = float(state["optimizer_state_dict"]["param_groups"][0]["lr"])
+  if "learning_rate" not in ours:
+    raise ValueError("the checkpoint records no learning rate (neither optimiser nor infos)")
+  ours["form"] = "compact"
+  infos[INFOS_KEY] = ours
+  return {
+    "actor_state_dict": state["actor_state_dict"],
+    "critic_state_dict": state["critic_state_dict"],
+    "iter": int(state["iter"]),
+    "infos": infos,
+  }
+
+
+def write_compact(checkpoint: Path, dst: Path) -> Path:
+  """Write the compact form of `checkpoint` to `dst` (atomically); returns `dst`."""
+  import torch
+
+  from faststair.utils.io import atomic_path
+
+  state = compact_state(load_checkpoint(checkpoint))
+  with atomic_path(Path(dst)) as tmp:
+    torch.save(state, tmp)
+  return Path(dst)

@@ -66,7 +66,7 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
   preset = PRESETS[args.preset]
   unknown = set(args.iterations) - set(STAGES)
   if unknown:
-    raise SystemExit(f"--iterations names unknown stages {sorted(unknown)}; stages: {list(STAGES)}")
+    raise ValueError(f"--iterations names unknown stages {sorted(unknown)}; stages: {list(STAGES)}")
   budgets = {**preset.iterations, **args.iterations}
   finals: dict[str, Path] = {}
   for stage in STAGES:

@@ -13,6 +13,8 @@ the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_lora
 from __future__ import annotations
 
 import json
+import math
+import os
 import re
 import statistics
 import time
@@ -28,6 +30,13 @@ from faststair.rl.checkpoints import (
   require_control_dt,
   require_kind,
 )
+from faststair.rl.launch import (
+  GpuIds,
+  launch_plan,
+  launch_workers,
+  worker_rank,
+)
+from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row
 from faststair.robots import RobotDescription, RobotSpec, robot_spec
 from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.io import write_json_atomic
@@ -55,6 +64,10 @@ class TrainArgs:
   seed: int = 42
   save_interval: int = 50
   """Iterations between checkpoints (the final one is always written)."""
+  gpu_ids: GpuIds = "auto"
+  """GPUs, as mjlab's train takes them: indices into CUDA_VISIBLE_DEVICES, all, or None (the
+  CPU). More than one trains data-parallel, one torchrunx worker per GPU (each with
+  --num-envs envs). auto: --device decides, one process."""
   max_minutes: float | None = None
   """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
   before the next iteration would overrun it; ``--resume`` continues (a 10-minute GPU call)."""
@@ -119,16 +132,6 @@ class TrainPretrainedArgs(TrainArgs):
     return train_stage("pretrained", self)
 
 
-def resolve_device(device: str) -> str:
-  if device == "auto":
-    return "cuda:0" if torch.cuda.is_available() else "cpu"
-  if device != "cpu" and not device.startswith("cuda"):
-    raise SystemExit(f"--device must be cpu, cuda, cuda:N or auto, got {device!r}")
-  if device.startswith("cuda") and not torch.cuda.is_available():
-    raise SystemExit(f"--device {device}: no CUDA device is available here (use --device cpu)")
-  return device
-
-
 def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   """The newest ``model_<iter>.pt`` in `stage_dir` and its iteration, or None."""
   found = [
@@ -142,20 +145,35 @@ def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   return path, it
 
 
-def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = None) -> Path:
-  """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint."""
-  started = time.monotonic()
+def train_stage(
+  stage: Stage,
+  args: TrainArgs,
+  inits: dict[str, Path] | None = None,
+  *,
+  started: float | None = None,
+) -> Path:
+  """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint.
+
+  `started` (``time.monotonic()``) is when the ``--max-minutes`` budget began: now, or the
+  launcher's start for a torchrunx worker."""
+  started = time.monotonic() if started is None else started
+  rank, local_rank, world = worker_rank()
+  plan = launch_plan(args.gpu_ids, args.device) if world == 1 else None
+  if plan is not None and plan.workers > 1:
+    return launch_workers(plan, _train_worker, stage, args, inits, started)
   spec = stage_spec(stage)
   inits = dict(inits or {})
   stage_dir = (args.run_dir / stage).resolve()
   robot = robot_spec(
     args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
   )
-  device = resolve_device(args.device)
+  device = plan.device if plan is not None else f"cuda:{local_rank}"
+  if plan is not None and plan.cuda_visible_devices is not None:
+    os.environ["CUDA_VISIBLE_DEVICES"] = plan.cuda_visible_devices
   if args.max_minutes is not None and not args.max_minutes > 0:
     raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
-    raise SystemExit(
+    raise ValueError(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
       f"{args.num_envs}, {args.iterations}, {args.save_interval}"
     )
@@ -169,7 +187,7 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
     kind_path = stage_dir / KIND_FILE
     require_control_dt(json.loads(kind_path.read_text()), robot.control_dt, kind_path)
   if previous is not None and not args.resume:
-    raise SystemExit(
+    raise ValueError(
       f"{stage_dir} already holds {previous[0].name}; pass --resume to continue it, or choose "
       "another --run-dir (nothing is overwritten)"
     )
@@ -190,9 +208,10 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
 
   env_cfg = stairs_env_cfg(robot, stage)
   env_cfg.scene.num_envs = args.num_envs
-  env_cfg.seed = args.seed
+  # Each GPU worker its own seed, as in mjlab's train: different rollouts per rank.
+  env_cfg.seed = args.seed + rank
   agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
-  agent_cfg.seed = args.seed
+  agent_cfg.seed = args.seed + rank
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval
   if stage == "lora":
@@ -203,8 +222,9 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
   env = ManagerBasedRlEnv(cfg=env_cfg, device=device)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   stage_dir.mkdir(parents=True, exist_ok=True)
-  dump_yaml(stage_dir / "params" / "env.yaml", asdict(env_cfg))
-  dump_yaml(stage_dir / "params" / "agent.yaml", asdict(agent_cfg))
+  if rank == 0:
+    dump_yaml(stage_dir / "params" / "env.yaml", asdict(env_cfg))
+    dump_yaml(stage_dir / "params" / "agent.yaml", asdict(agent_cfg))
   train_cfg = asdict(agent_cfg)
   kind = checkpoint_kind(robot, stage, env, agent_cfg, inits)
   for s, k in init_kinds.items():
@@ -213,7 +233,8 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
         f"{inits[s]} has actor observations {k['actor_obs_dim']} / actions {k['action_dim']}, "
         f"this task has {kind['actor_obs_dim']} / {kind['action_dim']}"
       )
-  write_json_atomic(stage_dir / KIND_FILE, kind)
+  if rank == 0:
+    write_json_atomic(stage_dir / KIND_FILE, kind)
 
   runner = FastStairRunner(vec_env, train_cfg, str(stage_dir), device)
   if start_iter:
@@ -226,7 +247,7 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
     (path,) = inits.values()
     print(f"[faststair] {stage}: initialising actor and critic from {path}")
     runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
-  _print_progress_lines(runner, env)
+  _print_progress_lines(runner, env, stage_dir)
   if args.max_minutes is not None:
     _stop_within(runner, stage_dir, started, 60.0 * args.max_minutes)
   try:
@@ -247,6 +268,12 @@ def train_stage(stage: Stage, args: TrainArgs, inits: dict[str, Path] | None = N
   return final[0]
 
 
+def _train_worker(stage: Stage, args: TrainArgs, inits, started: float) -> Path:
+  """One torchrunx worker: the same stage on ``cuda:LOCAL_RANK``, the budget counted from the
+  launcher's start."""
+  return train_stage(stage, args, inits, started=started)
+
+
 class _BudgetSpent(Exception):
   """Raised from the per-iteration log once the next iteration would overrun the budget."""
 
@@ -258,18 +285,26 @@ class _BudgetSpent(Exception):
 def _stop_within(runner, stage_dir: Path, started: float, budget_s: float) -> None:
   """After each iteration's log: if another iteration and a checkpoint write (each timed on
   the last one, with a 50 % margin) would not fit in `budget_s` since `started`, write
-  ``model_<it>.pt`` and stop."""
+  ``model_<it>.pt`` and stop. Under torchrun the decision is rank 0's, broadcast, so every
+  rank leaves the same iteration (a rank that stopped alone would hang the others' all-reduce);
+  only rank 0 writes."""
   log = runner.logger.log
   save_s = [0.0]
 
   def log_then_check(*, it, collect_time, learn_time, **kw):
     log(it=it, collect_time=collect_time, learn_time=learn_time, **kw)
     elapsed = time.monotonic() - started
-    if elapsed + 1.5 * (collect_time + learn_time + save_s[0]) < budget_s:
+    stop = elapsed + 1.5 * (collect_time + learn_time + save_s[0]) >= budget_s
+    if runner.is_distributed:
+      flag = torch.tensor([float(stop)], device=runner.device)
+      torch.distributed.broadcast(flag, src=0)
+      stop = bool(flag.item())
+    if not stop:
       return
     path = stage_dir / f"model_{it}.pt"
     t = time.monotonic()
-    runner.save(str(path))
+    if runner.logger.writer is not None:
+      runner.save(str(path))
     save_s[0] = time.monotonic() - t
     raise _BudgetSpent(it, path, time.monotonic() - started)
 
@@ -367,23 +402,75 @@ def _init_lora(runner, inits: dict[str, Path], device: str) -> None:
   runner.alg.critic.load_experts(low["critic_state_dict"], high["critic_state_dict"])
 
 
-def _print_progress_lines(runner, env) -> None:
-  """After rsl_rl's per-iteration block, one FastStair line with the numbers that matter."""
+def _print_progress_lines(runner, env, stage_dir: Path) -> None:
+  """After rsl_rl's per-iteration block, one FastStair line with the numbers that matter, and
+  the same as a row of ``progress.csv`` (rank 0 only: the other ranks' loggers are silent)."""
   log = runner.logger.log
   cmd = env.command_manager.get_term("foothold")
+  cuda = str(runner.device).startswith("cuda")
+  nvml = _nvml_handle(runner.device) if cuda else None
 
-  def log_and_summarise(*, it, collect_time, learn_time, **kw):
-    log(it=it, collect_time=collect_time, learn_time=learn_time, **kw)
-    steps = runner.cfg["num_steps_per_env"] * env.num_envs
-    reward = statistics.mean(runner.logger.rewbuffer) if runner.logger.rewbuffer else float("nan")
+  def log_and_summarise(*, it, collect_time, learn_time, loss_dict, learning_rate, **kw):
+    log(
+      it=it,
+      collect_time=collect_time,
+      learn_time=learn_time,
+      loss_dict=loss_dict,
+      learning_rate=learning_rate,
+      **kw,
+    )
+    steps = runner.cfg["num_steps_per_env"] * env.num_envs * runner.gpu_world_size
+    runner.env_steps += steps
+    runner.train_s += collect_time + learn_time
+    if runner.logger.writer is None:
+      return
+    buf = runner.logger
     terrain = env.scene.terrain
-    level = terrain.terrain_levels.float().mean().item() if terrain is not None else float("nan")
-    foothold = torch.exp(-10.0 * cmd.metrics["foot_to_reference_m"]).mean().item()
+    row = ProgressRow(
+      iteration=it,
+      env_steps=runner.env_steps,
+      train_s=round(runner.train_s, 3),
+      env_steps_per_s=steps / (collect_time + learn_time),
+      mean_reward=statistics.mean(buf.rewbuffer) if buf.rewbuffer else math.nan,
+      mean_episode_s=statistics.mean(buf.lenbuffer) * env.step_dt if buf.lenbuffer else math.nan,
+      terrain_level=terrain.terrain_levels.float().mean().item() if terrain else math.nan,
+      foothold_r=torch.exp(-10.0 * cmd.metrics["foot_to_reference_m"]).mean().item(),
+      planner_ms=cmd.planner_ms,
+      value_loss=loss_dict.get("value", math.nan),
+      surrogate_loss=loss_dict.get("surrogate", math.nan),
+      entropy=loss_dict.get("entropy", math.nan),
+      learning_rate=float(learning_rate),
+      action_std=runner.alg.get_policy().output_std.mean().item(),
+      gpu_mem_peak_mib=torch.cuda.max_memory_allocated(runner.device) / 2**20 if cuda else math.nan,
+      gpu_mem_used_mib=_nvml_used_mib(nvml),
+      time=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    )
+    append_row(stage_dir / PROGRESS_FILE, row)
     print(
-      f"[faststair] it {it:5d}  {steps / (collect_time + learn_time):8.0f} env-steps/s  "
-      f"reward {reward:8.3f}  terrain level {level:5.2f}  foothold r {foothold:.3f}  "
-      f"planner {cmd.planner_ms:6.2f} ms/step  ({time.strftime('%H:%M:%S')})",
+      f"[faststair] it {it:5d}  {row.env_steps_per_s:8.0f} env-steps/s  "
+      f"reward {row.mean_reward:8.3f}  terrain level {row.terrain_level:5.2f}  "
+      f"foothold r {row.foothold_r:.3f}  planner {row.planner_ms:6.2f} ms/step  "
+      f"({time.strftime('%H:%M:%S')})",
       flush=True,
     )
 
   runner.logger.log = log_and_summarise
+
+
+def _nvml_handle(device: str):
+  """An NVML handle of `device`'s GPU, or None where NVML (nvidia-ml-py) is not there."""
+  try:
+    import pynvml
+
+    pynvml.nvmlInit()
+    return pynvml.nvmlDeviceGetHandleByIndex(torch.device(device).index or 0)
+  except Exception:  # device-wide memory is a nicety: training goes on without it
+    return None
+
+
+def _nvml_used_mib(handle) -> float:
+  if handle is None:
+    return math.nan
+  import pynvml
+
+  return pynvml.nvmlDeviceGetMemoryInfo(handle).used / 2**20

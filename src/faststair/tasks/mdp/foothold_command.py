@@ -59,6 +59,9 @@ class FootholdCommandCfg(CommandTermCfg):
   swing_clearance: float = 0.08
   """Apex clearance over the higher of lift-off and landing heights [m]."""
   resampling_time_range: tuple[float, float] = field(default=(10.0, 10.0))
+  sync_planner_timing: bool = False
+  """CUDA-synchronise before and after the planner so `planner_ms` is its device time, not
+  the launches' (a stall per step: for `faststair bench env` and GPU chunks' reports)."""
   compile_planner: bool | None = None
   """torch.compile the search; None: on CUDA only (fewer kernel launches at 4096 envs; on a
   CPU the one-off compile costs more than a smoke run gains)."""
@@ -99,7 +102,7 @@ class FootholdCommand(CommandTerm):
     self._dt: torch.Tensor | float = env.step_dt
     self.planner_ms = 0.0
     """Host wall time of the last planner call [ms]: exact on a CPU; on CUDA the launches only
-    (no sync, so as not to stall the step). `faststair bench planner` times it synchronised."""
+    unless `cfg.sync_planner_timing` (no sync by default, so as not to stall the step)."""
     self.metrics["planner_valid"] = torch.zeros(n, device=dev)
     self.metrics["foot_to_reference_m"] = torch.zeros(n, device=dev)
     self.metrics["planner_ms"] = torch.zeros(n, device=dev)
@@ -266,10 +269,15 @@ class FootholdCommand(CommandTerm):
     nominal = stance + nominal_step(v_cmd, T, cfg.step_width, self.swing_left)
     dz = height_at(cfg, self._heights_w, nominal) - height_at(cfg, self._heights_w, stance)
     k = torch.nan_to_num(dz / T, nan=0.0).clamp(-1.0, 1.0)
+    sync = self.cfg.sync_planner_timing and self._heights_w.is_cuda
+    if sync:
+      torch.cuda.synchronize(self._heights_w.device)
     start = time.perf_counter()
     out = plan_footholds(
       cfg, self._heights_w, to_map(xi_w), stance, t, T, k, v_cmd, self.swing_left
     )
+    if sync:
+      torch.cuda.synchronize(self._heights_w.device)
     self.planner_ms = 1e3 * (time.perf_counter() - start)
     target_xy = base[:, :2] + torch.stack(
       (cos * out.xy[:, 0] - sin * out.xy[:, 1], sin * out.xy[:, 0] + cos * out.xy[:, 1]), -1

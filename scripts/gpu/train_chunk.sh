@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# One budgeted chunk of FastStair training on the device (docs/gpu.md):
+#   OUT=... scripts/gpu/train_chunk.sh STAGE MINUTES
+# trains STAGE at 4096 envs for MINUTES of wall time in all (benchmark and start-up
+# included), resuming from checkpoints/$ROBOT/STAGE/ if it holds a checkpoint, and writes to
+# $OUT: the compact checkpoint, kind.json, progress.csv (per-iteration scalars), chunk.json
+# (env-steps/s, planner ms/step CUDA-synchronised, peak GPU memory, FastStair/mjlab throughput),
+# bench_env.json and train.log. Back here: `faststair chunk commit DIR`.
+# Environment: ROBOT (g1), CHECKPOINTS (checkpoints/$ROBOT), NUM_ENVS (4096), DEVICE (cuda), BENCH_STEPS (100), ITERATIONS
+# (the paper preset's), WORK_DIR (/tmp/faststair_chunk), SITE (/tmp/site: the wheels
+# install_wheels.sh installed), PYTHON (python3). The CPU dry run in tests/rl/test_chunk.py
+# sets them small.
+set -euo pipefail
+stage=${1:?usage: train_chunk.sh STAGE MINUTES}
+minutes=${2:?usage: train_chunk.sh STAGE MINUTES}
+: "${OUT:?set OUT to the folder the return goes to (the device sets it)}"
+cd "$(dirname "$0")/../.."
+ROBOT=${ROBOT:-g1}
+SITE=${SITE:-/tmp/site}
+PYTHON=${PYTHON:-python3}
+if [ -d "$SITE/mjlab" ]; then
+  export PYTHONPATH="$SITE:src:${PYTHONPATH:-}"
+else
+  export PYTHONPATH="src:${PYTHONPATH:-}"
+fi
+export PYTHONUNBUFFERED=1
+mkdir -p "$OUT"
+command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,memory.total --format=csv,noheader
+iterations=()
+[ -n "${ITERATIONS:-}" ] && iterations=(--iterations "$ITERATIONS")
+"$PYTHON" -m faststair.cli chunk run "$stage" --minutes "$minutes" \
+  --checkpoints "${CHECKPOINTS:-checkpoints/$ROBOT}" --robot "$ROBOT" --out "$OUT" \
+  --num-envs "${NUM_ENVS:-4096}" --device "${DEVICE:-cuda}" --bench-steps "${BENCH_STEPS:-100}" \
+  --work-dir "${WORK_DIR:-/tmp/faststair_chunk}" "${iterations[@]}" 2>&1 | tee "$OUT/train.log"

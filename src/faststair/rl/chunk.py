@@ -1,0 +1,428 @@
+"""Training in budgeted chunks (a GPU lent for minutes at a time), continued from the run
+committed under ``checkpoints/<robot>/``.
+
+``faststair chunk run STAGE --minutes M`` (what ``scripts/gpu/train_chunk.sh`` calls on the
+device) copies the committed run to a work directory, measures the env throughput beside
+mjlab's rough G1 task, trains STAGE with ``--resume --max-minutes`` for what is left of M, and
+writes to ``--out``: the compact checkpoint, its ``kind.json``, the stage's ``progress.csv``
+and a ``chunk.json`` (`ChunkReport`). ``faststair chunk commit DIR`` puts such a return into
+``checkpoints/<robot>/<stage>/`` (one checkpoint per stage: the previous one is replaced),
+appends the report to the stage's ``chunks.json`` and renders ``MODEL_CARD.md`` and
+``curve.png``. See docs/gpu.md.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import statistics
+import time
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import tyro
+
+from faststair.rl.checkpoints import KIND_FILE, is_compact, load_checkpoint, read_kind
+from faststair.rl.progress import PROGRESS_FILE, read_progress
+from faststair.tasks.stages import Stage, stage_spec
+from faststair.utils.io import atomic_path, write_json_atomic
+
+REPORT_FILE = "chunk.json"
+CHUNKS_FILE = "chunks.json"
+CARD_FILE = "MODEL_CARD.md"
+CURVE_FILE = "curve.png"
+MAX_COMMITTED_BYTES = 10_000_000
+"""A committed file's limit (and under the 16 MiB a device call may return)."""
+
+
+@dataclass(kw_only=True)
+class ChunkReport:
+  """What one chunk did (``chunk.json``; a stage's ``chunks.json`` lists them in order)."""
+
+  stage: str
+  robot: str
+  first_iteration: int
+  """The first PPO iteration this chunk trained."""
+  last_iteration: int
+  """The iteration of the checkpoint it returned."""
+  env_steps: int
+  """The stage's env steps at the end of the chunk (all chunks)."""
+  chunk_env_steps: int
+  num_envs: int
+  minutes: float
+  """The chunk's wall-time budget [min]."""
+  wall_s: float
+  """The chunk's wall time, set-up, benchmark and training [s]."""
+  train_s: float
+  """Its training wall time (rollouts and updates) [s]."""
+  device: str
+  gpu_name: str | None
+  env_steps_per_s: float
+  """Median over the chunk's iterations, rollout and update."""
+  planner_ms_per_step: float | None
+  """CUDA-synchronised, from the benchmark at ``num_envs``."""
+  gpu_mem_peak_mib: float | None
+  """torch's peak allocation in the training process."""
+  gpu_mem_used_mib: float | None
+  """Device-wide peak (NVML), MuJoCo Warp's buffers included."""
+  throughput_vs_mjlab: float | None
+  """FastStair / mjlab's rough velocity task env-steps/s, same robot, N and device."""
+  bench: dict | None = None
+  """The benchmark's full result (``faststair bench env``)."""
+  checkpoint: str
+  resumed_from: str | None
+  date: str
+
+  def to_json(self) -> dict:
+    return asdict(self)
+
+  @classmethod
+  def from_json(cls, data: dict) -> ChunkReport:
+    names = {f.name for f in fields(cls)}
+    unknown, missing = set(data) - names, {n for n in names if n not in data} - {"bench"}
+    if unknown or missing:
+      raise ValueError(f"not a chunk report: unknown {sorted(unknown)}, missing {sorted(missing)}")
+    return cls(**data)
+
+  @classmethod
+  def read(cls, path: Path) -> ChunkReport:
+    return cls.from_json(json.loads(Path(path).read_text()))
+
+
+@dataclass(kw_only=True)
+class ChunkRunArgs:
+  """Train one stage for a wall-time budget, from the committed run, and write the return."""
+
+  stage: tyro.conf.Positional[Stage]
+  minutes: float
+  """Wall-time budget of the whole chunk [min], benchmark and start-up included."""
+  checkpoints: Path = Path("checkpoints/g1")
+  """The committed run directory (read only; copied to --work-dir)."""
+  out: Path = Path("chunk_out")
+  """Where the return goes (the device's $OUT)."""
+  work_dir: Path = Path("/tmp/faststair_chunk")
+  robot: str = "g1"
+  num_envs: int = 4096
+  device: str = "auto"
+  iterations: int | None = None
+  """The stage's total iterations; None: the paper preset's budget."""
+  bench_steps: int = 100
+  """Env steps of the throughput benchmark per task (0: none)."""
+  seed: int = 42
+
+  def run(self) -> ChunkReport:
+    return run_chunk(self)
+
+
+@dataclass(kw_only=True)
+class ChunkCommitArgs:
+  """Put a chunk's return into the committed run (one checkpoint per stage) with its card."""
+
+  returned: tyro.conf.Positional[Path]
+  """The folder a chunk wrote (the device call's files)."""
+  checkpoints: Path = Path("checkpoints/g1")
+
+  def run(self) -> Path:
+    return commit_chunk(self.returned, self.checkpoints)
+
+
+def newest(stage_dir: Path) -> Path | None:
+  from faststair.rl.train import latest_checkpoint
+
+  found = latest_checkpoint(stage_dir)
+  return found[0] if found else None
+
+
+def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Path]:
+  """Copy the committed stages into `run_dir` (what a resume and the inits need); returns the
+  inits `stage` starts from. A stage whose predecessors are not committed is refused."""
+  run_dir.mkdir(parents=True, exist_ok=True)
+  for s in (stage, *stage_spec(stage).init_from):
+    src = checkpoints / s
+    ckpt = newest(src) if src.is_dir() else None
+    if ckpt is None:
+      continue
+    dst = run_dir / s
+    if dst.exists():
+      shutil.rmtree(dst)
+    dst.mkdir(parents=True)
+    for name in (ckpt.name, KIND_FILE, PROGRESS_FILE):
+      if (src / name).is_file():
+        shutil.copy2(src / name, dst / name)
+  inits = {}
+  for s in stage_spec(stage).init_from:
+    ckpt = newest(run_dir / s)
+    if ckpt is None:
+      raise ValueError(
+        f"stage {stage!r} starts from {s!r}, but {checkpoints / s} holds no checkpoint: "
+        f"train {s} first"
+      )
+    inits[s] = ckpt
+  return inits
+
+
+def run_chunk(args: ChunkRunArgs) -> ChunkReport:
+  from faststair.bench.env import BenchEnvArgs, bench_env
+  from faststair.rl.checkpoints import write_compact
+  from faststair.rl.launch import resolve_device
+  from faststair.rl.pipeline import PRESETS
+  from faststair.rl.train import TrainArgs, train_stage
+
+  started = time.monotonic()
+  if not args.minutes > 0:
+    raise ValueError(f"--minutes must be > 0, got {args.minutes}")
+  device = resolve_device(args.device)
+  run_dir = args.work_dir / "run"
+  inits = seed_run_dir(args.checkpoints, run_dir, args.stage)
+  resumed = newest(run_dir / args.stage)
+  first, steps_before, train_s_before = _counters(resumed)
+  budget = args.iterations or PRESETS["paper"].iterations[args.stage]
+  if first >= budget:
+    raise ValueError(
+      f"{args.checkpoints / args.stage} already holds all {budget} iterations of {args.stage}: "
+      "train the next stage"
+    )
+  args.out.mkdir(parents=True, exist_ok=True)
+  bench = None
+  if args.bench_steps > 0:
+    bench = bench_env(
+      BenchEnvArgs(
+        num_envs=args.num_envs,
+        device=device,
+        robot=args.robot,
+        steps=args.bench_steps,
+        out=args.out / "bench_env.json",
+      )
+    )
+  left_min = args.minutes - (time.monotonic() - started) / 60.0
+  if left_min <= 0:
+    raise ValueError(f"the benchmark used the whole {args.minutes} min budget: no training")
+  train_args = TrainArgs(
+    num_envs=args.num_envs,
+    iterations=budget,
+    device=device,
+    run_dir=run_dir,
+    resume=True,
+    robot=args.robot,
+    seed=args.seed,
+    save_interval=max(budget, 1),
+    max_minutes=left_min,
+  )
+  final = train_stage(args.stage, train_args, inits)
+  stage_dir = run_dir / args.stage
+  compact = write_compact(final, args.out / final.name)
+  shutil.copy2(stage_dir / KIND_FILE, args.out / KIND_FILE)
+  shutil.copy2(stage_dir / PROGRESS_FILE, args.out / PROGRESS_FILE)
+  rows = [r for r in read_progress(stage_dir / PROGRESS_FILE) if r.iteration >= first]
+  report = ChunkReport(
+    stage=args.stage,
+    robot=args.robot,
+    first_iteration=first,
+    last_iteration=int(load_checkpoint(compact)["iter"]),
+    env_steps=rows[-1].env_steps if rows else steps_before,
+    chunk_env_steps=(rows[-1].env_steps if rows else steps_before) - steps_before,
+    num_envs=args.num_envs,
+    minutes=args.minutes,
+    wall_s=round(time.monotonic() - started, 1),
+    train_s=round((rows[-1].train_s if rows else train_s_before) - train_s_before, 1),
+    device=device,
+    gpu_name=_gpu_name(device),
+    env_steps_per_s=statistics.median(r.env_steps_per_s for r in rows) if rows else math.nan,
+    planner_ms_per_step=_bench_value(bench, "planner_ms_per_step"),
+    gpu_mem_peak_mib=_finite_max(r.gpu_mem_peak_mib for r in rows),
+    gpu_mem_used_mib=_finite_max(r.gpu_mem_used_mib for r in rows),
+    throughput_vs_mjlab=bench["ratio"] if bench else None,
+    bench=bench,
+    checkpoint=compact.name,
+    resumed_from=resumed.name if resumed else None,
+    date=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+  )
+  write_json_atomic(args.out / REPORT_FILE, report.to_json())
+  size = compact.stat().st_size
+  print(
+    f"[faststair chunk] {args.stage}: iterations {first}..{report.last_iteration}, "
+    f"{report.env_steps_per_s:.0f} env-steps/s, wrote {compact} ({size / 1e6:.1f} MB)",
+    flush=True,
+  )
+  return report
+
+
+def _counters(checkpoint: Path | None) -> tuple[int, int, float]:
+  """(next iteration, env steps, training seconds) of the run `checkpoint` ends; zeros if None."""
+  if checkpoint is None:
+    return 0, 0, 0.0
+  from faststair.rl.checkpoints import INFOS_KEY
+
+  state = load_checkpoint(checkpoint)
+  ours = (state.get("infos") or {}).get(INFOS_KEY) or {}
+  return int(state["iter"]) + 1, int(ours.get("env_steps", 0)), float(ours.get("train_s", 0.0))
+
+
+def _bench_value(bench: dict | None, key: str) -> float | None:
+  if not bench:
+    return None
+  tasks = bench["tasks"]
+  values = [t[key] for t in tasks.values() if key in t]
+  return values[0] if values else None
+
+
+def _finite_max(values) -> float | None:
+  finite = [v for v in values if math.isfinite(v)]
+  return max(finite) if finite else None
+
+
+def _gpu_name(device: str) -> str | None:
+  if not device.startswith("cuda"):
+    return None
+  import torch
+
+  return torch.cuda.get_device_name(torch.device(device))
+
+
+def commit_chunk(returned: Path, checkpoints: Path) -> Path:
+  """Install a chunk's return as ``checkpoints/<stage>/``'s one checkpoint; returns it.
+
+  Refused (nothing changed) when the return is incomplete, is not compact or is over the
+  committed-file limit, is of another robot, or does not continue the committed checkpoint
+  (a return from an older state would throw committed training away)."""
+  returned, checkpoints = Path(returned), Path(checkpoints)
+  for name in (REPORT_FILE, KIND_FILE, PROGRESS_FILE):
+    if not (returned / name).is_file():
+      raise FileNotFoundError(f"{returned} is not a chunk's return: no {name}")
+  report = ChunkReport.read(returned / REPORT_FILE)
+  ckpt = returned / report.checkpoint
+  state = load_checkpoint(ckpt)
+  if not is_compact(state):
+    raise ValueError(f"{ckpt} holds optimiser moments: commit the compact form (chunk run)")
+  if ckpt.stat().st_size > MAX_COMMITTED_BYTES:
+    raise ValueError(
+      f"{ckpt} is {ckpt.stat().st_size / 1e6:.1f} MB, over the {MAX_COMMITTED_BYTES / 1e6:g} MB "
+      "a committed checkpoint may have"
+    )
+  kind = read_kind(ckpt)
+  if kind["stage"] != report.stage or kind["robot"] != report.robot:
+    raise ValueError(
+      f"{returned}: kind.json is {kind['robot']}/{kind['stage']}, chunk.json "
+      f"{report.robot}/{report.stage}"
+    )
+  stage_dir = checkpoints / report.stage
+  committed = newest(stage_dir) if stage_dir.is_dir() else None
+  if committed is not None:
+    committed_kind = read_kind(committed)
+    if committed_kind["robot"] != report.robot:
+      raise ValueError(f"{stage_dir} holds robot {committed_kind['robot']!r}, not {report.robot!r}")
+    next_it = int(load_checkpoint(committed)["iter"]) + 1
+    if report.first_iteration != next_it:
+      raise ValueError(
+        f"{returned} trained from iteration {report.first_iteration}, but {committed} ends at "
+        f"{next_it - 1}: it does not continue the committed run"
+      )
+  elif report.first_iteration != 0:
+    raise ValueError(
+      f"{stage_dir} is empty, but {returned} continues from iteration {report.first_iteration - 1}"
+    )
+  rows = read_progress(returned / PROGRESS_FILE)
+  if not rows or rows[-1].iteration != report.last_iteration:
+    raise ValueError(
+      f"{returned / PROGRESS_FILE} does not end at iteration {report.last_iteration}"
+    )
+
+  stage_dir.mkdir(parents=True, exist_ok=True)
+  target = stage_dir / ckpt.name
+  with atomic_path(target) as tmp:
+    shutil.copyfile(ckpt, tmp)
+  kind["init_from"] = {s: _relative_init(p, checkpoints) for s, p in kind["init_from"].items()}
+  write_json_atomic(stage_dir / KIND_FILE, kind)
+  shutil.copy2(returned / PROGRESS_FILE, stage_dir / PROGRESS_FILE)
+  reports = _read_reports(stage_dir) + [report]
+  write_json_atomic(stage_dir / CHUNKS_FILE, {"chunks": [r.to_json() for r in reports]})
+  if committed is not None and committed != target:
+    committed.unlink()
+  write_model_card(stage_dir, kind, reports, rows)
+  print(f"[faststair chunk] committed {target} ({target.stat().st_size / 1e6:.1f} MB)")
+  return target
+
+
+def _relative_init(path: str, checkpoints: Path) -> str:
+  """An init's path as ``<stage>/<file>`` of the committed run (the device's /tmp path of a
+  chunk means nothing elsewhere)."""
+  p = Path(path)
+  return f"{p.parent.name}/{p.name}" if p.parent.name else str(checkpoints / p)
+
+
+def _read_reports(stage_dir: Path) -> list[ChunkReport]:
+  path = stage_dir / CHUNKS_FILE
+  if not path.is_file():
+    return []
+  return [ChunkReport.from_json(d) for d in json.loads(path.read_text())["chunks"]]
+
+
+def write_model_card(stage_dir: Path, kind: dict, reports: list[ChunkReport], rows) -> Path:
+  """``MODEL_CARD.md`` and ``curve.png`` of a committed stage, from its chunks and progress."""
+  _plot_curves(rows, stage_dir / CURVE_FILE)
+  last = rows[-1]
+  gpus = sorted({r.gpu_name or r.device for r in reports})
+  evals = sorted(p.name for p in stage_dir.glob("eval_*.json"))
+  lines = [
+    f"# FastStair {kind['robot']} / {kind['stage']}",
+    "",
+    f"- stage: `{kind['stage']}` (paper Sec. III-B; reward weights Table I), robot "
+    f"`{kind['robot']}`, actor {kind['actor_class']} {kind['actor_hidden_dims']}",
+    f"- iterations: {last.iteration + 1} (checkpoint `{reports[-1].checkpoint}`), "
+    f"env steps: {last.env_steps:,}",
+    f"- training wall time: {last.train_s / 3600:.2f} h over {len(reports)} chunk(s), on "
+    f"{', '.join(gpus)}",
+    f"- last iteration: mean return {last.mean_reward:.3f}, episode {last.mean_episode_s:.1f} s, "
+    f"terrain level {last.terrain_level:.2f}, foothold reward {last.foothold_r:.3f}, "
+    f"action std {last.action_std:.3f}, learning rate {last.learning_rate:.2e}",
+    "- form: compact (weights and normalisers, no optimiser moments: a resume re-estimates "
+    "them, see docs/gpu.md)",
+    "",
+    f"![learning curves]({CURVE_FILE})",
+    "",
+    "## Chunks",
+    "",
+    "| date | device | envs | iterations | env-steps/s | planner ms/step | peak GPU MiB "
+    "(torch / device) | vs mjlab rough | wall s |",
+    "|---|---|---|---|---|---|---|---|---|",
+  ]
+  for r in reports:
+    lines.append(
+      f"| {r.date} | {r.gpu_name or r.device} | {r.num_envs} | {r.first_iteration}-"
+      f"{r.last_iteration} | {r.env_steps_per_s:.0f} | {_fmt(r.planner_ms_per_step, '.2f')} | "
+      f"{_fmt(r.gpu_mem_peak_mib, '.0f')} / {_fmt(r.gpu_mem_used_mib, '.0f')} | "
+      f"{_fmt(r.throughput_vs_mjlab, '.3f')} | {r.wall_s:.0f} |"
+    )
+  lines += ["", "## Evaluation", ""]
+  lines += [f"- `{e}`" for e in evals] or ["Not evaluated yet (`faststair eval success ...`)."]
+  path = stage_dir / CARD_FILE
+  path.write_text("\n".join(lines) + "\n")
+  return path
+
+
+def _fmt(x: float | None, spec: str) -> str:
+  return "-" if x is None else format(x, spec)
+
+
+def _plot_curves(rows, path: Path) -> None:
+  import matplotlib
+
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
+
+  steps = [r.env_steps / 1e6 for r in rows]
+  panels = (
+    ("mean_reward", "mean return"),
+    ("mean_episode_s", "episode length [s]"),
+    ("terrain_level", "terrain level"),
+    ("foothold_r", "foothold reward exp(-10 e)"),
+  )
+  fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3), constrained_layout=True)
+  for ax, (key, label) in zip(axes, panels, strict=True):
+    ax.plot(steps, [getattr(r, key) for r in rows])
+    ax.set_xlabel("env steps [M]")
+    ax.set_title(label)
+    ax.grid(alpha=0.3)
+  fig.savefig(path, dpi=80)
+  plt.close(fig)

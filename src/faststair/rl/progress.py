@@ -1,0 +1,94 @@
+"""The per-iteration scalars of a training run, ``RUN_DIR/<stage>/progress.csv``: one row per PPO
+iteration, appended as training goes and continued across resumes (the model card's curves
+and a GPU chunk's report are read from it)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+PROGRESS_FILE = "progress.csv"
+
+
+@dataclass(kw_only=True)
+class ProgressRow:
+  """One PPO iteration."""
+
+  iteration: int
+  env_steps: int
+  """Env steps since the stage started (all envs, all resumes)."""
+  train_s: float
+  """Training wall time since the stage started [s] (rollout + update, all resumes)."""
+  env_steps_per_s: float
+  """This iteration's throughput (rollout + update)."""
+  mean_reward: float
+  """Mean return of the last 100 episodes (rsl_rl's buffer); NaN before any ended."""
+  mean_episode_s: float
+  """Mean length of the last 100 episodes [s]; NaN before any ended."""
+  terrain_level: float
+  foothold_r: float
+  """exp(-10 ||p_f - p_f^d||) averaged over envs at the last step (paper Eq. 9's kernel)."""
+  planner_ms: float
+  """Host time of the last planner call (launches only on CUDA; bench env synchronises)."""
+  value_loss: float
+  surrogate_loss: float
+  entropy: float
+  learning_rate: float
+  action_std: float
+  gpu_mem_peak_mib: float
+  """torch's peak allocated CUDA memory in this process [MiB]; NaN on a CPU."""
+  gpu_mem_used_mib: float
+  """Device-wide used memory from NVML, torch and MuJoCo Warp together [MiB]; NaN if unknown."""
+  time: str
+  """Wall-clock time of the row (UTC, ISO 8601)."""
+
+  @classmethod
+  def columns(cls) -> list[str]:
+    return [f.name for f in fields(cls)]
+
+
+def append_row(path: Path, row: ProgressRow) -> None:
+  """Append `row` (with a header if the file is new). A resume that restarts below the last
+  row (a run continued from an older checkpoint) first drops the rows it will redo."""
+  path = Path(path)
+  rows = read_progress(path) if path.is_file() else []
+  if rows and rows[-1].iteration >= row.iteration:
+    write_progress(path, [r for r in rows if r.iteration < row.iteration])
+  new = not path.is_file()
+  with path.open("a", newline="") as f:
+    writer = csv.DictWriter(f, fieldnames=ProgressRow.columns())
+    if new:
+      writer.writeheader()
+    writer.writerow(asdict(row))
+
+
+def write_progress(path: Path, rows: list[ProgressRow]) -> None:
+  from faststair.utils.io import atomic_path
+
+  with atomic_path(Path(path)) as tmp, tmp.open("w", newline="") as f:
+    writer = csv.DictWriter(f, fieldnames=ProgressRow.columns())
+    writer.writeheader()
+    writer.writerows(asdict(r) for r in rows)
+
+
+def read_progress(path: Path) -> list[ProgressRow]:
+  """The rows of a progress CSV; a header that is not `ProgressRow`'s is an error naming it."""
+  path = Path(path)
+  if not path.is_file():
+    raise FileNotFoundError(f"no training progress at {path}")
+  with path.open(newline="") as f:
+    reader = csv.DictReader(f)
+    if reader.fieldnames != ProgressRow.columns():
+      raise ValueError(
+        f"{path}: columns {reader.fieldnames} are not a FastStair progress file's "
+        f"{ProgressRow.columns()}"
+      )
+    types = {f.name: f.type for f in fields(ProgressRow)}
+    conv = {"int": int, "float": float, "str": str}
+    return [ProgressRow(**{k: conv[types[k]](v) for k, v in r.items()}) for r in reader]
+
+
+def nan_if_none(x: float | None) -> float:
+  return math.nan if x is None else float(x)

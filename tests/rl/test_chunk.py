@@ -1,0 +1,118 @@
+"""The GPU chunk flow, dry-run on the CPU: scripts/gpu/train_chunk.sh trains from the committed
+run and writes its return to a fake $OUT; `faststair chunk commit` installs it; the next chunk
+resumes from what was committed."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from faststair.rl.chunk import ChunkReport, ChunkRunArgs, commit_chunk
+from faststair.rl.progress import read_progress
+from faststair.rl.train import TrainPretrainArgs
+
+REPO = Path(__file__).resolve().parents[2]
+RETURN_LIMIT = 16 * 2**20  # a device call returns at most 8 files of 16 MiB each
+
+
+def _chunk(tmp_path, out: str, iterations: int, bench_steps: int) -> str:
+  env = {
+    **os.environ,
+    "OUT": str(tmp_path / out),
+    "CHECKPOINTS": str(tmp_path / "checkpoints" / "g1"),
+    "NUM_ENVS": "4",
+    "DEVICE": "cpu",
+    "BENCH_STEPS": str(bench_steps),
+    "ITERATIONS": str(iterations),
+    "WORK_DIR": str(tmp_path / "work"),
+    "SITE": str(tmp_path / "no-site"),
+    "PYTHON": sys.executable,
+  }
+  done = subprocess.run(
+    ["bash", str(REPO / "scripts" / "gpu" / "train_chunk.sh"), "pretrain", "5"],
+    env=env,
+    capture_output=True,
+    text=True,
+    timeout=600,
+  )
+  assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+  return done.stdout
+
+
+@pytest.fixture(scope="module")
+def flow(tmp_path_factory):
+  tmp = tmp_path_factory.mktemp("chunks")
+  (tmp / "checkpoints" / "g1").mkdir(parents=True)
+  log1 = _chunk(tmp, "out1", iterations=2, bench_steps=2)
+  first = {p.name: p.stat().st_size for p in (tmp / "out1").iterdir()}
+  commit_chunk(tmp / "out1", tmp / "checkpoints" / "g1")
+  card1 = (tmp / "checkpoints" / "g1" / "pretrain" / "MODEL_CARD.md").read_text()
+  log2 = _chunk(tmp, "out2", iterations=4, bench_steps=0)
+  commit_chunk(tmp / "out2", tmp / "checkpoints" / "g1")
+  return tmp, first, card1, log1, log2
+
+
+def test_a_chunk_returns_what_the_runbook_promises(flow):
+  tmp, first, _, log1, _ = flow
+  expected = {"model_1.pt", "kind.json", "progress.csv", "chunk.json", "bench_env.json"}
+  assert set(first) == expected | {"train.log"}
+  assert len(first) <= 8 and max(first.values()) < RETURN_LIMIT
+  assert first["model_1.pt"] < 10_000_000  # small enough to commit
+  report = ChunkReport.read(tmp / "out1" / "chunk.json")
+  assert (report.first_iteration, report.last_iteration) == (0, 1)
+  assert report.env_steps == report.chunk_env_steps == 2 * 24 * 4
+  assert report.throughput_vs_mjlab > 0 and report.planner_ms_per_step > 0
+  assert report.resumed_from is None and report.device == "cpu"
+  rows = read_progress(tmp / "out1" / "progress.csv")
+  assert [r.iteration for r in rows] == [0, 1] and rows[-1].env_steps == 192
+  assert "[faststair chunk] pretrain: iterations 0..1" in log1
+
+
+def test_the_next_chunk_resumes_from_the_committed_one(flow):
+  tmp, _, card1, _, log2 = flow
+  assert "iterations: 2 (checkpoint `model_1.pt`)" in card1
+  assert "resuming pretrain from" in log2 and "is compact (no optimiser moments)" in log2
+  report = ChunkReport.read(tmp / "out2" / "chunk.json")
+  assert (report.first_iteration, report.last_iteration) == (2, 3)
+  assert report.resumed_from == "model_1.pt" and report.env_steps == 4 * 24 * 4
+  stage = tmp / "checkpoints" / "g1" / "pretrain"
+  # One checkpoint per stage in the tree: the committed one was replaced.
+  assert sorted(p.name for p in stage.glob("model_*.pt")) == ["model_3.pt"]
+  assert "optimizer_state_dict" not in torch.load(stage / "model_3.pt", weights_only=False)
+  assert [r.iteration for r in read_progress(stage / "progress.csv")] == [0, 1, 2, 3]
+  chunks = json.loads((stage / "chunks.json").read_text())["chunks"]
+  assert [c["last_iteration"] for c in chunks] == [1, 3]
+  card = (stage / "MODEL_CARD.md").read_text()
+  assert "iterations: 4 (checkpoint `model_3.pt`), env steps: 384" in card
+  assert "| 0-1 |" in card and "| 2-3 |" in card
+  assert (stage / "curve.png").read_bytes()[:4] == b"\x89PNG"
+  # kind.json names its inits relative to the committed run, not the device's /tmp.
+  assert json.loads((stage / "kind.json").read_text())["init_from"] == {}
+
+
+def test_stale_or_wrong_returns_are_refused(flow):
+  tmp, *_ = flow
+  with pytest.raises(ValueError, match="trained from iteration 0, but .*model_3.pt ends at 3"):
+    commit_chunk(tmp / "out1", tmp / "checkpoints" / "g1")
+  with pytest.raises(FileNotFoundError, match="no chunk.json"):
+    commit_chunk(tmp / "work", tmp / "checkpoints" / "g1")
+  (tmp / "empty").mkdir()
+  wrong_order = ChunkRunArgs(
+    stage="expert-low", minutes=1, checkpoints=tmp / "empty", out=tmp / "x", work_dir=tmp / "w"
+  )
+  with pytest.raises(ValueError, match="holds no checkpoint: train pretrain first"):
+    wrong_order.run()
+
+
+def test_training_continues_from_the_committed_run(flow, capsys):
+  """What `faststair pipeline --run-dir checkpoints/g1` does for each stage: resume."""
+  tmp, *_ = flow
+  run = tmp / "checkpoints" / "g1"
+  TrainPretrainArgs(num_envs=4, iterations=5, device="cpu", run_dir=run, resume=True).run()
+  out = capsys.readouterr().out
+  assert "resuming pretrain from" in out and "[faststair] it     4" in out
+  assert [r.iteration for r in read_progress(run / "pretrain" / "progress.csv")] == list(range(5))
