@@ -25,7 +25,7 @@ else
 fi
 export PYTHONUNBUFFERED=1
 mkdir -p "$OUT"
-command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,memory.total --format=csv,noheader
+if command -v nvidia-smi >/dev/null; then nvidia-smi --query-gpu=name,memory.total --format=csv,noheader || true; fi
 iterations=()
 [ -n "${ITERATIONS:-}" ] && iterations=(--iterations "$ITERATIONS")
 "$PYTHON" -m faststair.cli chunk run "$stage" --minutes "$minutes" \

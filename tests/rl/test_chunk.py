@@ -4,6 +4,7 @@ resumes from what was committed."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -106,12 +107,15 @@ def test_stale_or_wrong_returns_are_refused(flow):
   )
   with pytest.raises(ValueError, match="holds no checkpoint: train pretrain first"):
     wrong_order.run()
+  with pytest.raises(ValueError, match="lora stage cannot be trained in chunks yet"):
+    ChunkRunArgs(stage="lora", minutes=1, checkpoints=tmp / "empty", out=tmp / "x").run()
 
 
 def test_training_continues_from_the_committed_run(flow, capsys):
   """What `faststair pipeline --run-dir checkpoints/g1` does for each stage: resume."""
   tmp, *_ = flow
-  run = tmp / "checkpoints" / "g1"
+  run = tmp / "copy"
+  shutil.copytree(tmp / "checkpoints" / "g1", run)
   TrainPretrainArgs(num_envs=4, iterations=5, device="cpu", run_dir=run, resume=True).run()
   out = capsys.readouterr().out
   assert "resuming pretrain from" in out and "[faststair] it     4" in out

@@ -13,10 +13,11 @@ def test_plans(monkeypatch):
   assert launch_plan("auto", "cpu") == LaunchPlan(
     workers=1, cuda_visible_devices=None, device="cpu"
   )
-  assert launch_plan(None, "auto") == LaunchPlan(workers=1, cuda_visible_devices="", device="cpu")
-  # Indices into CUDA_VISIBLE_DEVICES, as mjlab's select_gpus reads them.
-  assert launch_plan([0], "auto") == LaunchPlan(
-    workers=1, cuda_visible_devices="2", device="cuda:0"
+  assert launch_plan(None, "auto") == LaunchPlan(workers=1, cuda_visible_devices=None, device="cpu")
+  # Indices into CUDA_VISIBLE_DEVICES, as mjlab's select_gpus reads them; one GPU is torch's
+  # device of that index (physical GPU 5 here), the environment left as it is.
+  assert launch_plan([2], "auto") == LaunchPlan(
+    workers=1, cuda_visible_devices=None, device="cuda:2"
   )
   two = launch_plan([1, 3], "auto")
   assert (two.workers, two.cuda_visible_devices) == (2, "3,7")

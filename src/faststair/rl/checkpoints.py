@@ -10,9 +10,9 @@ Two forms of ``model_<iter>.pt``:
 - **compact** (what is committed under ``checkpoints/`` and returned from a GPU chunk; see
   `compact_state`): the same without the optimiser, about a third of the size (5.7 MB for a
   G1 stage-1 checkpoint instead of 17.1 MB). Its infos keep the adapted learning rate and the
-  run's counters. Resuming from it re-estimates Adam's moments (`FastStairRunner.load`): the
-  only approximate part, since the env, its curriculum levels and the RNG streams restart on
-  every resume, full or compact, as in mjlab's own.
+  run's counters and the terrain curriculum. Resuming from it re-estimates Adam's moments
+  (`FastStairRunner.load`). Neither form resumes bit-exactly: the env is rebuilt (new
+  episodes; the seed moves on with the iteration), as in any rsl_rl resume.
 """
 
 from __future__ import annotations

@@ -26,12 +26,16 @@ import tyro
 from faststair.rl.checkpoints import KIND_FILE, is_compact, load_checkpoint, read_kind
 from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import Stage, stage_spec
+from faststair.utils.clock import process_started_monotonic
 from faststair.utils.io import atomic_path, write_json_atomic
 
 REPORT_FILE = "chunk.json"
 CHUNKS_FILE = "chunks.json"
 CARD_FILE = "MODEL_CARD.md"
 CURVE_FILE = "curve.png"
+AFTER_STOP_S = 30.0
+"""Seconds a chunk keeps for what follows the training's stop (a 17 MB save, env.close,
+the compact copy): the training's own budget is the chunk's minus these."""
 MAX_COMMITTED_BYTES = 10_000_000
 """A committed file's limit (and under the 16 MiB a device call may return)."""
 
@@ -136,16 +140,18 @@ def newest(stage_dir: Path) -> Path | None:
 
 def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Path]:
   """Copy the committed stages into `run_dir` (what a resume and the inits need); returns the
-  inits `stage` starts from. A stage whose predecessors are not committed is refused."""
-  run_dir.mkdir(parents=True, exist_ok=True)
+  inits `stage` starts from. A stage whose predecessors are not committed is refused.
+  Whatever an earlier chunk left in `run_dir` (a warm machine's /tmp) is removed first: the
+  committed run is the only starting point."""
+  if run_dir.exists():
+    shutil.rmtree(run_dir)
+  run_dir.mkdir(parents=True)
   for s in (stage, *stage_spec(stage).init_from):
     src = checkpoints / s
     ckpt = newest(src) if src.is_dir() else None
     if ckpt is None:
       continue
     dst = run_dir / s
-    if dst.exists():
-      shutil.rmtree(dst)
     dst.mkdir(parents=True)
     for name in (ckpt.name, KIND_FILE, PROGRESS_FILE):
       if (src / name).is_file():
@@ -169,9 +175,13 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   from faststair.rl.pipeline import PRESETS
   from faststair.rl.train import TrainArgs, train_stage
 
-  started = time.monotonic()
+  started = process_started_monotonic()
   if not args.minutes > 0:
     raise ValueError(f"--minutes must be > 0, got {args.minutes}")
+  if args.stage == "lora":
+    # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
+    # committed-file limit: refused before the device time is spent, not at commit.
+    raise ValueError("the lora stage cannot be trained in chunks yet: its checkpoint is over 10 MB")
   device = resolve_device(args.device)
   run_dir = args.work_dir / "run"
   inits = seed_run_dir(args.checkpoints, run_dir, args.stage)
@@ -195,9 +205,17 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
         out=args.out / "bench_env.json",
       )
     )
-  left_min = args.minutes - (time.monotonic() - started) / 60.0
-  if left_min <= 0:
-    raise ValueError(f"the benchmark used the whole {args.minutes} min budget: no training")
+    if device.startswith("cuda"):
+      import torch
+
+      # The training's peak memory, not the benchmark's two envs'.
+      torch.cuda.empty_cache()
+      torch.cuda.reset_peak_memory_stats(device)
+  # Training stops AFTER_STOP_S before the budget: the stop's checkpoint, closing the env and
+  # writing the return come after it.
+  train_min = args.minutes - AFTER_STOP_S / 60.0
+  if (time.monotonic() - started) / 60.0 >= train_min:
+    raise ValueError(f"start-up and benchmark used the whole {args.minutes} min: no training")
   train_args = TrainArgs(
     num_envs=args.num_envs,
     iterations=budget,
@@ -206,10 +224,10 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     resume=True,
     robot=args.robot,
     seed=args.seed,
-    save_interval=max(budget, 1),
-    max_minutes=left_min,
+    save_interval=50,
+    max_minutes=train_min,
   )
-  final = train_stage(args.stage, train_args, inits)
+  final = train_stage(args.stage, train_args, inits, started=started)
   stage_dir = run_dir / args.stage
   compact = write_compact(final, args.out / final.name)
   shutil.copy2(stage_dir / KIND_FILE, args.out / KIND_FILE)

@@ -22,7 +22,7 @@ class LaunchPlan:
   workers: int
   """Processes to run: 1 runs in this one; more go through torchrunx, one per GPU."""
   cuda_visible_devices: str | None
-  """What ``CUDA_VISIBLE_DEVICES`` is set to before training ("" for the CPU); None: left."""
+  """What ``CUDA_VISIBLE_DEVICES`` is set to for the workers; None: left as it is."""
   device: str
   """The torch device of a single process; workers use ``cuda:LOCAL_RANK``."""
 
@@ -49,7 +49,7 @@ def launch_plan(gpu_ids: GpuIds, device: str) -> LaunchPlan:
       f"--device {device} and --gpu-ids {gpu_ids} both choose the device: give one of them"
     )
   if gpu_ids is None:
-    return LaunchPlan(workers=1, cuda_visible_devices="", device="cpu")
+    return LaunchPlan(workers=1, cuda_visible_devices=None, device="cpu")
   visible = _visible_gpus()
   if gpu_ids == "all":
     selected = visible
@@ -61,14 +61,17 @@ def launch_plan(gpu_ids: GpuIds, device: str) -> LaunchPlan:
         f"(CUDA_VISIBLE_DEVICES={os.environ.get('CUDA_VISIBLE_DEVICES', '<unset>')})"
       )
     selected = [visible[i] for i in gpu_ids]
+  indices = list(range(len(visible))) if gpu_ids == "all" else list(gpu_ids)
   if not selected:
     raise ValueError(f"--gpu-ids {gpu_ids}: no GPU is visible here (use --gpu-ids None: CPU)")
   if len(set(selected)) != len(selected):
     raise ValueError(f"--gpu-ids {gpu_ids} names a GPU twice: {selected}")
+  if len(selected) == 1:
+    # One GPU: torch numbers the visible ones, so its index is the device; the environment is
+    # left alone (a CUDA_VISIBLE_DEVICES set after CUDA started would be ignored).
+    return LaunchPlan(workers=1, cuda_visible_devices=None, device=f"cuda:{indices[0]}")
   return LaunchPlan(
-    workers=len(selected),
-    cuda_visible_devices=",".join(map(str, selected)),
-    device="cuda:0" if len(selected) == 1 else "cuda",
+    workers=len(selected), cuda_visible_devices=",".join(map(str, selected)), device="cuda"
   )
 
 

@@ -115,11 +115,13 @@ class FastStairRunner(MjlabOnPolicyRunner):
     def moments_only_update() -> dict:
       for group in alg.optimizer.param_groups:
         group["lr"] = 0.0
-      alg.learning_rate = 0.0
+      # The adaptive schedule would lift lr 0 to its 1e-5 floor on a KL above 2x the target
+      # (the rollout's normaliser updates alone can cause one): off for this update.
+      alg.learning_rate, desired_kl, alg.desired_kl = 0.0, alg.desired_kl, None
       try:
         return update()
       finally:
-        alg.learning_rate = float(lr)
+        alg.learning_rate, alg.desired_kl = float(lr), desired_kl
         for group in alg.optimizer.param_groups:
           group["lr"] = float(lr)
         del alg.update

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import statistics
 import time
@@ -39,6 +38,7 @@ from faststair.rl.launch import (
 from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row
 from faststair.robots import RobotDescription, RobotSpec, robot_spec
 from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
+from faststair.utils.clock import process_started_monotonic
 from faststair.utils.io import write_json_atomic
 
 CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
@@ -154,9 +154,9 @@ def train_stage(
 ) -> Path:
   """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint.
 
-  `started` (``time.monotonic()``) is when the ``--max-minutes`` budget began: now, or the
-  launcher's start for a torchrunx worker."""
-  started = time.monotonic() if started is None else started
+  `started` (``time.monotonic()``) is when the ``--max-minutes`` budget began: this process's
+  start, or the launcher's for a torchrunx worker."""
+  started = process_started_monotonic() if started is None else started
   rank, local_rank, world = worker_rank()
   plan = launch_plan(args.gpu_ids, args.device) if world == 1 else None
   if plan is not None and plan.workers > 1:
@@ -168,8 +168,6 @@ def train_stage(
     args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
   )
   device = plan.device if plan is not None else f"cuda:{local_rank}"
-  if plan is not None and plan.cuda_visible_devices is not None:
-    os.environ["CUDA_VISIBLE_DEVICES"] = plan.cuda_visible_devices
   if args.max_minutes is not None and not args.max_minutes > 0:
     raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
@@ -208,10 +206,11 @@ def train_stage(
 
   env_cfg = stairs_env_cfg(robot, stage)
   env_cfg.scene.num_envs = args.num_envs
-  # Each GPU worker its own seed, as in mjlab's train: different rollouts per rank.
-  env_cfg.seed = args.seed + rank
+  # Each GPU worker its own seed, as in mjlab's train (different rollouts per rank), and each
+  # resume another one: a chunked run would otherwise replay the same random streams.
+  env_cfg.seed = args.seed + rank + start_iter
   agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
-  agent_cfg.seed = args.seed + rank
+  agent_cfg.seed = env_cfg.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval
   if stage == "lora":
@@ -262,6 +261,8 @@ def train_stage(
       flush=True,
     )
   env.close()
+  if rank != 0:
+    return stage_dir  # rank 0 writes the checkpoints (and returns the final one)
   final = latest_checkpoint(stage_dir)
   assert final is not None
   print(f"[faststair] {stage}: final checkpoint {final[0]}")
@@ -289,7 +290,16 @@ def _stop_within(runner, stage_dir: Path, started: float, budget_s: float) -> No
   rank leaves the same iteration (a rank that stopped alone would hang the others' all-reduce);
   only rank 0 writes."""
   log = runner.logger.log
-  save_s = [0.0]
+  save = runner.save
+  save_s = [5.0]
+  """The last checkpoint write's seconds (5 s until one is timed)."""
+
+  def timed_save(path, infos=None):
+    t = time.monotonic()
+    save(path, infos)
+    save_s[0] = time.monotonic() - t
+
+  runner.save = timed_save
 
   def log_then_check(*, it, collect_time, learn_time, **kw):
     log(it=it, collect_time=collect_time, learn_time=learn_time, **kw)
@@ -302,10 +312,8 @@ def _stop_within(runner, stage_dir: Path, started: float, budget_s: float) -> No
     if not stop:
       return
     path = stage_dir / f"model_{it}.pt"
-    t = time.monotonic()
     if runner.logger.writer is not None:
       runner.save(str(path))
-    save_s[0] = time.monotonic() - t
     raise _BudgetSpent(it, path, time.monotonic() - started)
 
   runner.logger.log = log_then_check
@@ -463,7 +471,9 @@ def _nvml_handle(device: str):
     import pynvml
 
     pynvml.nvmlInit()
-    return pynvml.nvmlDeviceGetHandleByIndex(torch.device(device).index or 0)
+    # By UUID: NVML numbers the physical GPUs, torch those CUDA_VISIBLE_DEVICES lists.
+    uuid = str(torch.cuda.get_device_properties(torch.device(device)).uuid)
+    return pynvml.nvmlDeviceGetHandleByUUID(uuid if uuid.startswith("GPU-") else f"GPU-{uuid}")
   except Exception:  # device-wide memory is a nicety: training goes on without it
     return None
 

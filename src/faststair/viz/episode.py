@@ -86,7 +86,7 @@ def rollout(args: PlotEpisodeArgs) -> dict:
     runner = FastStairRunner(
       vec, asdict(stairs_ppo_cfg("pretrain", robot.name, robot.control_dt)), None, args.device
     )
-    runner.load(str(args.checkpoint))
+    runner.load(str(args.checkpoint), load_cfg={"actor": True})
     policy = runner.get_inference_policy(args.device)
   else:
     zeros = torch.zeros(1, env.action_manager.total_action_dim, device=args.device)
