@@ -30,6 +30,7 @@ from faststair.rl.train import (
   TrainPretrainedArgs,
 )
 from faststair.sim2sim.runner import Sim2SimArgs
+from faststair.utils.lock import RunDirLocked
 from faststair.viz.episode import PlotEpisodeArgs
 from faststair.viz.perception import PlotPerceptionArgs
 from faststair.viz.planner import PlotPlannerArgs
@@ -101,7 +102,7 @@ def main(argv: list[str] | None = None) -> None:
   args = tyro.cli(entry, args=argv, prog=prog)
   try:
     args.run()
-  except (ValueError, FileNotFoundError, NotADirectoryError) as e:
+  except (ValueError, FileNotFoundError, NotADirectoryError, PermissionError, RunDirLocked) as e:
     # Bad input (a wrong checkpoint, a missing file, an unknown robot): the message names it.
     # FASTSTAIR_DEBUG=1 shows the traceback instead.
     if os.environ.get("FASTSTAIR_DEBUG"):

@@ -35,7 +35,12 @@ def read_kind(checkpoint: Path) -> dict:
       f"{checkpoint} is not a FastStair checkpoint: no {KIND_FILE} beside it "
       f"(expected {kind_path}, written by `faststair train`)"
     )
-  kind = json.loads(kind_path.read_text())
+  try:
+    kind = json.loads(kind_path.read_text())
+  except (json.JSONDecodeError, UnicodeDecodeError) as e:
+    raise ValueError(f"{kind_path} is not valid JSON ({e})") from None
+  if not isinstance(kind, dict):
+    raise ValueError(f"{kind_path} holds a JSON {type(kind).__name__}, not a checkpoint kind")
   if kind.get("format") != FORMAT:
     raise ValueError(
       f"{kind_path}: unknown checkpoint format {kind.get('format')!r}, expected {FORMAT}"
@@ -73,17 +78,29 @@ def require_control_dt(kind: dict, control_dt: float, source: Path | str) -> Non
 
 
 def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
-  """``torch.load`` of an rsl_rl checkpoint, with an error that names the file if it is not one."""
+  """An rsl_rl checkpoint, loaded with ``weights_only=True``: tensors and plain data only, so a
+  crafted file cannot run code (a pickle may name any callable). Every checkpoint FastStair and
+  rsl_rl write is such data. A damaged, foreign or code-carrying file is a ValueError naming it."""
   import pickle
 
   import torch
 
+  checkpoint = Path(checkpoint)
+  if not checkpoint.is_file():
+    raise FileNotFoundError(f"checkpoint not found: {checkpoint}")
   try:
-    state = torch.load(checkpoint, map_location=map_location, weights_only=False)
-  except (pickle.UnpicklingError, RuntimeError, EOFError) as e:
+    state = torch.load(checkpoint, map_location=map_location, weights_only=True)
+  except pickle.UnpicklingError as e:
+    first = str(e).strip().splitlines()[0] if str(e).strip() else e.__class__.__name__
     raise ValueError(
-      f"{checkpoint} is not a readable torch checkpoint ({e.__class__.__name__})"
-    ) from e
+      f"{checkpoint} holds more than tensors and plain data, refused without running it "
+      f"(torch.load weights_only: {first[:200]})"
+    ) from None
+  except (RuntimeError, EOFError, OSError) as e:
+    raise ValueError(
+      f"{checkpoint} is damaged or truncated, not a readable torch checkpoint "
+      f"({e.__class__.__name__}: {str(e).splitlines()[0][:120] if str(e) else ''})"
+    ) from None
   if not isinstance(state, dict) or "actor_state_dict" not in state:
     raise ValueError(f"{checkpoint} holds no actor_state_dict: not an rsl_rl checkpoint")
   return state

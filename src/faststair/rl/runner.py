@@ -3,13 +3,12 @@ resumes, and resumes from the compact (optimiser-free) checkpoint form."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import torch
 from mjlab.rl import MjlabOnPolicyRunner
 
-from faststair.rl.checkpoints import INFOS_KEY, is_compact
+from faststair.rl.checkpoints import INFOS_KEY, is_compact, load_checkpoint
 from faststair.utils.io import atomic_path
 
 
@@ -40,19 +39,31 @@ class FastStairRunner(MjlabOnPolicyRunner):
     with atomic_path(Path(path)) as tmp:
       super().save(str(tmp), {**(infos or {}), INFOS_KEY: ours})
 
-  def load(self, path: str, load_cfg: dict | None = None, *args, **kwargs) -> dict:
-    if not os.path.isfile(path):
-      raise FileNotFoundError(f"checkpoint not found: {path}")
-    state = torch.load(path, map_location="cpu", weights_only=False)
-    wants_optimizer = load_cfg is None or load_cfg.get("optimizer", False)
-    if wants_optimizer and is_compact(state):
-      load_cfg = {"actor": True, "critic": True, "iteration": True}
-      infos = super().load(path, load_cfg, *args, **kwargs)
-      self._reestimate_moments(path, (state["infos"] or {}).get(INFOS_KEY) or {})
-    else:
-      infos = super().load(path, load_cfg, *args, **kwargs)
-    resumed = load_cfg is None or load_cfg.get("iteration", False)
-    ours = (infos or {}).get(INFOS_KEY) or {}
+  def load(
+    self,
+    path: str,
+    load_cfg: dict | None = None,
+    strict: bool = True,
+    map_location: str | None = None,
+  ) -> dict:
+    """mjlab's load (weights, optimiser, iteration, mjlab's step counter) from a checkpoint
+    read with ``weights_only=True`` (`load_checkpoint`; mjlab's own reads any pickle), plus
+    the compact form's moment re-estimation and FastStair's counters and curriculum."""
+    state = load_checkpoint(Path(path), map_location or self.device)
+    if load_cfg is None:
+      load_cfg = dict.fromkeys(("actor", "critic", "optimizer", "iteration", "rnd"), True)
+    reestimate = bool(load_cfg.get("optimizer")) and is_compact(state)
+    if reestimate:
+      load_cfg = {**load_cfg, "optimizer": False}
+    resumed = self.alg.load(state, load_cfg, strict)
+    if resumed:
+      self.current_learning_iteration = state["iter"]
+    infos = state.get("infos") or {}
+    if "env_state" in infos:
+      self.env.unwrapped.common_step_counter = infos["env_state"]["common_step_counter"]
+    ours = infos.get(INFOS_KEY) or {}
+    if reestimate:
+      self._reestimate_moments(path, ours)
     if resumed:
       self.env_steps = int(ours.get("env_steps", 0))
       self.train_s = float(ours.get("train_s", 0.0))

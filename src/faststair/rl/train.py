@@ -12,6 +12,7 @@ the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_lora
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import re
@@ -31,6 +32,7 @@ from faststair.rl.checkpoints import (
 )
 from faststair.rl.launch import (
   GpuIds,
+  LaunchPlan,
   launch_plan,
   launch_workers,
   worker_rank,
@@ -40,6 +42,7 @@ from faststair.robots import RobotDescription, RobotSpec, robot_spec
 from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.io import write_json_atomic
+from faststair.utils.lock import run_dir_lock
 
 CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
 
@@ -145,6 +148,41 @@ def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   return path, it
 
 
+def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
+  """The newest checkpoint of `stage_dir` that loads, and its iteration. A damaged newest one
+  (a write cut short outside FastStair's atomic saves, a bad copy) is named and the one before
+  it used; two damaged in a row is an error: nothing more is skipped silently."""
+  found = sorted(
+    (
+      (int(m.group(1)), p)
+      for p in Path(stage_dir).glob("model_*.pt")
+      if (m := CHECKPOINT.match(p.name))
+    ),
+    reverse=True,
+  )
+  damaged = []
+  for it, path in found[:2]:
+    try:
+      load_checkpoint(path)
+    except ValueError as e:
+      damaged.append(str(e))
+      continue
+    if damaged:
+      print(f"[faststair] {damaged[0]}; resuming from {path.name} instead", flush=True)
+    return path, it
+  if damaged:
+    raise ValueError(f"cannot resume {stage_dir}: " + "; ".join(damaged))
+  return None
+
+
+def _remove_orphans(stage_dir: Path) -> None:
+  """Temporaries of saves that a kill -9 interrupted (``atomic_path`` names them
+  ``.<name>.<random>.tmp``): up to a checkpoint's size each, and never renamed into place."""
+  for tmp in Path(stage_dir).glob(".model_*.pt.*.tmp"):
+    print(f"[faststair] removing {tmp.name}, left by an interrupted save", flush=True)
+    tmp.unlink(missing_ok=True)
+
+
 def train_stage(
   stage: Stage,
   args: TrainArgs,
@@ -157,13 +195,26 @@ def train_stage(
   `started` (``time.monotonic()``) is when the ``--max-minutes`` budget began: this process's
   start, or the launcher's for a torchrunx worker."""
   started = process_started_monotonic() if started is None else started
-  rank, local_rank, world = worker_rank()
+  rank, _, world = worker_rank()
   plan = launch_plan(args.gpu_ids, args.device) if world == 1 else None
   if plan is not None and plan.workers > 1:
     return launch_workers(plan, _train_worker, stage, args, inits, started)
-  spec = stage_spec(stage)
-  inits = dict(inits or {})
   stage_dir = (args.run_dir / stage).resolve()
+  # One writer per stage directory (rank 0's under torchrun: the other ranks write nothing).
+  with run_dir_lock(stage_dir) if rank == 0 else contextlib.nullcontext():
+    return _train_stage(stage, args, dict(inits or {}), stage_dir, plan, started)
+
+
+def _train_stage(
+  stage: Stage,
+  args: TrainArgs,
+  inits: dict[str, Path],
+  stage_dir: Path,
+  plan: LaunchPlan | None,
+  started: float,
+) -> Path:
+  rank, local_rank, _ = worker_rank()
+  spec = stage_spec(stage)
   robot = robot_spec(
     args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
   )
@@ -180,7 +231,9 @@ def train_stage(
   init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
   for s, k in init_kinds.items():
     require_control_dt(k, robot.control_dt, inits[s])
-  previous = latest_checkpoint(stage_dir)
+    load_checkpoint(inits[s])  # damaged or foreign: said now, not after the env build
+  _remove_orphans(stage_dir)
+  previous = resumable_checkpoint(stage_dir) if args.resume else latest_checkpoint(stage_dir)
   if args.resume and previous is not None and (stage_dir / KIND_FILE).is_file():
     kind_path = stage_dir / KIND_FILE
     require_control_dt(json.loads(kind_path.read_text()), robot.control_dt, kind_path)

@@ -21,7 +21,16 @@ def atomic_path(path: Path) -> Iterator[Path]:
   os.close(fd)
   try:
     yield Path(tmp)
+    # Data on disk before the rename, and the rename itself after: a power cut can then leave
+    # the old file or the new one, never a renamed empty one.
+    with open(tmp, "rb") as f:
+      os.fsync(f.fileno())
     os.replace(tmp, path)
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+      os.fsync(dir_fd)
+    finally:
+      os.close(dir_fd)
   except BaseException:
     with contextlib.suppress(FileNotFoundError):
       os.unlink(tmp)

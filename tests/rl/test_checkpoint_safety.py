@@ -1,0 +1,114 @@
+"""Checkpoints that must not be trusted: code-carrying pickles, damaged files, foreign kinds,
+two trainers on one directory, temporaries of interrupted saves."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+
+import pytest
+import torch
+
+from faststair.cli import main
+from faststair.rl.checkpoints import load_checkpoint, read_kind
+from faststair.rl.train import TrainExpertLowArgs, TrainPretrainArgs, resumable_checkpoint
+from faststair.utils.lock import RunDirLocked, run_dir_lock
+
+
+class _RunsCode:
+  """Unpickling this calls os.system: what a crafted checkpoint would do."""
+
+  def __init__(self, marker):
+    self.marker = marker
+
+  def __reduce__(self):
+    return (os.system, (f"touch {self.marker}",))
+
+
+@pytest.fixture
+def crafted(tmp_path, zero_policy):
+  """A model_0.pt beside a valid kind.json whose loading would create `marker`."""
+  stage = tmp_path / "pretrain"
+  stage.mkdir()
+  shutil.copy(zero_policy[0].parent / "kind.json", stage)
+  marker = tmp_path / "ran"
+  torch.save({"actor_state_dict": {}, "payload": _RunsCode(marker)}, stage / "model_0.pt")
+  return stage / "model_0.pt", marker
+
+
+def test_a_code_carrying_checkpoint_is_refused_everywhere(crafted, tmp_path):
+  ckpt, marker = crafted
+  with pytest.raises(ValueError, match="holds more than tensors .* refused without running it"):
+    load_checkpoint(ckpt)
+  with pytest.raises(SystemExit, match=f"{ckpt}.* refused without running it"):
+    main(["export", str(ckpt), "--out", str(tmp_path / "x.onnx")])
+  with pytest.raises(ValueError, match="refused without running it"):
+    TrainExpertLowArgs(init=ckpt, device="cpu", run_dir=tmp_path / "run").run()
+  # A resume treats it as unreadable: named, and nothing older to fall back to.
+  with pytest.raises(ValueError, match="cannot resume .*refused without running it"):
+    resumable_checkpoint(ckpt.parent)
+  assert not marker.exists() and not (tmp_path / "x.onnx").exists()
+
+
+def test_damaged_inputs_are_named(zero_policy, tmp_path):
+  stage = tmp_path / "pretrain"
+  stage.mkdir()
+  shutil.copy(zero_policy[0].parent / "kind.json", stage)
+  data = zero_policy[0].read_bytes()
+  (stage / "model_0.pt").write_bytes(data[: len(data) // 2])
+  with pytest.raises(ValueError, match="model_0.pt is damaged or truncated"):
+    TrainExpertLowArgs(init=stage / "model_0.pt", device="cpu", run_dir=tmp_path / "run").run()
+  (stage / "kind.json").write_text("{not json")
+  with pytest.raises(ValueError, match="kind.json is not valid JSON"):
+    read_kind(stage / "model_0.pt")
+  (stage / "kind.json").write_text("[]")
+  with pytest.raises(ValueError, match="kind.json holds a JSON list, not a checkpoint kind"):
+    read_kind(stage / "model_0.pt")
+
+
+def test_resume_skips_one_damaged_checkpoint_and_says_so(zero_policy, tmp_path, capsys):
+  stage = tmp_path / "pretrain"
+  stage.mkdir()
+  for it in (0, 5, 9):
+    shutil.copy(zero_policy[0], stage / f"model_{it}.pt")
+  data = zero_policy[0].read_bytes()
+  (stage / "model_9.pt").write_bytes(data[:1000])
+  assert resumable_checkpoint(stage) == (stage / "model_5.pt", 5)
+  assert "model_9.pt is damaged or truncated" in capsys.readouterr().out
+  (stage / "model_5.pt").write_bytes(b"")
+  with pytest.raises(ValueError, match="cannot resume .*model_9.pt.*model_5.pt"):
+    resumable_checkpoint(stage)
+
+
+def test_one_trainer_per_run_directory(tmp_path):
+  stage = tmp_path / "run" / "pretrain"
+  holder = subprocess.Popen(
+    [
+      sys.executable,
+      "-c",
+      "import sys, time; from faststair.utils.lock import run_dir_lock\n"
+      f"with run_dir_lock({str(stage)!r}):\n  print('held', flush=True); time.sleep(120)",
+    ],
+    stdout=subprocess.PIPE,
+    text=True,
+  )
+  try:
+    assert holder.stdout.readline().strip() == "held"
+    with pytest.raises(RunDirLocked, match=f"being trained into by pid {holder.pid} on"):
+      TrainPretrainArgs(device="cpu", run_dir=tmp_path / "run", iterations=1).run()
+    # The CLI names it too, with no traceback.
+    with pytest.raises(SystemExit, match=f"pid {holder.pid}"):
+      main(["train", "pretrain", "--device", "cpu", "--run-dir", str(tmp_path / "run")])
+  finally:
+    holder.send_signal(signal.SIGKILL)
+    holder.wait()
+  # A dead holder's lock is taken over (the kernel dropped its flock).
+  with run_dir_lock(stage) as lock:
+    assert f"pid {os.getpid()}" in lock.read_text()
+
+
+def test_run_dir_that_is_a_file_is_named_before_any_work(tmp_path):
+  (tmp_path / "afile").write_text("x")
+  with pytest.raises(NotADirectoryError, match="afile is a file"):
+    TrainPretrainArgs(device="cpu", run_dir=tmp_path / "afile", iterations=1).run()
