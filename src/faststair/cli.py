@@ -102,8 +102,9 @@ def main(argv: list[str] | None = None) -> None:
   args = tyro.cli(entry, args=argv, prog=prog)
   try:
     args.run()
-  except (ValueError, FileNotFoundError, NotADirectoryError, PermissionError, RunDirLocked) as e:
-    # Bad input (a wrong checkpoint, a missing file, an unknown robot): the message names it.
+  except (ValueError, OSError, RunDirLocked) as e:
+    # Bad input (a wrong checkpoint, a missing or misplaced file, an unknown robot, a full
+    # disk): the message names it.
     # FASTSTAIR_DEBUG=1 shows the traceback instead.
     if os.environ.get("FASTSTAIR_DEBUG"):
       raise

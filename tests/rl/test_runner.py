@@ -1,6 +1,7 @@
 """FastStairRunner's resume state: the terrain curriculum and the progress rows."""
 
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -81,3 +82,24 @@ def test_progress_rows_continue_and_a_redo_replaces_the_tail(tmp_path):
   path.write_text("it,reward\n0,1\n")
   with pytest.raises(ValueError, match="not a FastStair progress file"):
     read_progress(path)
+
+
+def test_a_full_disk_is_named_and_loses_nothing(tmp_path, monkeypatch):
+  import errno
+
+  from mjlab.rl import MjlabOnPolicyRunner
+
+  def short_write(self, path, infos=None):
+    Path(path).write_bytes(b"partial")
+    raise RuntimeError("[enforce fail at inline_container.cc:672] . unexpected pos 64 vs 38")
+
+  monkeypatch.setattr(MjlabOnPolicyRunner, "save", short_write)
+  runner = FastStairRunner.__new__(FastStairRunner)  # no env: only save's own logic runs
+  runner.alg = SimpleNamespace(learning_rate=1e-3)
+  runner.env_steps, runner.train_s = 0, 0.0
+  runner.env = SimpleNamespace(unwrapped=SimpleNamespace(scene=SimpleNamespace(terrain=None)))
+  (tmp_path / "model_0.pt").write_bytes(b"earlier")
+  with pytest.raises(OSError, match="no space left on device writing .*model_1.pt") as e:
+    FastStairRunner.save(runner, str(tmp_path / "model_1.pt"))
+  assert e.value.errno == errno.ENOSPC
+  assert sorted(p.name for p in tmp_path.iterdir()) == ["model_0.pt"]  # no temporary left

@@ -15,7 +15,7 @@ def test_plot_episode_without_checkpoint(tmp_path):
 
 
 def test_bad_inputs_are_named(tmp_path):
-  with pytest.raises(SystemExit, match="--checkpoint .*missing.pt: no such file"):
+  with pytest.raises(FileNotFoundError, match="--checkpoint .*missing.pt: no such file"):
     PlotEpisodeArgs(checkpoint=tmp_path / "missing.pt").run()
-  with pytest.raises(SystemExit, match="--rise must be within"):
+  with pytest.raises(ValueError, match="--rise must be within"):
     PlotEpisodeArgs(rise=0.4, out=tmp_path / "x.png").run()

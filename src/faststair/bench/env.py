@@ -100,7 +100,7 @@ def bench_env(args: BenchEnvArgs) -> dict:
   from faststair.robots import robot_spec
 
   if args.num_envs < 1 or args.steps < 1:
-    raise SystemExit(f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}")
+    raise ValueError(f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}")
   device = resolve_device(args.device)
   robot = robot_spec(args.robot, args.robot_description)
   summary = {"device": device, "num_envs": args.num_envs, "robot": robot.name}

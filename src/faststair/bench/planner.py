@@ -163,11 +163,11 @@ def _straddles(cfg: PlannerCfg, heights: torch.Tensor, xy: torch.Tensor) -> floa
 
 def bench_planner(args: BenchPlannerArgs) -> dict:
   if args.device.startswith("cuda") and not torch.cuda.is_available():
-    raise SystemExit(f"--device {args.device}: no CUDA device is available here")
+    raise ValueError(f"--device {args.device}: no CUDA device is available here")
   if not args.batch_sizes or min(args.batch_sizes) < 1:
-    raise SystemExit(f"--batch-sizes must be positive integers, got {args.batch_sizes}")
+    raise ValueError(f"--batch-sizes must be positive integers, got {args.batch_sizes}")
   if args.repeats < 1 or args.serial_envs < 1:
-    raise SystemExit(
+    raise ValueError(
       f"--repeats and --serial-envs must be >= 1, got {args.repeats}, {args.serial_envs}"
     )
   if args.threads:

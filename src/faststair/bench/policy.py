@@ -65,16 +65,18 @@ def _untrained_unified_policy(path: Path) -> Path:
 def bench_policy(args: BenchPolicyArgs) -> dict:
   import onnxruntime as ort
 
-  if args.onnx is not None and not args.onnx.is_file():
-    raise SystemExit(f"--onnx {args.onnx}: no such file")
+  from faststair.rl.export import read_metadata
+
+  if args.onnx is not None:
+    if not args.onnx.is_file():
+      raise FileNotFoundError(f"--onnx {args.onnx}: no such file")
+    read_metadata(args.onnx)  # a damaged file, or a .pt, named before ONNX Runtime sees it
   with tempfile.TemporaryDirectory() as tmp:
     path = args.onnx or _untrained_unified_policy(Path(tmp))
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = args.threads
     opts.inter_op_num_threads = 1
     sess = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
-    from faststair.rl.export import read_metadata
-
     control_dt = read_metadata(path).get("control_dt")  # None: not a FastStair export
     inp = sess.get_inputs()[0]
     obs = np.random.default_rng(0).standard_normal((1, inp.shape[1])).astype(np.float32)

@@ -292,14 +292,48 @@ def update_outcome(alive, success, fell, reached, terminated, truncated):
   return alive, success, fell
 
 
+MAX_RISE_M, MAX_SPEED_MPS = 0.5, 5.0
+"""Beyond these a stair or a command is no experiment for a humanoid: refused."""
+
+
+def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> None:
+  """Everything checked before the first rollout: values (an error naming the option), the
+  output directory, each policy's loadability and kind; one warning line per speed outside a
+  policy's trained command band (the paper's 2.0 m/s is, for every stage)."""
+  from faststair.rl.checkpoints import load_checkpoint, read_kind, require_weights_match
+  from faststair.tasks.stages import stage_spec
+  from faststair.utils.checks import output_dir, require_range, warn_outside
+
+  if args.num_robots < 1:
+    raise ValueError(f"--num-robots must be >= 1, got {args.num_robots}")
+  require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
+  require_range("--step-height", args.step_height, 0.0, MAX_RISE_M, lo_open=True, unit="m")
+  require_range("--tread", args.tread, 0.1, 2.0, unit="m")
+  speeds = list(getattr(args, "speeds", ()))
+  if which == "velocity":
+    lo, hi = (require_range("--vx-range", v, -MAX_SPEED_MPS, MAX_SPEED_MPS) for v in args.vx_range)
+    if lo > hi:
+      raise ValueError(f"--vx-range {args.vx_range}: the low end is above the high end")
+    require_range("--resample-s", args.resample_s, 0.0, lo_open=True, unit="s")
+    speeds = [lo, hi]
+  if not speeds:
+    raise ValueError("--speeds: give at least one speed")
+  for v in speeds:
+    require_range("--speeds", v, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
+  output_dir("--out", args.out)
+  for name, ckpt in policies.items():
+    kind = read_kind(ckpt)
+    require_weights_match(load_checkpoint(ckpt), kind, ckpt)
+    band = stage_spec(kind["stage"]).lin_vel_x
+    for v in speeds:
+      warn_outside("--speeds", v, band, f"{name}'s ({kind['stage']}) trained v_x band")
+
+
 def run_eval(which: str, args: EvalArgs) -> dict:
   from faststair.eval.figures import plot_foothold, plot_success, plot_velocity
 
-  if args.num_robots < 1 or args.duration <= 0:
-    raise SystemExit(
-      f"--num-robots must be >= 1 and --duration > 0, got {args.num_robots}, {args.duration}"
-    )
   policies = parse_policies(args.policy)
+  check_eval_args(which, args, policies)
   results: dict = {
     "eval": which,
     "command": command_line(),

@@ -18,6 +18,7 @@ Two forms of ``model_<iter>.pt``:
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 KIND_FILE = "kind.json"
@@ -104,6 +105,42 @@ def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
   if not isinstance(state, dict) or "actor_state_dict" not in state:
     raise ValueError(f"{checkpoint} holds no actor_state_dict: not an rsl_rl checkpoint")
   return state
+
+
+_LAYER = re.compile(r"^(mlp\w*)\.(\d+)\.(?:base\.)?weight$")
+
+
+def require_weights_match(state: dict, kind: dict, checkpoint: Path) -> None:
+  """The weights' shapes agree with ``kind.json``: inputs (normaliser and first layer) of
+  ``actor_obs_dim`` / ``critic_obs_dim``, outputs of ``action_dim`` / 1. A kind copied from
+  another stage or robot is named here, before its labels go into an export or a run."""
+  want = {
+    "actor_state_dict": (kind["actor_obs_dim"], kind["action_dim"]),
+    "critic_state_dict": (kind["critic_obs_dim"], 1),
+  }
+  for key, (n_in, n_out) in want.items():
+    weights = state.get(key) or {}
+    if key == "critic_state_dict" and not weights:
+      continue  # an actor-only file (an exported policy's weights)
+    nets: dict[str, list[tuple[int, tuple]]] = {}
+    for name, t in weights.items():
+      if m := _LAYER.match(name):
+        nets.setdefault(m[1], []).append((int(m[2]), tuple(t.shape)))
+      elif name.endswith("obs_normalizer._mean") and t.shape[-1] != n_in:
+        raise ValueError(_mismatch(checkpoint, kind, f"{key} {name} {tuple(t.shape)}", n_in))
+    for net, layers in nets.items():
+      layers.sort()
+      if layers[0][1][1] != n_in or layers[-1][1][0] != n_out:
+        got = f"{key} {net}: {layers[0][1][1]} inputs, {layers[-1][1][0]} outputs"
+        raise ValueError(_mismatch(checkpoint, kind, got, n_in, n_out))
+
+
+def _mismatch(checkpoint: Path, kind: dict, got: str, n_in: int, n_out: int | None = None) -> str:
+  want = f"{n_in} inputs" + (f", {n_out} outputs" if n_out is not None else "")
+  return (
+    f"{checkpoint}: its weights do not match its kind.json ({kind['robot']} / {kind['stage']}, "
+    f"{want}): {got}"
+  )
 
 
 INFOS_KEY = "faststair"

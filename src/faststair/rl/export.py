@@ -19,7 +19,7 @@ import torch
 import tyro
 from tensordict import TensorDict
 
-from faststair.rl.checkpoints import load_checkpoint, read_kind
+from faststair.rl.checkpoints import load_checkpoint, read_kind, require_weights_match
 from faststair.robots.spec import RobotDescription
 from faststair.utils.io import atomic_path
 
@@ -75,8 +75,10 @@ def build_actor(kind: dict) -> torch.nn.Module:
 
 def load_actor(checkpoint: Path) -> tuple[torch.nn.Module, dict]:
   kind = read_kind(checkpoint)
+  state = load_checkpoint(checkpoint)
+  require_weights_match(state, kind, checkpoint)
   actor = build_actor(kind)
-  actor.load_state_dict(load_checkpoint(checkpoint)["actor_state_dict"])
+  actor.load_state_dict(state["actor_state_dict"])
   return actor.eval(), kind
 
 
@@ -91,6 +93,9 @@ def export_policy(
   is checked the way training checks it."""
   import onnx
 
+  from faststair.utils.checks import output_file
+
+  output_file("--out", out)
   actor, kind = load_actor(checkpoint)
   if robot is not None and robot != kind["robot"]:
     raise ValueError(f"{checkpoint} was trained for robot {kind['robot']!r}, --robot is {robot!r}")
@@ -153,8 +158,27 @@ def read_metadata(onnx_path: Path) -> dict:
   """The metadata of an exported policy, JSON fields decoded."""
   import onnx
 
+  onnx_path = Path(onnx_path)
+  if not onnx_path.is_file():
+    raise FileNotFoundError(f"policy not found: {onnx_path}")
+  with onnx_path.open("rb") as f:
+    head = f.read(4)
+  if head[:2] == b"PK" or onnx_path.suffix == ".pt":
+    raise ValueError(
+      f"{onnx_path} is a torch checkpoint, not an ONNX policy: run `faststair export "
+      f"{onnx_path} --out policy.onnx` first"
+    )
+  try:
+    model = onnx.load(str(onnx_path))
+  except Exception as e:  # protobuf's DecodeError and friends: a damaged or foreign file
+    raise ValueError(
+      f"{onnx_path} is not a readable ONNX file (damaged, truncated or another format: "
+      f"{e.__class__.__name__})"
+    ) from None
+  if not model.graph.node:
+    raise ValueError(f"{onnx_path} holds no ONNX graph (damaged, truncated or another format)")
   out = {}
-  for entry in onnx.load(str(onnx_path)).metadata_props:
+  for entry in model.metadata_props:
     try:
       out[entry.key] = json.loads(entry.value)
     except json.JSONDecodeError:

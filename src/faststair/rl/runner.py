@@ -3,6 +3,8 @@ resumes, and resumes from the compact (optimiser-free) checkpoint form."""
 
 from __future__ import annotations
 
+import errno
+import shutil
 from pathlib import Path
 
 import torch
@@ -36,8 +38,20 @@ class FastStairRunner(MjlabOnPolicyRunner):
     if terrain is not None and getattr(terrain, "terrain_origins", None) is not None:
       ours["terrain_levels"] = terrain.terrain_levels.to("cpu", torch.int16)
       ours["terrain_types"] = terrain.terrain_types.to("cpu", torch.int16)
-    with atomic_path(Path(path)) as tmp:
-      super().save(str(tmp), {**(infos or {}), INFOS_KEY: ours})
+    try:
+      with atomic_path(Path(path)) as tmp:
+        super().save(str(tmp), {**(infos or {}), INFOS_KEY: ours})
+    except RuntimeError as e:
+      # torch reports a short write (a full disk, a quota) as "unexpected pos"; the previous
+      # checkpoints are untouched and the temporary is gone.
+      if "unexpected pos" not in str(e):
+        raise
+      free = shutil.disk_usage(Path(path).parent).free
+      raise OSError(
+        errno.ENOSPC,
+        f"no space left on device writing {path} ({free / 2**20:.0f} MiB free; the earlier "
+        "checkpoints are intact, resume once there is room)",
+      ) from None
 
   def load(
     self,

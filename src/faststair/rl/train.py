@@ -29,6 +29,7 @@ from faststair.rl.checkpoints import (
   load_checkpoint,
   require_control_dt,
   require_kind,
+  require_weights_match,
 )
 from faststair.rl.launch import (
   GpuIds,
@@ -231,7 +232,8 @@ def _train_stage(
   init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
   for s, k in init_kinds.items():
     require_control_dt(k, robot.control_dt, inits[s])
-    load_checkpoint(inits[s])  # damaged or foreign: said now, not after the env build
+    # Damaged, foreign or of another kind: said now, not after the env build.
+    require_weights_match(load_checkpoint(inits[s]), k, inits[s])
   _remove_orphans(stage_dir)
   previous = resumable_checkpoint(stage_dir) if args.resume else latest_checkpoint(stage_dir)
   if args.resume and previous is not None and (stage_dir / KIND_FILE).is_file():

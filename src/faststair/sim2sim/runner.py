@@ -412,10 +412,33 @@ def tower_command(
   return np.array([v, 0.0, wz])
 
 
+def _warn_untrained(args: Sim2SimArgs, meta: dict) -> None:
+  """One line for a legal command outside what the policy was trained on (its stage's
+  forward-speed band, the task's gait-frequency range)."""
+  from faststair.tasks.mdp.foothold_command import FootholdCommandCfg
+  from faststair.tasks.stages import stage_spec
+  from faststair.utils.checks import warn_outside
+
+  stage = meta.get("faststair_stage")
+  if stage:
+    band = stage_spec(stage).lin_vel_x
+    warn_outside("--max-speed", args.max_speed, band, f"the {stage} policy's trained v_x band")
+  freq = FootholdCommandCfg.__dataclass_fields__["gait_freq_range"].default
+  warn_outside("--gait-freq", args.gait_freq, freq, "the trained gait frequencies")
+
+
 def run_sim2sim(args: Sim2SimArgs) -> dict:
+  from faststair.utils.checks import output_dir, require_range
+
+  if args.duration is not None:
+    require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
+  require_range("--gait-freq", args.gait_freq, 0.0, 4.0, lo_open=True, unit="Hz")
+  require_range("--max-speed", args.max_speed, 0.0, 5.0, lo_open=True, unit="m/s")
+  output_dir("--out", args.out)
   sim = Sim2Sim(
     args.policy, args.scene, args.gait_freq, args.perception, args.robot_description, args.robot
   )
+  _warn_untrained(args, sim.meta)
   duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
   steps = int(round(duration / sim.control_dt))
   rows, computes, fell_at, top_at = [], [], None, None

@@ -55,7 +55,7 @@ def episode_env_cfg(args: PlotEpisodeArgs):
   cfg.seed = args.seed
   lo, hi = STEP_HEIGHT_RANGE
   if not lo <= args.rise <= hi:
-    raise SystemExit(f"--rise must be within {STEP_HEIGHT_RANGE} m, got {args.rise}")
+    raise ValueError(f"--rise must be within {STEP_HEIGHT_RANGE} m, got {args.rise}")
   gen = cfg.scene.terrain.terrain_generator
   gen.sub_terrains = {
     "stairs": RandomTreadPyramidStairsCfg(
@@ -123,7 +123,7 @@ def rollout(args: PlotEpisodeArgs) -> dict:
 
 def plot_episode(args: PlotEpisodeArgs) -> dict:
   if args.checkpoint is not None and not args.checkpoint.is_file():
-    raise SystemExit(f"--checkpoint {args.checkpoint}: no such file")
+    raise FileNotFoundError(f"--checkpoint {args.checkpoint}: no such file")
   rec = rollout(args)
   hits = np.concatenate(rec["hits"])
   base = np.array(rec["base"])

@@ -1,0 +1,77 @@
+"""Bad input through the user-facing commands: each refused before any simulation, with one
+line that names the option or file (the table of issue 15's probes)."""
+
+import json
+import shutil
+
+import pytest
+
+from faststair.cli import main
+from faststair.eval.mjlab_eval import EvalSuccessArgs, check_eval_args, parse_policies
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, zero_policy):
+  """A text file posing as ONNX, a truncated ONNX, and a checkpoint whose kind.json is another
+  robot's (its observation count)."""
+  tmp = tmp_path_factory.mktemp("bad")
+  ckpt, onnx = zero_policy
+  (tmp / "text.onnx").write_text("not a model\n")
+  data = onnx.read_bytes()
+  (tmp / "cut.onnx").write_bytes(data[: len(data) // 3])
+  (tmp / "afile").write_text("x")
+  wrong = tmp / "wrong" / "pretrain"
+  wrong.mkdir(parents=True)
+  shutil.copy(ckpt, wrong)
+  kind = json.loads((ckpt.parent / "kind.json").read_text())
+  kind["actor_obs_dim"] += 26
+  (wrong / "kind.json").write_text(json.dumps(kind))
+  return {
+    "ckpt": str(ckpt),
+    "onnx": str(onnx),
+    "text": str(tmp / "text.onnx"),
+    "cut": str(tmp / "cut.onnx"),
+    "file": str(tmp / "afile"),
+    "dir": str(tmp),
+    "wrong": str(wrong / "model_0.pt"),
+  }
+
+
+CASES = [
+  # (argv, with {placeholders} from `files`, expected fragment of the one-line error)
+  (["eval", "success", "--policy", "{ckpt}", "--out", "{file}"], "--out .*afile is a file"),
+  (["eval", "success", "--policy", "{ckpt}", "--tread", "0"], r"--tread 0.0 is outside \[0.1"),
+  (["eval", "success", "--policy", "{ckpt}", "--speeds", "nan"], "--speeds nan is outside"),
+  (["eval", "success", "--policy", "{ckpt}", "--speeds", "50"], "--speeds 50.0 is outside"),
+  (["eval", "success", "--policy", "{ckpt}", "--step-height", "2.0"], "--step-height 2.0 is"),
+  (["eval", "foothold", "--policy", "{ckpt}", "--duration", "0"], "--duration 0.0 is outside"),
+  (["eval", "velocity", "--policy", "{ckpt}", "--vx-range", "1", "0"], "low end is above"),
+  (["eval", "success", "--policy", "{wrong}"], "weights do not match its kind.json"),
+  (["sim2sim", "--policy", "{onnx}", "--duration", "0"], "--duration 0.0 is outside"),
+  (["sim2sim", "--policy", "{onnx}", "--duration", "-1"], "--duration -1.0 is outside"),
+  (["sim2sim", "--policy", "{onnx}", "--max-speed", "50"], "--max-speed 50.0 is outside"),
+  (["sim2sim", "--policy", "{onnx}", "--gait-freq", "0"], "--gait-freq 0.0 is outside"),
+  (["sim2sim", "--policy", "{text}"], "text.onnx is not a readable ONNX file"),
+  (["sim2sim", "--policy", "{cut}"], "cut.onnx is not a readable ONNX file"),
+  (["sim2sim", "--policy", "{ckpt}"], "is a torch checkpoint, not an ONNX policy: run `faststair"),
+  (["bench", "policy", "--onnx", "{text}"], "text.onnx is not a readable ONNX file"),
+  (["export", "{ckpt}", "--out", "{dir}"], "--out .* is a directory"),
+  (["export", "{wrong}", "--out", "{dir}/w.onnx"], "weights do not match its kind.json"),
+  (["train", "pretrain", "--device", "cpu", "--run-dir", "{file}"], "afile is a file"),
+]
+
+
+@pytest.mark.parametrize(("argv", "expected"), CASES, ids=[" ".join(c[0][:2]) for c in CASES])
+def test_bad_input_is_named(files, argv, expected, capsys):
+  with pytest.raises(SystemExit, match=expected) as e:
+    main([a.format(**files) for a in argv])
+  assert e.value.code != 0
+  assert "Traceback" not in capsys.readouterr().err
+
+
+def test_speeds_outside_the_trained_band_warn_once_each(files, tmp_path, capsys):
+  args = EvalSuccessArgs(policy=[files["ckpt"]], speeds=(0.5, 2.0), out=tmp_path / "e")
+  check_eval_args("success", args, parse_policies(args.policy))
+  out = capsys.readouterr().out
+  assert out.count("warning:") == 1
+  assert "--speeds 2 is outside pretrain's (pretrain) trained v_x band [-0.3, 1]" in out
