@@ -44,11 +44,13 @@ CASES = [
   (["eval", "success", "--policy", "{ckpt}", "--speeds", "nan"], "--speeds nan is outside"),
   (["eval", "success", "--policy", "{ckpt}", "--speeds", "50"], "--speeds 50.0 is outside"),
   (["eval", "success", "--policy", "{ckpt}", "--step-height", "2.0"], "--step-height 2.0 is"),
-  (["eval", "foothold", "--policy", "{ckpt}", "--duration", "0"], "--duration 0.0 is outside"),
+  (["eval", "foothold", "--policy", "{ckpt}", "--duration", "0.5"], r"--duration 0.5 is out"),
   (["eval", "velocity", "--policy", "{ckpt}", "--vx-range", "1", "0"], "low end is above"),
   (["eval", "success", "--policy", "{wrong}"], "weights do not match its kind.json"),
   (["sim2sim", "--policy", "{onnx}", "--duration", "0"], "--duration 0.0 is outside"),
   (["sim2sim", "--policy", "{onnx}", "--duration", "-1"], "--duration -1.0 is outside"),
+  (["sim2sim", "--policy", "{onnx}", "--duration", "0.005"], "shorter than one control step"),
+  (["eval", "velocity", "--policy", "{ckpt}", "--vx-range", "0", "9"], "--vx-range 9.0 is outside"),
   (["sim2sim", "--policy", "{onnx}", "--max-speed", "50"], "--max-speed 50.0 is outside"),
   (["sim2sim", "--policy", "{onnx}", "--gait-freq", "0"], "--gait-freq 0.0 is outside"),
   (["sim2sim", "--policy", "{text}"], "text.onnx is not a readable ONNX file"),
@@ -61,12 +63,27 @@ CASES = [
 ]
 
 
+@pytest.fixture
+def no_simulation(monkeypatch, tmp_path):
+  """Any env or sim2sim model built is a failure: the checks must come first. Run from an
+  empty directory, so default outputs (./eval, ./sim2sim) land nowhere that matters."""
+  import mjlab.envs
+
+  from faststair.sim2sim import runner
+
+  def built(*_a, **_k):
+    raise AssertionError("a simulation was built before the input was checked")
+
+  monkeypatch.setattr(mjlab.envs.ManagerBasedRlEnv, "__init__", built)
+  monkeypatch.setattr(runner.Sim2Sim, "__init__", built)
+  monkeypatch.chdir(tmp_path)
+
+
 @pytest.mark.parametrize(("argv", "expected"), CASES, ids=[" ".join(c[0][:2]) for c in CASES])
-def test_bad_input_is_named(files, argv, expected, capsys):
+def test_bad_input_is_named(files, argv, expected, no_simulation):
   with pytest.raises(SystemExit, match=expected) as e:
     main([a.format(**files) for a in argv])
-  assert e.value.code != 0
-  assert "Traceback" not in capsys.readouterr().err
+  assert str(e.value.code).startswith("faststair ") and "error:" in str(e.value.code)
 
 
 def test_speeds_outside_the_trained_band_warn_once_each(files, tmp_path, capsys):

@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> None:
     # FASTSTAIR_DEBUG=1 shows the traceback instead.
     if os.environ.get("FASTSTAIR_DEBUG"):
       raise
-    raise SystemExit(f"{prog}: error: {e}") from None
+    raise SystemExit(f"{prog}: error: {e}\n(FASTSTAIR_DEBUG=1 shows the traceback)") from None
 
 
 if __name__ == "__main__":

@@ -12,7 +12,13 @@ import torch
 
 from faststair.cli import main
 from faststair.rl.checkpoints import load_checkpoint, read_kind
-from faststair.rl.train import TrainExpertLowArgs, TrainPretrainArgs, resumable_checkpoint
+from faststair.rl.runner import FastStairRunner
+from faststair.rl.train import (
+  TrainExpertLowArgs,
+  TrainPretrainArgs,
+  _remove_orphans,
+  resumable_checkpoint,
+)
 from faststair.utils.lock import RunDirLocked, run_dir_lock
 
 
@@ -39,8 +45,13 @@ def crafted(tmp_path, zero_policy):
 
 def test_a_code_carrying_checkpoint_is_refused_everywhere(crafted, tmp_path):
   ckpt, marker = crafted
-  with pytest.raises(ValueError, match="holds more than tensors .* refused without running it"):
+  with pytest.raises(ValueError, match="names code to run .*GLOBAL posix.system.*refused"):
     load_checkpoint(ckpt)
+  # The runner's own load (resume, init, plot, mjlab's play) reads it the same way.
+  runner = FastStairRunner.__new__(FastStairRunner)
+  runner.device = "cpu"
+  with pytest.raises(ValueError, match="refused without running it"):
+    runner.load(str(ckpt))
   with pytest.raises(SystemExit, match=f"{ckpt}.* refused without running it"):
     main(["export", str(ckpt), "--out", str(tmp_path / "x.onnx")])
   with pytest.raises(ValueError, match="refused without running it"):
@@ -59,12 +70,22 @@ def test_damaged_inputs_are_named(zero_policy, tmp_path):
   (stage / "model_0.pt").write_bytes(data[: len(data) // 2])
   with pytest.raises(ValueError, match="model_0.pt is damaged or truncated"):
     TrainExpertLowArgs(init=stage / "model_0.pt", device="cpu", run_dir=tmp_path / "run").run()
+  (stage / "model_0.pt").write_text("a text file, not a checkpoint\n")
+  with pytest.raises(ValueError, match="model_0.pt is damaged or truncated"):
+    load_checkpoint(stage / "model_0.pt")
   (stage / "kind.json").write_text("{not json")
   with pytest.raises(ValueError, match="kind.json is not valid JSON"):
     read_kind(stage / "model_0.pt")
   (stage / "kind.json").write_text("[]")
   with pytest.raises(ValueError, match="kind.json holds a JSON list, not a checkpoint kind"):
     read_kind(stage / "model_0.pt")
+  (stage / "kind.json").write_text('{"format": "faststair-checkpoint/1", "stage": "pretrain"}')
+  with pytest.raises(ValueError, match=r"kind.json lacks \['robot', .*not a complete"):
+    read_kind(stage / "model_0.pt")
+  # The train path reads the init's kind the same way (not a raw json.loads).
+  with pytest.raises(ValueError, match="kind.json lacks"):
+    TrainExpertLowArgs(init=stage / "model_0.pt", device="cpu", run_dir=tmp_path / "run").run()
+  assert not (tmp_path / "run").exists()
 
 
 def test_resume_skips_one_damaged_checkpoint_and_says_so(zero_policy, tmp_path, capsys):
@@ -76,9 +97,14 @@ def test_resume_skips_one_damaged_checkpoint_and_says_so(zero_policy, tmp_path, 
   (stage / "model_9.pt").write_bytes(data[:1000])
   assert resumable_checkpoint(stage) == (stage / "model_5.pt", 5)
   assert "model_9.pt is damaged or truncated" in capsys.readouterr().out
+  # Set aside, so it cannot become the stage's final checkpoint again.
+  names = sorted(p.name for p in stage.iterdir())
+  assert names == ["model_0.pt", "model_5.pt", "model_9.pt.damaged"]
   (stage / "model_5.pt").write_bytes(b"")
-  with pytest.raises(ValueError, match="cannot resume .*model_9.pt.*model_5.pt"):
+  shutil.copy(stage / "model_5.pt", stage / "model_7.pt")
+  with pytest.raises(ValueError, match="cannot resume .*model_7.pt.*model_5.pt"):
     resumable_checkpoint(stage)
+  assert (stage / "model_7.pt").exists()  # nothing moved when nothing could be resumed
 
 
 def test_one_trainer_per_run_directory(tmp_path):
@@ -106,6 +132,16 @@ def test_one_trainer_per_run_directory(tmp_path):
   # A dead holder's lock is taken over (the kernel dropped its flock).
   with run_dir_lock(stage) as lock:
     assert f"pid {os.getpid()}" in lock.read_text()
+
+
+def test_orphans_of_interrupted_saves_are_removed_on_the_next_start(tmp_path, capsys):
+  stage = tmp_path / "pretrain"
+  stage.mkdir()
+  (stage / ".model_7.pt.x1y2.tmp").write_bytes(b"\0" * 1000)
+  (stage / "model_6.pt").write_bytes(b"kept")
+  _remove_orphans(stage)
+  assert sorted(p.name for p in stage.iterdir()) == ["model_6.pt"]
+  assert "removing .model_7.pt.x1y2.tmp" in capsys.readouterr().out
 
 
 def test_run_dir_that_is_a_file_is_named_before_any_work(tmp_path):

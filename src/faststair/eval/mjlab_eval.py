@@ -306,27 +306,29 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
 
   if args.num_robots < 1:
     raise ValueError(f"--num-robots must be >= 1, got {args.num_robots}")
-  require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
+  # An episode of under a second holds no stair step and no velocity estimate.
+  require_range("--duration", args.duration, 1.0, 3600.0, unit="s")
   require_range("--step-height", args.step_height, 0.0, MAX_RISE_M, lo_open=True, unit="m")
   require_range("--tread", args.tread, 0.1, 2.0, unit="m")
   speeds = list(getattr(args, "speeds", ()))
+  option = "--speeds"
   if which == "velocity":
     lo, hi = (require_range("--vx-range", v, -MAX_SPEED_MPS, MAX_SPEED_MPS) for v in args.vx_range)
     if lo > hi:
       raise ValueError(f"--vx-range {args.vx_range}: the low end is above the high end")
     require_range("--resample-s", args.resample_s, 0.0, lo_open=True, unit="s")
-    speeds = [lo, hi]
+    speeds, option = [lo, hi], "--vx-range"
   if not speeds:
     raise ValueError("--speeds: give at least one speed")
   for v in speeds:
-    require_range("--speeds", v, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
+    require_range(option, v, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
   output_dir("--out", args.out)
   for name, ckpt in policies.items():
     kind = read_kind(ckpt)
     require_weights_match(load_checkpoint(ckpt), kind, ckpt)
     band = stage_spec(kind["stage"]).lin_vel_x
     for v in speeds:
-      warn_outside("--speeds", v, band, f"{name}'s ({kind['stage']}) trained v_x band")
+      warn_outside(option, v, band, f"{name}'s ({kind['stage']}) trained v_x band")
 
 
 def run_eval(which: str, args: EvalArgs) -> dict:

@@ -25,6 +25,12 @@ KIND_FILE = "kind.json"
 FORMAT = "faststair-checkpoint/1"
 
 
+REQUIRED_KIND_KEYS = (
+  "stage", "robot", "actor_class", "actor_hidden_dims", "critic_hidden_dims", "actor_obs_dim",
+  "critic_obs_dim", "action_dim", "deployment",
+)  # fmt: skip
+
+
 def read_kind(checkpoint: Path) -> dict:
   """The kind of `checkpoint` (``model_<iter>.pt``), read from ``kind.json`` beside it."""
   checkpoint = Path(checkpoint)
@@ -36,8 +42,13 @@ def read_kind(checkpoint: Path) -> dict:
       f"{checkpoint} is not a FastStair checkpoint: no {KIND_FILE} beside it "
       f"(expected {kind_path}, written by `faststair train`)"
     )
+  return read_kind_file(kind_path)
+
+
+def read_kind_file(kind_path: Path) -> dict:
+  """A ``kind.json``: valid JSON, an object, this format, every key a reader needs."""
   try:
-    kind = json.loads(kind_path.read_text())
+    kind = json.loads(Path(kind_path).read_text())
   except (json.JSONDecodeError, UnicodeDecodeError) as e:
     raise ValueError(f"{kind_path} is not valid JSON ({e})") from None
   if not isinstance(kind, dict):
@@ -46,6 +57,9 @@ def read_kind(checkpoint: Path) -> dict:
     raise ValueError(
       f"{kind_path}: unknown checkpoint format {kind.get('format')!r}, expected {FORMAT}"
     )
+  missing = [k for k in REQUIRED_KIND_KEYS if k not in kind]
+  if missing:
+    raise ValueError(f"{kind_path} lacks {missing}: not a complete checkpoint kind")
   return kind
 
 
@@ -81,9 +95,8 @@ def require_control_dt(kind: dict, control_dt: float, source: Path | str) -> Non
 def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
   """An rsl_rl checkpoint, loaded with ``weights_only=True``: tensors and plain data only, so a
   crafted file cannot run code (a pickle may name any callable). Every checkpoint FastStair and
-  rsl_rl write is such data. A damaged, foreign or code-carrying file is a ValueError naming it."""
-  import pickle
-
+  rsl_rl 5 write is such data (mjlab's migrations of rsl_rl < 4 files are not carried over). A
+  damaged, foreign or code-carrying file is a ValueError naming it."""
   import torch
 
   checkpoint = Path(checkpoint)
@@ -91,16 +104,20 @@ def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
     raise FileNotFoundError(f"checkpoint not found: {checkpoint}")
   try:
     state = torch.load(checkpoint, map_location=map_location, weights_only=True)
-  except pickle.UnpicklingError as e:
-    first = str(e).strip().splitlines()[0] if str(e).strip() else e.__class__.__name__
-    raise ValueError(
-      f"{checkpoint} holds more than tensors and plain data, refused without running it "
-      f"(torch.load weights_only: {first[:200]})"
-    ) from None
-  except (RuntimeError, EOFError, OSError) as e:
+  except Exception as e:  # torch raises many kinds for bad bytes; each is the file's fault
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    # torch's wording differs by version: "Unsupported global: GLOBAL m.f", or "unsupported
+    # GLOBAL m.f whose module m is blocked".
+    code = [ln for ln in lines if "global" in ln.lower() and "GLOBAL" in ln]
+    if code:
+      raise ValueError(
+        f"{checkpoint} names code to run on loading ({code[0][:160]}): refused without "
+        "running it; FastStair writes only tensors and plain data"
+      ) from None
+    first = lines[0][:120] if lines else ""
     raise ValueError(
       f"{checkpoint} is damaged or truncated, not a readable torch checkpoint "
-      f"({e.__class__.__name__}: {str(e).splitlines()[0][:120] if str(e) else ''})"
+      f"({e.__class__.__name__}{': ' + first if first else ''})"
     ) from None
   if not isinstance(state, dict) or "actor_state_dict" not in state:
     raise ValueError(f"{checkpoint} holds no actor_state_dict: not an rsl_rl checkpoint")

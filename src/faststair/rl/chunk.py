@@ -28,6 +28,7 @@ from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.io import atomic_path, write_json_atomic
+from faststair.utils.lock import run_dir_lock
 
 REPORT_FILE = "chunk.json"
 CHUNKS_FILE = "chunks.json"
@@ -144,8 +145,11 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
   Whatever an earlier chunk left in `run_dir` (a warm machine's /tmp) is removed first: the
   committed run is the only starting point."""
   if run_dir.exists():
-    shutil.rmtree(run_dir)
-  run_dir.mkdir(parents=True)
+    for stage_dir in run_dir.iterdir():  # not while another chunk trains there
+      if stage_dir.is_dir():
+        with run_dir_lock(stage_dir):
+          shutil.rmtree(stage_dir)
+  run_dir.mkdir(parents=True, exist_ok=True)
   for s in (stage, *stage_spec(stage).init_from):
     src = checkpoints / s
     ckpt = newest(src) if src.is_dir() else None

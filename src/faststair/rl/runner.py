@@ -42,9 +42,9 @@ class FastStairRunner(MjlabOnPolicyRunner):
       with atomic_path(Path(path)) as tmp:
         super().save(str(tmp), {**(infos or {}), INFOS_KEY: ours})
     except RuntimeError as e:
-      # torch reports a short write (a full disk, a quota) as "unexpected pos"; the previous
-      # checkpoints are untouched and the temporary is gone.
-      if "unexpected pos" not in str(e):
+      # torch reports a short write (a full disk, a quota) as "unexpected pos" or "file write
+      # failed"; the previous checkpoints are untouched and the temporary is gone.
+      if "unexpected pos" not in str(e) and "file write failed" not in str(e):
         raise
       free = shutil.disk_usage(Path(path).parent).free
       raise OSError(

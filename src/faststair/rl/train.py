@@ -13,7 +13,6 @@ the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_lora
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import re
 import statistics
@@ -27,6 +26,7 @@ from faststair.rl.checkpoints import (
   FORMAT,
   KIND_FILE,
   load_checkpoint,
+  read_kind_file,
   require_control_dt,
   require_kind,
   require_weights_match,
@@ -151,8 +151,9 @@ def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
 
 def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   """The newest checkpoint of `stage_dir` that loads, and its iteration. A damaged newest one
-  (a write cut short outside FastStair's atomic saves, a bad copy) is named and the one before
-  it used; two damaged in a row is an error: nothing more is skipped silently."""
+  (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
+  ``*.damaged`` and the one before it used; two damaged in a row is an error: nothing more is
+  skipped silently."""
   found = sorted(
     (
       (int(m.group(1)), p)
@@ -166,13 +167,16 @@ def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
     try:
       load_checkpoint(path)
     except ValueError as e:
-      damaged.append(str(e))
+      damaged.append((path, str(e)))
       continue
-    if damaged:
-      print(f"[faststair] {damaged[0]}; resuming from {path.name} instead", flush=True)
+    for bad, why in damaged:
+      # Renamed aside, kept for inspection: left in place it would become the stage's
+      # "newest" checkpoint again (and the next stage's init) if this run ends before it.
+      bad.rename(bad.with_name(bad.name + ".damaged"))
+      print(f"[faststair] {why}; moved to {bad.name}.damaged, resuming from {path.name}")
     return path, it
   if damaged:
-    raise ValueError(f"cannot resume {stage_dir}: " + "; ".join(damaged))
+    raise ValueError(f"cannot resume {stage_dir}: " + "; ".join(w for _, w in damaged))
   return None
 
 
@@ -196,14 +200,44 @@ def train_stage(
   `started` (``time.monotonic()``) is when the ``--max-minutes`` budget began: this process's
   start, or the launcher's for a torchrunx worker."""
   started = process_started_monotonic() if started is None else started
-  rank, _, world = worker_rank()
+  _, _, world = worker_rank()
+  inits = dict(inits or {})
   plan = launch_plan(args.gpu_ids, args.device) if world == 1 else None
-  if plan is not None and plan.workers > 1:
-    return launch_workers(plan, _train_worker, stage, args, inits, started)
   stage_dir = (args.run_dir / stage).resolve()
-  # One writer per stage directory (rank 0's under torchrun: the other ranks write nothing).
-  with run_dir_lock(stage_dir) if rank == 0 else contextlib.nullcontext():
-    return _train_stage(stage, args, dict(inits or {}), stage_dir, plan, started)
+  checked = _check_inputs(stage, args, inits, stage_dir)
+  # One writer per stage directory, taken by the launching process (held over a torchrunx
+  # launch too, whose workers then need none).
+  with run_dir_lock(stage_dir) if world == 1 else contextlib.nullcontext():
+    if plan is not None and plan.workers > 1:
+      return launch_workers(plan, _train_worker, stage, args, inits, started)
+    return _train_stage(stage, args, inits, stage_dir, plan, started, checked)
+
+
+def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_dir: Path):
+  """Everything checkable before the stage directory is touched: the options, the run
+  directory's path, the robot and each init (kind, rate, loadability, weights vs kind)."""
+  from faststair.utils.checks import require_dir_path
+
+  spec = stage_spec(stage)
+  if args.max_minutes is not None and not args.max_minutes > 0:
+    raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
+  if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
+    raise ValueError(
+      f"--num-envs, --iterations and --save-interval must be >= 1, got "
+      f"{args.num_envs}, {args.iterations}, {args.save_interval}"
+    )
+  require_dir_path("--run-dir", stage_dir)
+  if set(inits) != set(spec.init_from):
+    raise ValueError(f"stage {stage!r} starts from {list(spec.init_from)}, got {list(inits)}")
+  robot = robot_spec(
+    args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
+  )
+  init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
+  for s, k in init_kinds.items():
+    require_control_dt(k, robot.control_dt, inits[s])
+    # Damaged, foreign or of another kind: said now, not after the env build.
+    require_weights_match(load_checkpoint(inits[s]), k, inits[s])
+  return spec, robot, init_kinds
 
 
 def _train_stage(
@@ -213,32 +247,20 @@ def _train_stage(
   stage_dir: Path,
   plan: LaunchPlan | None,
   started: float,
+  checked: tuple,
 ) -> Path:
   rank, local_rank, _ = worker_rank()
-  spec = stage_spec(stage)
-  robot = robot_spec(
-    args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
-  )
+  spec, robot, init_kinds = checked
   device = plan.device if plan is not None else f"cuda:{local_rank}"
-  if args.max_minutes is not None and not args.max_minutes > 0:
-    raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
-  if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
-    raise ValueError(
-      f"--num-envs, --iterations and --save-interval must be >= 1, got "
-      f"{args.num_envs}, {args.iterations}, {args.save_interval}"
-    )
-  if set(inits) != set(spec.init_from):
-    raise ValueError(f"stage {stage!r} starts from {list(spec.init_from)}, got {list(inits)}")
-  init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
-  for s, k in init_kinds.items():
-    require_control_dt(k, robot.control_dt, inits[s])
-    # Damaged, foreign or of another kind: said now, not after the env build.
-    require_weights_match(load_checkpoint(inits[s]), k, inits[s])
-  _remove_orphans(stage_dir)
+  if rank == 0:
+    _remove_orphans(stage_dir)
   previous = resumable_checkpoint(stage_dir) if args.resume else latest_checkpoint(stage_dir)
   if args.resume and previous is not None and (stage_dir / KIND_FILE).is_file():
-    kind_path = stage_dir / KIND_FILE
-    require_control_dt(json.loads(kind_path.read_text()), robot.control_dt, kind_path)
+    # The run being resumed is this stage's, robot's and rate's, and its weights are what its
+    # kind says: checked before the env is built and kind.json rewritten.
+    kind = require_kind(previous[0], stage, robot.name, stage)
+    require_control_dt(kind, robot.control_dt, stage_dir / KIND_FILE)
+    require_weights_match(load_checkpoint(previous[0]), kind, previous[0])
   if previous is not None and not args.resume:
     raise ValueError(
       f"{stage_dir} already holds {previous[0].name}; pass --resume to continue it, or choose "
@@ -383,7 +405,7 @@ def _recorded_description(args: TrainArgs, stage_dir: Path, inits: dict[str, Pat
   kinds += [Path(p).parent / KIND_FILE for p in inits.values()]
   for path in kinds:
     if path.is_file():
-      kind = json.loads(path.read_text())
+      kind = read_kind_file(path)
       recorded = kind.get("robot_description")
       if kind.get("robot") == args.robot and recorded and Path(recorded).is_dir():
         return recorded

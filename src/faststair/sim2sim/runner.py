@@ -433,7 +433,12 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
   if args.duration is not None:
     require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
   require_range("--gait-freq", args.gait_freq, 0.0, 4.0, lo_open=True, unit="Hz")
-  require_range("--max-speed", args.max_speed, 0.0, 5.0, lo_open=True, unit="m/s")
+  require_range("--max-speed", args.max_speed, 0.0, 5.0, unit="m/s")
+  from faststair.rl.export import read_metadata
+
+  control_dt = float(read_metadata(args.policy).get("control_dt") or 0.02)
+  if args.duration is not None and args.duration < control_dt:
+    raise ValueError(f"--duration {args.duration} is shorter than one control step ({control_dt})")
   output_dir("--out", args.out)
   sim = Sim2Sim(
     args.policy, args.scene, args.gait_freq, args.perception, args.robot_description, args.robot

@@ -38,12 +38,18 @@ def warn_outside(option: str, value: float, band: tuple[float, float], what: str
   return True
 
 
-def output_dir(option: str, path: Path) -> Path:
-  """`path` usable as an output directory (created): not a file, writable."""
+def require_dir_path(option: str, path: Path) -> Path:
+  """`path` can be (or become) a directory: neither it nor a parent is a file. Touches nothing."""
   path = Path(path)
   for p in (path, *path.parents):
     if p.exists() and not p.is_dir():
       raise NotADirectoryError(f"{option} {path}: {p} is a file, not a directory")
+  return path
+
+
+def output_dir(option: str, path: Path) -> Path:
+  """`path` usable as an output directory (created): not a file, writable."""
+  path = require_dir_path(option, path)
   try:
     path.mkdir(parents=True, exist_ok=True)
   except PermissionError:

@@ -23,14 +23,19 @@ def atomic_path(path: Path) -> Iterator[Path]:
     yield Path(tmp)
     # Data on disk before the rename, and the rename itself after: a power cut can then leave
     # the old file or the new one, never a renamed empty one.
-    with open(tmp, "rb") as f:
-      os.fsync(f.fileno())
-    os.replace(tmp, path)
-    dir_fd = os.open(path.parent, os.O_RDONLY)
     try:
-      os.fsync(dir_fd)
-    finally:
-      os.close(dir_fd)
+      with open(tmp, "rb") as f:
+        os.fsync(f.fileno())
+    except OSError as e:  # ENOSPC surfaces here on some filesystems (NFS): name the file
+      raise OSError(e.errno, f"{e.strerror} writing {path}") from None
+    os.replace(tmp, path)
+    # Some network and FUSE filesystems refuse a directory fsync (EINVAL) after a good write.
+    with contextlib.suppress(OSError):
+      dir_fd = os.open(path.parent, os.O_RDONLY)
+      try:
+        os.fsync(dir_fd)
+      finally:
+        os.close(dir_fd)
   except BaseException:
     with contextlib.suppress(FileNotFoundError):
       os.unlink(tmp)

@@ -24,18 +24,9 @@ class RunDirLocked(RuntimeError):
 @contextlib.contextmanager
 def run_dir_lock(directory: Path) -> Iterator[Path]:
   """Hold the exclusive lock of `directory` (created if needed) inside the block."""
-  directory = Path(directory)
-  for parent in (directory, *directory.parents):
-    if parent.exists() and not parent.is_dir():
-      raise NotADirectoryError(f"run directory {directory}: {parent} is a file")
-  try:
-    directory.mkdir(parents=True, exist_ok=True)
-  except PermissionError:
-    raise PermissionError(
-      f"run directory {directory} cannot be created: permission denied"
-    ) from None
-  if not os.access(directory, os.W_OK):
-    raise PermissionError(f"run directory {directory} is not writable")
+  from faststair.utils.checks import output_dir
+
+  directory = output_dir("--run-dir", directory)
   path = directory / LOCK_FILE
   fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
   try:
@@ -47,6 +38,8 @@ def run_dir_lock(directory: Path) -> Iterator[Path]:
         f"{directory} is being trained into by {holder}; wait for it, stop it, or choose "
         "another --run-dir"
       ) from None
+    except OSError as e:
+      raise OSError(e.errno, f"cannot lock {path}: {e.strerror} (NFS without locks?)") from None
     os.ftruncate(fd, 0)
     since = time.strftime("%Y-%m-%dT%H:%M:%S")
     os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()} since {since}\n".encode(), 0)
