@@ -56,6 +56,8 @@ def test_a_code_carrying_checkpoint_is_refused_everywhere(crafted, tmp_path):
     main(["export", str(ckpt), "--out", str(tmp_path / "x.onnx")])
   with pytest.raises(ValueError, match="refused without running it"):
     TrainExpertLowArgs(init=ckpt, device="cpu", run_dir=tmp_path / "run").run()
+  with pytest.raises(SystemExit, match="refused without running it"):
+    main(["eval", "success", "--policy", str(ckpt), "--out", str(tmp_path / "eval")])
   # A resume treats it as unreadable: named, and nothing older to fall back to.
   with pytest.raises(ValueError, match="cannot resume .*refused without running it"):
     resumable_checkpoint(ckpt.parent)

@@ -60,8 +60,9 @@ def test_several_gpus_launch_one_torchrunx_worker_each(monkeypatch, tmp_path):
   assert "MUJOCO*" in kw["copy_env_vars"] and "CUDA*" in kw["copy_env_vars"]
   assert os.environ["CUDA_VISIBLE_DEVICES"] == "0,2"
   assert seen["fn"].__name__ == "_train_worker" and seen["args"][0] == "pretrain"
-  # Nothing was trained or written by the launcher itself.
-  assert not list(tmp_path.iterdir())
+  # The launcher trained and wrote nothing; it holds the stage's lock for the workers.
+  assert [p.name for p in tmp_path.iterdir()] == ["pretrain"]
+  assert [p.name for p in (tmp_path / "pretrain").iterdir()] == [".lock"]
 
 
 def test_worker_rank(monkeypatch):

@@ -306,8 +306,7 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
 
   if args.num_robots < 1:
     raise ValueError(f"--num-robots must be >= 1, got {args.num_robots}")
-  # An episode of under a second holds no stair step and no velocity estimate.
-  require_range("--duration", args.duration, 1.0, 3600.0, unit="s")
+  require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
   require_range("--step-height", args.step_height, 0.0, MAX_RISE_M, lo_open=True, unit="m")
   require_range("--tread", args.tread, 0.1, 2.0, unit="m")
   speeds = list(getattr(args, "speeds", ()))
@@ -326,6 +325,11 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   for name, ckpt in policies.items():
     kind = read_kind(ckpt)
     require_weights_match(load_checkpoint(ckpt), kind, ckpt)
+    control_dt = float(kind["deployment"].get("control_dt") or 0.02)
+    if args.duration < control_dt:  # zero steps: no result, NaN metrics
+      raise ValueError(
+        f"--duration {args.duration} is shorter than {name}'s control step ({control_dt} s)"
+      )
     band = stage_spec(kind["stage"]).lin_vel_x
     for v in speeds:
       warn_outside(option, v, band, f"{name}'s ({kind['stage']}) trained v_x band")
