@@ -71,6 +71,9 @@ def test_a_chunk_returns_what_the_runbook_promises(flow):
   rows = read_progress(tmp / "out1" / "progress.csv")
   assert [r.iteration for r in rows] == [0, 1] and rows[-1].env_steps == 192
   assert "[faststair chunk] pretrain: iterations 0..1" in log1
+  # Each checkpoint refreshed the return (a command killed later still brings one back); the
+  # final one replaced it.
+  assert "return updated: model_0.pt" in log1 and "return updated: model_1.pt" in log1
 
 
 def test_the_next_chunk_resumes_from_the_committed_one(flow):

@@ -174,7 +174,6 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
 
 def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   from faststair.bench.env import BenchEnvArgs, bench_env
-  from faststair.rl.checkpoints import write_compact
   from faststair.rl.launch import resolve_device
   from faststair.rl.pipeline import PRESETS
   from faststair.rl.train import TrainArgs, train_stage
@@ -231,43 +230,82 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     save_interval=50,
     max_minutes=train_min,
   )
-  final = train_stage(args.stage, train_args, inits, started=started)
   stage_dir = run_dir / args.stage
-  compact = write_compact(final, args.out / final.name)
-  shutil.copy2(stage_dir / KIND_FILE, args.out / KIND_FILE)
-  shutil.copy2(stage_dir / PROGRESS_FILE, args.out / PROGRESS_FILE)
-  rows = [r for r in read_progress(stage_dir / PROGRESS_FILE) if r.iteration >= first]
-  report = ChunkReport(
-    stage=args.stage,
-    robot=args.robot,
-    first_iteration=first,
-    last_iteration=int(load_checkpoint(compact)["iter"]),
-    env_steps=rows[-1].env_steps if rows else steps_before,
-    chunk_env_steps=(rows[-1].env_steps if rows else steps_before) - steps_before,
-    num_envs=args.num_envs,
-    minutes=args.minutes,
-    wall_s=round(time.monotonic() - started, 1),
-    train_s=round((rows[-1].train_s if rows else train_s_before) - train_s_before, 1),
-    device=device,
-    gpu_name=_gpu_name(device),
-    env_steps_per_s=statistics.median(r.env_steps_per_s for r in rows) if rows else math.nan,
-    planner_ms_per_step=_bench_value(bench, "planner_ms_per_step"),
-    gpu_mem_peak_mib=_finite_max(r.gpu_mem_peak_mib for r in rows),
-    gpu_mem_used_mib=_finite_max(r.gpu_mem_used_mib for r in rows),
-    throughput_vs_mjlab=bench["ratio"] if bench else None,
-    bench=bench,
-    checkpoint=compact.name,
-    resumed_from=resumed.name if resumed else None,
-    date=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+  context = _ReturnContext(
+    args=args, stage_dir=stage_dir, first=first, steps_before=steps_before,
+    train_s_before=train_s_before, bench=bench, resumed=resumed, device=device, started=started,
+  )  # fmt: skip
+  # Every checkpoint refreshes the return, so a command killed at its time limit still brings
+  # back the last one (at most save_interval iterations lost), not nothing.
+  final = train_stage(
+    args.stage, train_args, inits, started=started, on_checkpoint=context.write_return
   )
-  write_json_atomic(args.out / REPORT_FILE, report.to_json())
-  size = compact.stat().st_size
+  report = context.write_return(final)
+  size = (args.out / report.checkpoint).stat().st_size
   print(
     f"[faststair chunk] {args.stage}: iterations {first}..{report.last_iteration}, "
-    f"{report.env_steps_per_s:.0f} env-steps/s, wrote {compact} ({size / 1e6:.1f} MB)",
+    f"{report.env_steps_per_s:.0f} env-steps/s, wrote {args.out / report.checkpoint} "
+    f"({size / 1e6:.1f} MB)",
     flush=True,
   )
   return report
+
+
+@dataclass(kw_only=True)
+class _ReturnContext:
+  """What a chunk's return is built from, besides the checkpoint."""
+
+  args: ChunkRunArgs
+  stage_dir: Path
+  first: int
+  steps_before: int
+  train_s_before: float
+  bench: dict | None
+  resumed: Path | None
+  device: str
+  started: float
+
+  def write_return(self, checkpoint: Path) -> ChunkReport:
+    """`checkpoint` (compact), kind.json, progress.csv and chunk.json into ``--out``, each
+    atomically, replacing an earlier checkpoint there."""
+    from faststair.rl.checkpoints import write_compact
+
+    args, out = self.args, self.args.out
+    compact = write_compact(checkpoint, out / checkpoint.name)
+    for old in out.glob("model_*.pt"):
+      if old != compact:
+        old.unlink()
+    for name in (KIND_FILE, PROGRESS_FILE):
+      with atomic_path(out / name) as tmp:
+        shutil.copyfile(self.stage_dir / name, tmp)
+    rows = [r for r in read_progress(self.stage_dir / PROGRESS_FILE) if r.iteration >= self.first]
+    last = rows[-1] if rows else None
+    report = ChunkReport(
+      stage=args.stage,
+      robot=args.robot,
+      first_iteration=self.first,
+      last_iteration=int(load_checkpoint(compact)["iter"]),
+      env_steps=last.env_steps if last else self.steps_before,
+      chunk_env_steps=(last.env_steps if last else self.steps_before) - self.steps_before,
+      num_envs=args.num_envs,
+      minutes=args.minutes,
+      wall_s=round(time.monotonic() - self.started, 1),
+      train_s=round((last.train_s if last else self.train_s_before) - self.train_s_before, 1),
+      device=self.device,
+      gpu_name=_gpu_name(self.device),
+      env_steps_per_s=statistics.median(r.env_steps_per_s for r in rows) if rows else math.nan,
+      planner_ms_per_step=_bench_value(self.bench, "planner_ms_per_step"),
+      gpu_mem_peak_mib=_finite_max(r.gpu_mem_peak_mib for r in rows),
+      gpu_mem_used_mib=_finite_max(r.gpu_mem_used_mib for r in rows),
+      throughput_vs_mjlab=self.bench["ratio"] if self.bench else None,
+      bench=self.bench,
+      checkpoint=compact.name,
+      resumed_from=self.resumed.name if self.resumed else None,
+      date=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    )
+    write_json_atomic(out / REPORT_FILE, report.to_json())
+    print(f"[faststair chunk] return updated: {compact.name}", flush=True)
+    return report
 
 
 def _counters(checkpoint: Path | None) -> tuple[int, int, float]:

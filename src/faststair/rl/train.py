@@ -17,6 +17,7 @@ import math
 import re
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -194,11 +195,13 @@ def train_stage(
   inits: dict[str, Path] | None = None,
   *,
   started: float | None = None,
+  on_checkpoint: Callable[[Path], None] | None = None,
 ) -> Path:
   """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint.
 
   `started` (``time.monotonic()``) is when the ``--max-minutes`` budget began: this process's
-  start, or the launcher's for a torchrunx worker."""
+  start, or the launcher's for a torchrunx worker. `on_checkpoint` is called with each
+  checkpoint rank 0 has written (a GPU chunk refreshes its return with it)."""
   started = process_started_monotonic() if started is None else started
   _, _, world = worker_rank()
   inits = dict(inits or {})
@@ -209,8 +212,8 @@ def train_stage(
   # launch too, whose workers then need none).
   with run_dir_lock(stage_dir) if world == 1 else contextlib.nullcontext():
     if plan is not None and plan.workers > 1:
-      return launch_workers(plan, _train_worker, stage, args, inits, started)
-    return _train_stage(stage, args, inits, stage_dir, plan, started, checked)
+      return launch_workers(plan, _train_worker, stage, args, inits, started, on_checkpoint)
+    return _train_stage(stage, args, inits, stage_dir, plan, started, checked, on_checkpoint)
 
 
 def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_dir: Path):
@@ -248,6 +251,7 @@ def _train_stage(
   plan: LaunchPlan | None,
   started: float,
   checked: tuple,
+  on_checkpoint: Callable[[Path], None] | None = None,
 ) -> Path:
   rank, local_rank, _ = worker_rank()
   spec, robot, init_kinds = checked
@@ -324,6 +328,14 @@ def _train_stage(
     print(f"[faststair] {stage}: initialising actor and critic from {path}")
     runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
   _print_progress_lines(runner, env, stage_dir)
+  if on_checkpoint is not None and rank == 0:
+    save = runner.save
+
+    def save_and_report(path, infos=None):
+      save(path, infos)
+      on_checkpoint(Path(path))
+
+    runner.save = save_and_report
   if args.max_minutes is not None:
     _stop_within(runner, stage_dir, started, 60.0 * args.max_minutes)
   try:
@@ -346,10 +358,10 @@ def _train_stage(
   return final[0]
 
 
-def _train_worker(stage: Stage, args: TrainArgs, inits, started: float) -> Path:
+def _train_worker(stage: Stage, args: TrainArgs, inits, started: float, on_checkpoint) -> Path:
   """One torchrunx worker: the same stage on ``cuda:LOCAL_RANK``, the budget counted from the
   launcher's start."""
-  return train_stage(stage, args, inits, started=started)
+  return train_stage(stage, args, inits, started=started, on_checkpoint=on_checkpoint)
 
 
 class _BudgetSpent(Exception):
