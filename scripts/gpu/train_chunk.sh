@@ -6,8 +6,8 @@
 # $OUT: the compact checkpoint, kind.json, progress.csv (per-iteration scalars), chunk.json
 # (env-steps/s, planner ms/step CUDA-synchronised, peak GPU memory, FastStair/mjlab throughput),
 # bench_env.json and train.log. Back here: `faststair chunk commit DIR`.
-# Environment: ROBOT (g1), CHECKPOINTS (checkpoints/$ROBOT), NUM_ENVS (4096), DEVICE (cuda), BENCH_STEPS (100), ITERATIONS
-# (the paper preset's), WORK_DIR (/tmp/faststair_chunk), SITE (/tmp/site: the wheels
+# Environment: ROBOT (g1), CHECKPOINTS (checkpoints/$ROBOT), NUM_ENVS (4096), DEVICE (cuda),
+# BENCH_STEPS (100; 0: no benchmark), ITERATIONS (the paper preset's), WORK_DIR (/tmp/faststair_chunk), SITE (/tmp/site: the wheels
 # install_wheels.sh installed), PYTHON (python3). The CPU dry run in tests/rl/test_chunk.py
 # sets them small.
 set -euo pipefail
@@ -26,9 +26,20 @@ fi
 export PYTHONUNBUFFERED=1
 mkdir -p "$OUT"
 if command -v nvidia-smi >/dev/null; then nvidia-smi --query-gpu=name,memory.total --format=csv,noheader || true; fi
+started=$(date +%s)
 iterations=()
 [ -n "${ITERATIONS:-}" ] && iterations=(--iterations "$ITERATIONS")
-"$PYTHON" -m faststair.cli chunk run "$stage" --minutes "$minutes" \
+bench=()
+if [ "${BENCH_STEPS:-100}" -gt 0 ]; then
+  # Its own process: its envs' GPU memory is gone before training starts, and Warp's kernel
+  # cache it fills on disk serves the training's env build.
+  "$PYTHON" -m faststair.cli bench env --num-envs "${NUM_ENVS:-4096}" \
+    --device "${DEVICE:-cuda}" --robot "$ROBOT" --steps "${BENCH_STEPS:-100}" \
+    --out "$OUT/bench_env.json" 2>&1 | tee "$OUT/train.log"
+  bench=(--bench "$OUT/bench_env.json")
+fi
+left=$(awk -v m="$minutes" -v s="$started" -v n="$(date +%s)" 'BEGIN { printf "%.3f", m - (n - s) / 60 }')
+"$PYTHON" -m faststair.cli chunk run "$stage" --minutes "$left" \
   --checkpoints "${CHECKPOINTS:-checkpoints/$ROBOT}" --robot "$ROBOT" --out "$OUT" \
-  --num-envs "${NUM_ENVS:-4096}" --device "${DEVICE:-cuda}" --bench-steps "${BENCH_STEPS:-100}" \
-  --work-dir "${WORK_DIR:-/tmp/faststair_chunk}" "${iterations[@]}" 2>&1 | tee "$OUT/train.log"
+  --num-envs "${NUM_ENVS:-4096}" --device "${DEVICE:-cuda}" "${bench[@]}" \
+  --work-dir "${WORK_DIR:-/tmp/faststair_chunk}" "${iterations[@]}" 2>&1 | tee -a "$OUT/train.log"

@@ -110,6 +110,12 @@ def test_stale_or_wrong_returns_are_refused(flow):
   )
   with pytest.raises(ValueError, match="holds no checkpoint: train pretrain first"):
     wrong_order.run()
+  other_envs = ChunkRunArgs(
+    stage="pretrain", minutes=1, checkpoints=tmp / "checkpoints" / "g1", out=tmp / "x",
+    work_dir=tmp / "w3", num_envs=8, device="cpu", bench=tmp / "out1" / "bench_env.json",
+  )  # fmt: skip
+  with pytest.raises(ValueError, match="timed g1 at 4 envs, this chunk trains g1 at 8"):
+    other_envs.run()
   with pytest.raises(ValueError, match="lora stage cannot be trained in chunks yet"):
     ChunkRunArgs(stage="lora", minutes=1, checkpoints=tmp / "empty", out=tmp / "x").run()
 

@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import pytest
 import torch
 
-from faststair.rl.progress import ProgressRow, append_row, read_progress
+from faststair.rl.progress import ProgressRow, append_row, read_progress, restart_at
 from faststair.rl.runner import FastStairRunner
 
 
@@ -75,6 +75,8 @@ def test_progress_rows_continue_and_a_redo_replaces_the_tail(tmp_path):
   for it in range(4):
     append_row(path, _row(it))
   # A resume from the iteration-1 checkpoint redoes 2 and 3: no duplicate rows.
+  restart_at(path, 2)
+  assert [r.iteration for r in read_progress(path)] == [0, 1]
   append_row(path, _row(2))
   rows = read_progress(path)
   assert [r.iteration for r in rows] == [0, 1, 2]

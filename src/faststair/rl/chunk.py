@@ -101,7 +101,7 @@ class ChunkRunArgs:
 
   stage: tyro.conf.Positional[Stage]
   minutes: float
-  """Wall-time budget of the whole chunk [min], benchmark and start-up included."""
+  """Wall-time budget of this process [min], start-up, training and the return included."""
   checkpoints: Path = Path("checkpoints/g1")
   """The committed run directory (read only; copied to --work-dir)."""
   out: Path = Path("chunk_out")
@@ -112,8 +112,9 @@ class ChunkRunArgs:
   device: str = "auto"
   iterations: int | None = None
   """The stage's total iterations; None: the paper preset's budget."""
-  bench_steps: int = 100
-  """Env steps of the throughput benchmark per task (0: none)."""
+  bench: Path | None = None
+  """A `faststair bench env` result (JSON) of the same call, robot and envs, folded into the
+  report (train_chunk.sh runs the benchmark first, in its own process)."""
   seed: int = 42
 
   def run(self) -> ChunkReport:
@@ -173,7 +174,6 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
 
 
 def run_chunk(args: ChunkRunArgs) -> ChunkReport:
-  from faststair.bench.env import BenchEnvArgs, bench_env
   from faststair.rl.launch import resolve_device
   from faststair.rl.pipeline import PRESETS
   from faststair.rl.train import TrainArgs, train_stage
@@ -197,28 +197,12 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
       "train the next stage"
     )
   args.out.mkdir(parents=True, exist_ok=True)
-  bench = None
-  if args.bench_steps > 0:
-    bench = bench_env(
-      BenchEnvArgs(
-        num_envs=args.num_envs,
-        device=device,
-        robot=args.robot,
-        steps=args.bench_steps,
-        out=args.out / "bench_env.json",
-      )
-    )
-    if device.startswith("cuda"):
-      import torch
-
-      # The training's peak memory, not the benchmark's two envs'.
-      torch.cuda.empty_cache()
-      torch.cuda.reset_peak_memory_stats(device)
+  bench = _read_bench(args.bench, args) if args.bench is not None else None
   # Training stops AFTER_STOP_S before the budget: the stop's checkpoint, closing the env and
   # writing the return come after it.
   train_min = args.minutes - AFTER_STOP_S / 60.0
   if (time.monotonic() - started) / 60.0 >= train_min:
-    raise ValueError(f"start-up and benchmark used the whole {args.minutes} min: no training")
+    raise ValueError(f"start-up used the whole {args.minutes} min: no training")
   train_args = TrainArgs(
     num_envs=args.num_envs,
     iterations=budget,
@@ -306,6 +290,22 @@ class _ReturnContext:
     write_json_atomic(out / REPORT_FILE, report.to_json())
     print(f"[faststair chunk] return updated: {compact.name}", flush=True)
     return report
+
+
+def _read_bench(path: Path, args: ChunkRunArgs) -> dict:
+  """A `faststair bench env` result, checked to be of this chunk's robot and envs."""
+  try:
+    bench = json.loads(Path(path).read_text())
+  except (OSError, json.JSONDecodeError) as e:
+    raise ValueError(f"--bench {path}: not a readable bench env result ({e})") from None
+  if not isinstance(bench, dict) or "ratio" not in bench or "tasks" not in bench:
+    raise ValueError(f"--bench {path}: not a `faststair bench env` result")
+  if (bench.get("robot"), bench.get("num_envs")) != (args.robot, args.num_envs):
+    raise ValueError(
+      f"--bench {path} timed {bench.get('robot')} at {bench.get('num_envs')} envs, this chunk "
+      f"trains {args.robot} at {args.num_envs}"
+    )
+  return bench
 
 
 def _counters(checkpoint: Path | None) -> tuple[int, int, float]:

@@ -50,18 +50,25 @@ class ProgressRow:
 
 
 def append_row(path: Path, row: ProgressRow) -> None:
-  """Append `row` (with a header if the file is new). A resume that restarts below the last
-  row (a run continued from an older checkpoint) first drops the rows it will redo."""
+  """Append `row`, with a header if the file is new."""
   path = Path(path)
-  rows = read_progress(path) if path.is_file() else []
-  if rows and rows[-1].iteration >= row.iteration:
-    write_progress(path, [r for r in rows if r.iteration < row.iteration])
   new = not path.is_file()
   with path.open("a", newline="") as f:
     writer = csv.DictWriter(f, fieldnames=ProgressRow.columns())
     if new:
       writer.writeheader()
     writer.writerow(asdict(row))
+
+
+def restart_at(path: Path, iteration: int) -> None:
+  """Drop the rows from `iteration` on: a run resumed from an older checkpoint redoes them
+  (called once when training starts, not per row)."""
+  path = Path(path)
+  if not path.is_file():
+    return
+  rows = read_progress(path)
+  if rows and rows[-1].iteration >= iteration:
+    write_progress(path, [r for r in rows if r.iteration < iteration])
 
 
 def write_progress(path: Path, rows: list[ProgressRow]) -> None:

@@ -39,7 +39,7 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
-from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row
+from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row, restart_at
 from faststair.robots import RobotDescription, RobotSpec, robot_spec
 from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
@@ -137,17 +137,16 @@ class TrainPretrainedArgs(TrainArgs):
     return train_stage("pretrained", self)
 
 
+def _checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
+  """(iteration, ``model_<iter>.pt``) of `stage_dir`, newest first."""
+  paths = Path(stage_dir).glob("model_*.pt")
+  return sorted(((int(m[1]), p) for p in paths if (m := CHECKPOINT.match(p.name))), reverse=True)
+
+
 def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   """The newest ``model_<iter>.pt`` in `stage_dir` and its iteration, or None."""
-  found = [
-    (int(m.group(1)), p)
-    for p in Path(stage_dir).glob("model_*.pt")
-    if (m := CHECKPOINT.match(p.name))
-  ]
-  if not found:
-    return None
-  it, path = max(found)
-  return path, it
+  found = _checkpoints(stage_dir)
+  return (found[0][1], found[0][0]) if found else None
 
 
 def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
@@ -155,14 +154,7 @@ def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
   ``*.damaged`` and the one before it used; two damaged in a row is an error: nothing more is
   skipped silently."""
-  found = sorted(
-    (
-      (int(m.group(1)), p)
-      for p in Path(stage_dir).glob("model_*.pt")
-      if (m := CHECKPOINT.match(p.name))
-    ),
-    reverse=True,
-  )
+  found = _checkpoints(stage_dir)
   damaged = []
   for it, path in found[:2]:
     try:
@@ -327,6 +319,8 @@ def _train_stage(
     (path,) = inits.values()
     print(f"[faststair] {stage}: initialising actor and critic from {path}")
     runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
+  if rank == 0:
+    restart_at(stage_dir / PROGRESS_FILE, start_iter)
   _print_progress_lines(runner, env, stage_dir)
   if on_checkpoint is not None and rank == 0:
     save = runner.save
