@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from faststair.planner import PlannerCfg, PlannerInputs
+from faststair.planner import PlannerCfg, PlannerInputs, cell_index, stance_foot, swing_foot
 
 
 def env_numpy(s: PlannerInputs, b: int) -> dict:
@@ -123,12 +123,9 @@ def reference_plan(cfg: PlannerCfg, s: dict) -> tuple[float, tuple[int, int] | N
 
 
 def cell_of(cfg: PlannerCfg, xy: torch.Tensor) -> tuple[int, int]:
-  """Map cell (i, j) whose centre is at the map-frame point `xy` ``[2]``."""
-  H, W = cfg.map_shape
-  return (
-    int(round(float(xy[0]) / cfg.resolution + (H - 1) / 2)),
-    int(round(float(xy[1]) / cfg.resolution + (W - 1) / 2)),
-  )
+  """Map cell (i, j) whose centre is at the map-frame point `xy` ``[2]`` (not clamped)."""
+  i, j = cell_index(cfg, xy, clamp=False)
+  return int(i), int(j)
 
 
 @pytest.fixture
@@ -174,26 +171,27 @@ def _zero_policy(out: Path, robot) -> tuple[Path, Path]:
   holds its default pose. Its kind.json comes from a real 1-env task, as training writes it."""
   from mjlab.envs import ManagerBasedRlEnv
 
-  from faststair.rl.export import build_actor, export_policy
+  from faststair.rl.contract import PolicyContract
+  from faststair.rl.export import export_policy
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
-  from faststair.rl.train import checkpoint_kind
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-  from faststair.utils.io import write_json_atomic
 
   cfg = stairs_env_cfg(robot, "pretrain", play=True)
   cfg.scene.num_envs = 1
   cfg.scene.terrain.terrain_generator.num_rows = cfg.scene.terrain.terrain_generator.num_cols = 1
   env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
-  kind = checkpoint_kind(robot, "pretrain", env, stairs_ppo_cfg(), {})
+  contract = PolicyContract.from_env(
+    robot, "pretrain", env, stairs_ppo_cfg("pretrain", robot.name, robot.control_dt), {}
+  )
   env.close()
-  actor = build_actor(kind)
+  actor = contract.build_actor()
   last = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)][-1]
   torch.nn.init.zeros_(last.weight)
   torch.nn.init.zeros_(last.bias)
   out = out / "pretrain"
   out.mkdir()
   torch.save({"actor_state_dict": actor.state_dict()}, out / "model_0.pt")
-  write_json_atomic(out / "kind.json", kind)
+  contract.write(out)
   return out / "model_0.pt", export_policy(out / "model_0.pt", out / "policy.onnx")
 
 
@@ -303,28 +301,15 @@ def one_staircase_cfg():
     num_cols: int = 1,
   ):
     from faststair.robots import robot_spec
-    from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-    from faststair.tasks.terrains import TREAD_RANGE, RandomTreadPyramidStairsCfg
+    from faststair.tasks.stairs_env_cfg import single_staircase, stairs_env_cfg
 
     cfg = stairs_env_cfg(robot or robot_spec("g1"), "pretrain", play=play)
     cfg.scene.num_envs = num_envs
     cfg.seed = seed
-    gen = cfg.scene.terrain.terrain_generator
-    gen.seed = seed
-    gen.sub_terrains = {
-      "stairs": RandomTreadPyramidStairsCfg(
-        proportion=1.0,
-        step_height_range=(rise, rise),
-        tread_range=(tread, tread) if tread else TREAD_RANGE,
-        platform_width=0.6,
-        border_width=1.0,
-      )
-    }
-    gen.num_rows, gen.num_cols = 1, num_cols
-    gen.curriculum = False
-    cfg.scene.terrain.max_init_terrain_level = None
-    cfg.events.pop("randomize_terrain", None)
-    return cfg
+    cfg.scene.terrain.terrain_generator.seed = seed
+    return single_staircase(
+      cfg, rise=rise, up=False, tread=tread, platform_width=0.6, num_cols=num_cols
+    )
 
   return make
 
@@ -339,10 +324,10 @@ class _ScriptedCommand:
     return self._feet
 
   def swing_foot_w(self):
-    return torch.where(self.swing_left[:, None], self._feet[:, 0], self._feet[:, 1])
+    return swing_foot(self._feet, self.swing_left)
 
   def stance_sole_z(self):
-    return torch.where(self.swing_left, self._feet[:, 1, 2], self._feet[:, 0, 2])
+    return stance_foot(self._feet[..., 2], self.swing_left)
 
 
 def _scripted_env(**state):
@@ -381,3 +366,60 @@ def _scripted_env(**state):
 def scripted_env():
   """`make(**state) -> env`: see `_scripted_env`."""
   return _scripted_env
+
+
+class FigurePixels:
+  """A written PNG figure's pixels (RGB in [0, 1], ``[H, W, 3]``) and the statistics figure
+  tests check: size, how much is drawn, and which colours."""
+
+  def __init__(self, path: Path):
+    import matplotlib.image
+
+    assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    img = matplotlib.image.imread(path)
+    self.rgb = (img[..., :3] / 255.0 if img.dtype == np.uint8 else img[..., :3]).astype(float)
+
+  @property
+  def size(self) -> tuple[int, int]:
+    """(width, height) in pixels: figsize * dpi for a figure saved without a tight bbox."""
+    return self.rgb.shape[1], self.rgb.shape[0]
+
+  def share(self, colour, tol: float = 0.04, min_alpha: float = 0.5) -> float:
+    """Fraction of pixels of the matplotlib colour `colour`: within `tol` (every channel) of
+    it, or of it antialiased over white with an opacity of at least `min_alpha` (thin lines).
+    A grey is not told apart from antialiased black (text, axes) this way."""
+    from matplotlib.colors import to_rgb
+
+    d = np.array(to_rgb(colour)) - 1.0  # from white to the colour
+    a = ((self.rgb - 1.0) @ d / d.dot(d)).clip(min_alpha, 1.0) if d.any() else 1.0
+    expected = 1.0 + np.asarray(a)[..., None] * d
+    return float((np.abs(self.rgb - expected).max(axis=-1) <= tol).mean())
+
+  def ink(self) -> float:
+    """Fraction of pixels that are not (near) white: what the figure draws."""
+    return 1.0 - self.share("white", tol=0.02)
+
+  def distinct(self) -> int:
+    """Number of distinct colours (8 bits per channel)."""
+    q = np.round(self.rgb * 255).astype(np.int64)
+    return len(np.unique(q[..., 0] << 16 | q[..., 1] << 8 | q[..., 2]))
+
+
+def check_figure(path, size=None, colours=(), min_share: float = 1e-4) -> FigurePixels:
+  """Assert the PNG at `path` is a drawn figure: `size` (width, height) if given, neither blank
+  nor one colour (axes, text and data: many colours, some ink but not all), and each of
+  `colours` drawn on at least `min_share` of it. Returns its pixels for further checks."""
+  px = FigurePixels(path)
+  if size is not None:
+    assert px.size == tuple(size), f"{path}: {px.size} px, expected {tuple(size)}"
+  assert px.distinct() > 20 and 0.005 < px.ink() < 0.995, f"{path} looks blank"
+  for c in colours:
+    assert px.share(c) >= min_share, f"{path}: {c} covers {px.share(c):.2e} < {min_share:.0e}"
+  return px
+
+
+@pytest.fixture
+def figure():
+  """`check(path, size=None, colours=(), min_share=1e-4) -> FigurePixels`: see `check_figure`
+  (and `FigurePixels` for the statistics)."""
+  return check_figure

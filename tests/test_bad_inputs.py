@@ -1,13 +1,14 @@
 """Bad input through the user-facing commands: each refused before any simulation, with one
 line that names the option or file (the table of issue 15's probes)."""
 
-import json
+import dataclasses
 import shutil
 
 import pytest
 
 from faststair.cli import main
 from faststair.eval.mjlab_eval import EvalSuccessArgs, check_eval_args, parse_policies
+from faststair.rl.contract import PolicyContract
 
 
 @pytest.fixture(scope="module")
@@ -23,9 +24,9 @@ def files(tmp_path_factory, zero_policy):
   wrong = tmp / "wrong" / "pretrain"
   wrong.mkdir(parents=True)
   shutil.copy(ckpt, wrong)
-  kind = json.loads((ckpt.parent / "kind.json").read_text())
-  kind["actor_obs_dim"] += 26
-  (wrong / "kind.json").write_text(json.dumps(kind))
+  contract = PolicyContract.of_checkpoint(ckpt)
+  dims = (*contract.actor_obs_dims[:-1], contract.actor_obs_dims[-1] + 26)
+  dataclasses.replace(contract, actor_obs_dims=dims).write(wrong)
   return {
     "ckpt": str(ckpt),
     "onnx": str(onnx),

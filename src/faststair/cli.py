@@ -6,64 +6,61 @@ docstrings as help) and whose ``run()`` does the work.
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 
 import tyro
 
-from faststair.bench.env import BenchEnvArgs
-from faststair.bench.learning import BenchLearningArgs
-from faststair.bench.perception import BenchPerceptionArgs
-from faststair.bench.planner import BenchPlannerArgs
-from faststair.bench.policy import BenchPolicyArgs
-from faststair.eval.mjlab_eval import EvalFootholdArgs, EvalSuccessArgs, EvalVelocityArgs
-from faststair.eval.report import ReportArgs
-from faststair.rl.chunk import ChunkCommitArgs, ChunkRunArgs
-from faststair.rl.export import ExportArgs
-from faststair.rl.pipeline import PipelineArgs
-from faststair.rl.train import (
-  TrainBaselineArgs,
-  TrainExpertHighArgs,
-  TrainExpertLowArgs,
-  TrainLoraArgs,
-  TrainPretrainArgs,
-  TrainPretrainedArgs,
-)
-from faststair.sim2sim.runner import Sim2SimArgs
+from faststair.utils.console import quiet_libraries
 from faststair.utils.lock import RunDirLocked
-from faststair.viz.episode import PlotEpisodeArgs
-from faststair.viz.perception import PlotPerceptionArgs
-from faststair.viz.planner import PlotPlannerArgs
 
-COMMANDS: dict[str, type | dict[str, type]] = {
-  "pipeline": PipelineArgs,
+COMMANDS: dict[str, str | dict[str, str]] = {
+  "pipeline": "faststair.rl.pipeline:PipelineArgs",
   "train": {
-    "pretrain": TrainPretrainArgs,
-    "expert-low": TrainExpertLowArgs,
-    "expert-high": TrainExpertHighArgs,
-    "lora": TrainLoraArgs,
-    "baseline": TrainBaselineArgs,
-    "pretrained": TrainPretrainedArgs,
+    "pretrain": "faststair.rl.train:TrainPretrainArgs",
+    "expert-low": "faststair.rl.train:TrainExpertLowArgs",
+    "expert-high": "faststair.rl.train:TrainExpertHighArgs",
+    "lora": "faststair.rl.train:TrainLoraArgs",
+    "baseline": "faststair.rl.train:TrainBaselineArgs",
+    "stage1-only": "faststair.rl.train:TrainStage1OnlyArgs",
   },
-  "chunk": {"run": ChunkRunArgs, "commit": ChunkCommitArgs},
-  "export": ExportArgs,
-  "sim2sim": Sim2SimArgs,
-  "eval": {"success": EvalSuccessArgs, "velocity": EvalVelocityArgs, "foothold": EvalFootholdArgs},
-  "report": ReportArgs,
+  "chunk": {
+    "run": "faststair.rl.chunk:ChunkRunArgs",
+    "commit": "faststair.rl.chunk:ChunkCommitArgs",
+  },
+  "export": "faststair.rl.export:ExportArgs",
+  "sim2sim": "faststair.sim2sim.command:Sim2SimArgs",
+  "eval": {
+    "success": "faststair.eval.mjlab_eval:EvalSuccessArgs",
+    "velocity": "faststair.eval.mjlab_eval:EvalVelocityArgs",
+    "foothold": "faststair.eval.mjlab_eval:EvalFootholdArgs",
+  },
+  "report": "faststair.eval.report:ReportArgs",
   "bench": {
-    "planner": BenchPlannerArgs,
-    "env": BenchEnvArgs,
-    "policy": BenchPolicyArgs,
-    "perception": BenchPerceptionArgs,
-    "learning": BenchLearningArgs,
+    "planner": "faststair.bench.planner:BenchPlannerArgs",
+    "env": "faststair.bench.env:BenchEnvArgs",
+    "policy": "faststair.bench.policy:BenchPolicyArgs",
+    "perception": "faststair.bench.perception:BenchPerceptionArgs",
+    "learning": "faststair.bench.learning:BenchLearningArgs",
   },
   "plot": {
-    "planner": PlotPlannerArgs,
-    "episode": PlotEpisodeArgs,
-    "perception": PlotPerceptionArgs,
+    "planner": "faststair.viz.planner:PlotPlannerArgs",
+    "episode": "faststair.viz.episode:PlotEpisodeArgs",
+    "perception": "faststair.viz.perception:PlotPerceptionArgs",
   },
 }
-"""Command name -> its args dataclass, or a group: sub-command name -> args dataclass."""
+"""Command name -> its args dataclass as ``"module:Class"``, or a group: sub-command name ->
+that. Named, not imported: a command imports its own module only (`command_class`), so
+``faststair train pretrain --help`` does not wait for the other commands' imports, and
+one module's slow import slows only its own command. (The args modules themselves import
+torch, mjlab and matplotlib only where they run; tests/test_cli_fast.py holds both.)"""
+
+
+def command_class(target: str) -> type:
+  """The args dataclass that a `COMMANDS` entry names."""
+  module, _, name = target.partition(":")
+  return getattr(importlib.import_module(module), name)
 
 
 def _usage() -> str:
@@ -72,8 +69,8 @@ def _usage() -> str:
     "",
   ]
   for name, entry in COMMANDS.items():
-    for sub, cls in entry.items() if isinstance(entry, dict) else [("", entry)]:
-      doc = (cls.__doc__ or "").strip().splitlines()[0]
+    for sub, target in entry.items() if isinstance(entry, dict) else [("", entry)]:
+      doc = (command_class(target).__doc__ or "").strip().splitlines()[0]
       lines.append(f"  faststair {(name + ' ' + sub).strip():<20} {doc}")
   return "\n".join(lines)
 
@@ -99,7 +96,8 @@ def main(argv: list[str] | None = None) -> None:
         f"faststair {name}: unknown command {sub!r}; choose from {sorted(entry)}\n\n{_usage()}"
       )
     entry, prog = entry[sub], f"{prog} {sub}"
-  args = tyro.cli(entry, args=argv, prog=prog)
+  quiet_libraries()
+  args = tyro.cli(command_class(entry), args=argv, prog=prog)
   try:
     args.run()
   except (ValueError, OSError, RunDirLocked) as e:

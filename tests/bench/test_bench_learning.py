@@ -8,12 +8,14 @@ import pytest
 from faststair.bench.learning import BenchLearningArgs, bench_learning, separation
 
 
-def test_learned_arm_updates_and_control_stays_frozen(tmp_path):
+def test_learned_arm_updates_and_control_stays_frozen(tmp_path, figure):
   out = tmp_path / "bl"
   args = BenchLearningArgs(num_envs=2, iterations=2, seeds=(0,), device="cpu", out=out)
   result = bench_learning(args)
   saved = json.loads((out / "learning.json").read_text())
-  assert (out / "learning.png").stat().st_size > 10_000
+  # 15 x 8 in at 80 dpi, the learned arm's curves in blue (the control's grey is not told apart
+  # from antialiased black text by colour).
+  figure(out / "learning.png", size=(1200, 640), colours=("tab:blue",), min_share=1e-3)
   run = saved["runs"]["0"]
   assert [len(run[a]) for a in ("learned", "control")] == [2, 2]
   # Same seed, same initial policy (the learned arm then diverges from it).

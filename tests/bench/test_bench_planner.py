@@ -28,8 +28,8 @@ def test_serial_qp_agrees_with_the_search_on_flat_ground():
   cfg = PlannerCfg()
   batch = make_batch(cfg, 64, seed=3)
   batch.heights.zero_()
-  serial = SerialQP(cfg).solve(batch.heights.double().numpy(), *batch.args()[1:])
-  ours = plan_footholds(cfg, *batch.args()).xy.numpy()
+  serial = SerialQP(cfg).solve(batch, batch.heights.double().numpy())
+  ours = plan_footholds(cfg, batch).xy.numpy()
   # Same problem, continuous vs on the grid: within half a cell on each axis.
   assert abs(serial - ours).max() <= cfg.resolution / 2 + 1e-4
 

@@ -4,15 +4,17 @@ import json
 
 import numpy as np
 import pytest
+import torch
 
 from faststair.eval.mjlab_eval import (
   EvalFootholdArgs,
   EvalSuccessArgs,
   EvalVelocityArgs,
   parse_policies,
+  rollout,
 )
 from faststair.eval.report import write_report
-from faststair.sim2sim.runner import Sim2SimArgs
+from faststair.sim2sim.command import Sim2SimArgs
 
 
 def test_parse_policies(tmp_path, zero_policy):
@@ -42,38 +44,77 @@ def run(tmp_path_factory, zero_policy):
   return run, out
 
 
-def test_success_eval(run):
+FIGURE_SIZE = (770, 440)
+"""The eval figures' size in pixels: 7 x 4 in at 110 dpi."""
+
+
+def test_success_eval(run, figure):
   run_dir, out = run
   res = out["success"]["policies"]
   assert set(res) == {"hold", "hold2"}
   assert set(res["hold"]) == {"checkpoint", "perception", "0.5", "2"}
-  # A robot holding its default pose never reaches the far edge in a second.
-  assert res["hold"]["0.5"]["success_ratio"] == 0.0
-  assert (run_dir / "eval" / "success" / "success.png").stat().st_size > 10_000
+  # A robot holding its default pose never reaches the far edge in a second (and a robot that
+  # does counts: `test_scripted_robots_outcomes`).
+  assert all(res[p][v]["success_ratio"] == 0.0 for p in res for v in ("0.5", "2"))
+  # 0 % everywhere: no bars, only the legend's swatches are in the policies' colours.
+  px = figure(run_dir / "eval" / "success" / "success.png", size=FIGURE_SIZE)
+  assert 0 < px.share("C0") < 1e-3 and 0 < px.share("C1") < 1e-3
   saved = json.loads((run_dir / "eval" / "success" / "results.json").read_text())
   assert saved["policies"]["hold"]["2"] == res["hold"]["2"]
 
 
-def test_velocity_eval_measures_a_robot_that_does_not_walk(run):
-  _, out = run
+def test_success_figure_draws_each_policys_ratios(tmp_path, figure):
+  """Bars in each policy's colour, their area in proportion to its ratios (no simulation)."""
+  from faststair.eval.figures import plot_success
+
+  results = {
+    "args": {"step_height": 0.25, "direction": "up", "num_robots": 10},
+    "policies": {
+      "a": {"checkpoint": "a.pt", "0.5": {"success_ratio": 1.0}, "2": {"success_ratio": 0.5}},
+      "b": {"checkpoint": "b.pt", "0.5": {"success_ratio": 0.25}, "2": {"success_ratio": 0.0}},
+    },
+  }
+  plot_success(results, tmp_path / "s.png")
+  px = figure(tmp_path / "s.png", size=FIGURE_SIZE, colours=("C0", "C1"), min_share=2e-3)
+  # a's bars add up to 150 %, b's to 25 %: six times the area (less for the shared legend).
+  assert 4 < px.share("C0") / px.share("C1") < 6.5
+
+
+def test_velocity_eval_measures_a_robot_that_does_not_walk(run, figure):
+  run_dir, out = run
   mae = np.array(out["velocity"]["policies"]["hold"]["mae"])
   assert mae.shape == (4,) and np.isfinite(mae).all()
   # Commands drawn from [-0.3, 1.6] every 0.5 s, a standing robot: large errors.
   assert mae.mean() > 0.2
+  # One box per policy, with matplotlib's orange median lines.
+  figure(run_dir / "eval" / "velocity" / "velocity.png", size=FIGURE_SIZE, colours=("C1",))
 
 
-def test_foothold_eval_is_finite(run):
-  _, out = run
-  r = out["foothold"]["policies"]["hold"]["0.4"]
-  assert r["touchdowns"] == 0 or np.isfinite(r["mean_m"])
+def test_foothold_eval_measures_a_robot_that_does_not_step(run, figure):
+  run_dir, out = run
+  for policy in ("hold", "hold2"):
+    r = out["foothold"]["policies"][policy]["0.4"]
+    # The robots are spawned just above the ground: their feet touch down as they settle, but
+    # where they stood, not on the planner's targets a step (v T, ~0.16 m at 0.4 m/s) ahead.
+    assert r["touchdowns"] > 0 and 0 <= r["late_touchdowns"] <= r["touchdowns"]
+    assert 0.1 < r["mean_m"] < 0.5
+  # Both policies' bars are drawn, in their colours.
+  figure(
+    run_dir / "eval" / "foothold" / "foothold.png",
+    size=FIGURE_SIZE,
+    colours=("C0", "C1"),
+    min_share=5e-3,
+  )
 
 
-def test_sim2sim_outputs(run):
+def test_sim2sim_outputs(run, figure):
   run_dir, out = run
   for scene in ("stairs15", "tower"):
     assert (
       (run_dir / "sim2sim" / f"{scene}.csv").read_text().startswith("t_s,cmd_vx_mps,meas_vx_mps")
     )
+    # 11 x 4 in at 110 dpi: commanded (C0) and measured (C1) velocity, the base's height (C0).
+    figure(run_dir / "sim2sim" / f"{scene}.png", size=(1210, 440), colours=("C0", "C1"))
     assert out[scene]["control_rate_hz"] == 50.0 and out[scene]["real_time_factor"] > 0
   assert out["tower"]["steps"] == 33 and out["tower"]["reached_top"] is False
 
@@ -99,8 +140,6 @@ def test_report_on_an_empty_dir(tmp_path):
 
 
 def test_outcome_bookkeeping():
-  import torch
-
   from faststair.eval.mjlab_eval import update_outcome
 
   f = torch.zeros(4, dtype=torch.bool)
@@ -119,6 +158,46 @@ def test_outcome_bookkeeping():
   assert success.tolist() == [True, False, False, False]
   assert fell.tolist() == [False, True, False, True]
   assert not alive.any()
+
+
+def _scripted_root(env, step: int, start: torch.Tensor) -> None:
+  """Write the root states of scripted robots before control step `step` (from 0): robot 0 is
+  carried outward along +x, 0.25 m a step, upright over the flights, until past the far edge;
+  1 is left alone (it holds its default pose); 2 is turned upside down (a fall); 3 is carried
+  like 0 but held 0.5 m inside the edge. `start` ``[N, 3]``: their positions after the reset."""
+  origin = env.scene.env_origins
+  gen = env.scene.terrain.cfg.terrain_generator
+  # The flights span |x|, |y| < size / 2 - border around the staircase's centre.
+  edge = gen.size[0] / 2 - next(iter(gen.sub_terrains.values())).border_width
+  state = torch.zeros(env.num_envs, 13)  # at rest
+  state[:, :3], state[:, 3] = start, 1.0  # upright, facing +x
+  state[[0, 3], 0] = start[[0, 3], 0] + 0.25 * (step + 1)
+  state[3, 0] = state[3, 0].clamp(max=origin[3, 0] + edge - 0.5)
+  state[[0, 3], 2] = origin[[0, 3], 2] + 5.0  # above the top tread
+  state[2, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])  # rolled by 180 degrees
+  ids = torch.tensor([0, 2, 3])
+  env.scene["robot"].write_root_state_to_sim(state[ids], env_ids=ids)
+
+
+def test_scripted_robots_outcomes(zero_policy):
+  """Success is detected: a robot carried past the far edge succeeds, and does not count as a
+  fall; one that stands, or stops short of the edge, does neither; one turned over falls."""
+  ckpt, _ = zero_policy
+  start, calls = None, 0
+
+  def act(env, obs):
+    nonlocal start, calls
+    if start is None:
+      start = env.scene["robot"].data.root_link_pos_w.clone()
+    _scripted_root(env, calls, start)
+    calls += 1
+    return torch.zeros(env.num_envs, env.action_manager.total_action_dim)
+
+  args = EvalSuccessArgs(num_robots=4, duration=0.6, device="cpu")
+  r = rollout(args, ckpt, vx=(0.5, 0.5), act=act)
+  assert calls == 30  # once per control step, in place of the actor
+  assert r["success"].tolist() == [True, False, False, False]
+  assert r["fell"].tolist() == [False, False, True, False]
 
 
 def test_eval_both_ways(tmp_path, zero_policy):
@@ -142,8 +221,6 @@ def _touchdown_script(steps):
   """Run `update_touchdowns` over scripted steps of one robot; each step is (swing_left,
   target xy, (left down, right down) after the step, (left xy, right xy) after the step).
   Returns the counted (foot, error, late) touchdowns in order."""
-  import torch
-
   from faststair.eval.mjlab_eval import update_touchdowns
 
   planned = torch.full((1, 2, 2), torch.nan)
@@ -195,8 +272,6 @@ def test_late_landing_counts_against_its_own_swing_target():
 def test_touchdown_bookkeeping_masks():
   """No target before a foot's first swing; robots outside `count` are not counted; a foot
   keeps its latched target over the other foot's whole swing."""
-  import torch
-
   from faststair.eval.mjlab_eval import update_touchdowns
 
   # The right foot touches down during the first (left) swing: it has no swing target yet.

@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import torch
 
-from faststair.perception import DepthCameraCfg, ElevationMapper, backproject, corrupt_depth
-from faststair.planner import PlannerCfg
+from faststair.perception import DepthCameraCfg, DepthMapFusion, backproject, corrupt_depth
+from faststair.planner import PlannerCfg, cell_index, centre_cell
 from faststair.sim2sim.camera import look_rotation, render_depth
 
 CAM = DepthCameraCfg()
@@ -64,28 +64,28 @@ def test_hand_computed_pixel():
 def test_fusion_remembers_cells_that_left_the_view_and_forgets_them_later():
   model, data = scene_with_step(step_x=0.6)
   planner = PlannerCfg()
-  mapper = ElevationMapper(planner, 1, max_age_s=1.0)
+  mapper = DepthMapFusion(planner, 1, max_age_s=1.0)
   depth, pos, rot = frame(model, data, [0.0, 0.0, 1.2])
   points, valid = backproject(depth, CAM, pos, rot)
   base = torch.tensor([[0.0, 0.0, 0.75]])
   first = mapper.update(points, valid, base, torch.zeros(1), time=0.0)
   # Cell 0.8 m ahead (on the tread, 17 cm) is seen; the cell under the base is not (fov).
-  i_ahead, j_mid = 18 + 16, 12
-  assert abs(float(first[0, i_ahead, j_mid]) - 0.17) < 0.01
-  assert torch.isnan(first[0, 18, 12])
+  ahead = cell_index(planner, torch.tensor([0.8, 0.0]))
+  assert abs(float(first[0][ahead]) - 0.17) < 0.01
+  assert torch.isnan(first[0][centre_cell(planner)])
   # The robot walks 0.5 m on and the camera sees nothing: the tread is now 0.3 m ahead and
   # still known, from memory.
   none = torch.zeros_like(valid)
   base2 = torch.tensor([[0.5, 0.0, 0.75]])
   second = mapper.update(points, none, base2, torch.zeros(1), time=0.5)
-  assert abs(float(second[0, 18 + 6, j_mid]) - 0.17) < 0.01
+  assert abs(float(second[0][cell_index(planner, torch.tensor([0.3, 0.0]))]) - 0.17) < 0.01
   # Past max_age the memory is gone: NaN, never a made-up 0.
   third = mapper.update(points, none, base2, torch.zeros(1), time=1.6)
   assert torch.isnan(third).all()
 
 
 def test_all_dropout_frames_leave_nan():
-  mapper = ElevationMapper(PlannerCfg(), 2)
+  mapper = DepthMapFusion(PlannerCfg(), 2)
   points = torch.zeros(2, 50, 3)
   out = mapper.update(
     points, torch.zeros(2, 50, dtype=torch.bool), torch.zeros(2, 3), torch.zeros(2), 0.0

@@ -1,5 +1,7 @@
 """Bad input gets a ValueError naming the argument and the shapes or values."""
 
+from dataclasses import replace
+
 import pytest
 import torch
 
@@ -12,11 +14,7 @@ def args(cfg, rng, make_state):
 
 
 def call(cfg, s, **over):
-  kw = dict(
-    zip(("heights", "xi", "stance", "t", "T", "k", "v_cmd", "swing_left"), s.args(), strict=True)
-  )
-  kw.update(over)
-  return plan_footholds(cfg, **kw)
+  return plan_footholds(cfg, replace(s, **over))
 
 
 def test_wrong_map_shape(cfg, args):
@@ -63,6 +61,11 @@ def test_swing_left_must_be_bool(cfg, args):
 def test_not_a_tensor(cfg, args):
   with pytest.raises(TypeError, match="stance must be a torch.Tensor, got list"):
     call(cfg, args, stance=[[0.0, 0.0]] * 4)
+
+
+def test_inputs_must_be_planner_inputs(cfg, args):
+  with pytest.raises(TypeError, match="inputs must be a PlannerInputs, got Tensor"):
+    plan_footholds(cfg, args.heights)
 
 
 @pytest.mark.parametrize(

@@ -51,7 +51,7 @@ def test_matches_loop_reference(cfg, rng, make_state, reference, as_numpy, terra
     "holes": lambda: with_holes(stair_heights(cfg, b, first_edge=edges), rng),
   }[terrain]()
   s = make_state(cfg, heights, rng)
-  out = plan_footholds(cfg, *s.args())
+  out = plan_footholds(cfg, s)
   for e in range(b):
     ref_cost, ref_cell, ref_steep = reference(cfg, as_numpy(s, e))
     assert ref_cell is not None and bool(out.valid[e])
@@ -63,7 +63,7 @@ def test_matches_loop_reference(cfg, rng, make_state, reference, as_numpy, terra
 
 def test_flat_ground_lands_within_a_cell_of_the_continuous_optimum(cfg, rng, make_state):
   s = make_state(cfg, torch.zeros(256, *cfg.map_shape), rng)
-  out = plan_footholds(cfg, *s.args())
+  out = plan_footholds(cfg, s)
   u_star = continuous_optimum(cfg, s)
   inside = in_window(cfg, s, u_star)
   assert inside.sum() > 100  # most random states have their optimum inside the window
@@ -82,7 +82,7 @@ def test_stairs_keep_the_whole_foot_on_one_tread(cfg, rng, make_state, cell):
   heights = stair_heights(cfg, b, rise=rise, tread=tread, first_edge=edges)
   s = make_state(cfg, heights, rng)
   s.v_cmd[:, 0] = 0.3 + 1.0 * torch.rand(b, generator=rng)
-  out = plan_footholds(cfg, *s.args())
+  out = plan_footholds(cfg, s)
   inside = in_window(cfg, s, continuous_optimum(cfg, s))
   assert inside.sum() > 100
   fx, fy = (n // 2 for n in cfg.foot_kernel)
@@ -100,12 +100,12 @@ def test_unobserved_cells_are_never_chosen_nor_poison_their_neighbours(cfg, rng,
   b = 64
   heights = torch.zeros(b, *cfg.map_shape)
   s = make_state(cfg, heights, rng)
-  first = plan_footholds(cfg, *s.args())
+  first = plan_footholds(cfg, s)
   # Blank out a 3x3 hole around every first choice; the planner must move off the hole.
   for e in range(b):
     i, j = cell(cfg, first.xy[e])
     heights[e, max(i - 1, 0) : i + 2, max(j - 1, 0) : j + 2] = torch.nan if e % 2 else torch.inf
-  second = plan_footholds(cfg, *s.args())
+  second = plan_footholds(cfg, s)
   assert second.valid.all() and torch.isfinite(second.cost).all() and torch.isfinite(second.z).all()
   for e in range(b):
     i, j = cell(cfg, second.xy[e])
@@ -121,7 +121,7 @@ def test_no_usable_candidate_gives_the_nominal_target_flagged_invalid(cfg, rng, 
   s = make_state(cfg, heights, rng)
   s.stance[1] = torch.tensor([5.0, 0.0])  # the window lies entirely off the map
   s.xi[1] = torch.tensor([5.1, 0.0])
-  out = plan_footholds(cfg, *s.args())
+  out = plan_footholds(cfg, s)
   n = nominal_step(s.v_cmd, s.T, cfg.step_width, s.swing_left)
   assert out.valid.tolist() == [False, False, True, True]
   torch.testing.assert_close(out.xy[:2], (s.stance + n)[:2])
@@ -132,7 +132,7 @@ def test_no_usable_candidate_gives_the_nominal_target_flagged_invalid(cfg, rng, 
 def test_outputs_are_consistent(cfg, rng, make_state, cell):
   heights = stair_heights(cfg, 32, first_edge=0.3 * torch.rand(32, generator=rng))
   s = make_state(cfg, heights, rng)
-  out = plan_footholds(cfg, *s.args())
+  out = plan_footholds(cfg, s)
   s_T = sigma(s.T, s.k, cfg.z0, cfg.gravity)
   c = (s.xi - s.stance) * torch.exp(s_T - sigma(s.t, s.k, cfg.z0, cfg.gravity))[:, None]
   torch.testing.assert_close(out.offset, c - (out.xy - s.stance))  # Eq. (3)
@@ -147,7 +147,7 @@ def test_window_at_the_map_border_stays_on_the_map(cfg, rng, make_state):
   s.stance[:, 0] = 0.4  # nominal targets 0.73-0.9 m ahead: the window crosses the front edge
   s.xi[:, 0] = 0.5
   s.v_cmd[:, 0] = 1.0
-  out = plan_footholds(cfg, *s.args())
+  out = plan_footholds(cfg, s)
   n = nominal_step(s.v_cmd, s.T, cfg.step_width, s.swing_left)
   assert ((s.stance + n)[:, 0] + cfg.window[0] / 2 > cfg.map_size[0] / 2).all()
   assert out.valid.all()
@@ -157,8 +157,8 @@ def test_window_at_the_map_border_stays_on_the_map(cfg, rng, make_state):
 def test_compiled_search_matches_eager(cfg, rng, make_state):
   heights = with_holes(stair_heights(cfg, 64, first_edge=0.3 * torch.rand(64, generator=rng)), rng)
   s = make_state(cfg, heights, rng)
-  eager = plan_footholds(cfg, *s.args())
-  fast = plan_footholds(PlannerCfg(compile=True), *s.args())
+  eager = plan_footholds(cfg, s)
+  fast = plan_footholds(PlannerCfg(compile=True), s)
   torch.testing.assert_close(fast.xy, eager.xy)
   torch.testing.assert_close(fast.cost, eager.cost, rtol=1e-5, atol=1e-6)
   assert torch.equal(fast.valid, eager.valid)
@@ -168,6 +168,6 @@ def test_compiled_search_matches_eager(cfg, rng, make_state):
 def test_cuda_matches_cpu(cfg, rng, make_state):
   heights = stair_heights(cfg, 128, first_edge=0.3 * torch.rand(128, generator=rng))
   s = make_state(cfg, heights, rng)
-  cpu = plan_footholds(cfg, *s.args())
-  gpu = plan_footholds(cfg, *(x.cuda() for x in s.args()))
+  cpu = plan_footholds(cfg, s)
+  gpu = plan_footholds(cfg, s.to("cuda"))
   torch.testing.assert_close(gpu.xy.cpu(), cpu.xy)

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from faststair.planner import PlannerCfg, offset_error_gain, plan_footholds, sigma
+from faststair.planner import PlannerCfg, PlannerInputs, offset_error_gain, plan_footholds, sigma
 from faststair.planner.dcm import nominal_offset
 
 
@@ -30,7 +30,8 @@ def rollout(cfg: PlannerCfg, v: tuple[float, float], T: float, steps: int, xi0_e
   xi = xi + xi0_err
   offsets, steps_taken = [], []
   for _ in range(steps):
-    out = plan_footholds(cfg, heights, xi, stance, zero, Tt, zero, torch.tensor([v]), swing_left)
+    inputs = PlannerInputs(heights, xi, stance, zero, Tt, zero, torch.tensor([v]), swing_left)
+    out = plan_footholds(cfg, inputs)
     xi_T = stance + (xi - stance) * e[:, None]
     steps_taken.append(out.xy - stance)
     offsets.append((xi_T - out.xy)[0])

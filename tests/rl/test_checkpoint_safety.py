@@ -11,7 +11,8 @@ import pytest
 import torch
 
 from faststair.cli import main
-from faststair.rl.checkpoints import load_checkpoint, read_kind
+from faststair.rl.checkpoints import load_checkpoint
+from faststair.rl.contract import PolicyContract
 from faststair.rl.runner import FastStairRunner
 from faststair.rl.train import (
   TrainExpertLowArgs,
@@ -77,15 +78,21 @@ def test_damaged_inputs_are_named(zero_policy, tmp_path):
     load_checkpoint(stage / "model_0.pt")
   (stage / "kind.json").write_text("{not json")
   with pytest.raises(ValueError, match="kind.json is not valid JSON"):
-    read_kind(stage / "model_0.pt")
+    PolicyContract.of_checkpoint(stage / "model_0.pt")
   (stage / "kind.json").write_text("[]")
   with pytest.raises(ValueError, match="kind.json holds a JSON list, not a checkpoint kind"):
-    read_kind(stage / "model_0.pt")
+    PolicyContract.of_checkpoint(stage / "model_0.pt")
   (stage / "kind.json").write_text('{"format": "faststair-checkpoint/1", "stage": "pretrain"}')
-  with pytest.raises(ValueError, match=r"kind.json lacks \['robot', .*not a complete"):
-    read_kind(stage / "model_0.pt")
-  # The train path reads the init's kind the same way (not a raw json.loads).
-  with pytest.raises(ValueError, match="kind.json lacks"):
+  with pytest.raises(ValueError, match=r"kind.json: a faststair-checkpoint/1 kind that lacks"):
+    PolicyContract.of_checkpoint(stage / "model_0.pt")
+  (stage / "kind.json").write_text('{"format": "faststair-policy/2", "stage": "pretrain"}')
+  with pytest.raises(ValueError, match=r"kind.json lacks or mis-types 'actor'"):
+    PolicyContract.of_checkpoint(stage / "model_0.pt")
+  (stage / "kind.json").write_text('{"format": "faststair-policy/9"}')
+  with pytest.raises(ValueError, match=r"unknown checkpoint format 'faststair-policy/9'"):
+    PolicyContract.of_checkpoint(stage / "model_0.pt")
+  # The train path reads the init's contract the same way (not a raw json.loads).
+  with pytest.raises(ValueError, match="unknown checkpoint format"):
     TrainExpertLowArgs(init=stage / "model_0.pt", device="cpu", run_dir=tmp_path / "run").run()
   assert not (tmp_path / "run").exists()
 

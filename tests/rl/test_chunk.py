@@ -13,6 +13,7 @@ import pytest
 import torch
 
 from faststair.rl.chunk import ChunkReport, ChunkRunArgs, commit_chunk
+from faststair.rl.contract import PolicyContract
 from faststair.rl.progress import read_progress
 from faststair.rl.train import TrainPretrainArgs
 
@@ -76,7 +77,7 @@ def test_a_chunk_returns_what_the_runbook_promises(flow):
   assert "return updated: model_0.pt" in log1 and "return updated: model_1.pt" in log1
 
 
-def test_the_next_chunk_resumes_from_the_committed_one(flow):
+def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   tmp, _, card1, _, log2 = flow
   assert "iterations: 2 (checkpoint `model_1.pt`)" in card1
   assert "resuming pretrain from" in log2 and "is compact (no optimiser moments)" in log2
@@ -93,9 +94,11 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow):
   card = (stage / "MODEL_CARD.md").read_text()
   assert "iterations: 4 (checkpoint `model_3.pt`), env steps: 384" in card
   assert "| 0-1 |" in card and "| 2-3 |" in card
-  assert (stage / "curve.png").read_bytes()[:4] == b"\x89PNG"
+  # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
+  px = figure(stage / "curve.png", size=(1280, 240), colours=("C0",))
+  assert px.share("C0") > 4 * 100 / (1280 * 240)  # at least ~100 px of line per panel
   # kind.json names its inits relative to the committed run, not the device's /tmp.
-  assert json.loads((stage / "kind.json").read_text())["init_from"] == {}
+  assert PolicyContract.read(stage / "kind.json").init_from == {}
 
 
 def test_stale_or_wrong_returns_are_refused(flow):
@@ -127,5 +130,5 @@ def test_training_continues_from_the_committed_run(flow, capsys):
   shutil.copytree(tmp / "checkpoints" / "g1", run)
   TrainPretrainArgs(num_envs=4, iterations=5, device="cpu", run_dir=run, resume=True).run()
   out = capsys.readouterr().out
-  assert "resuming pretrain from" in out and "[faststair] it     4" in out
+  assert "resuming pretrain from" in out and "[faststair] pretrain it 5/5 [##########]" in out
   assert [r.iteration for r in read_progress(run / "pretrain" / "progress.csv")] == list(range(5))

@@ -9,8 +9,8 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from faststair.rl.checkpoints import read_kind
-from faststair.rl.export import build_actor, export_policy, load_actor, read_metadata
+from faststair.rl.contract import DualExpertActor, PolicyContract, load_policy
+from faststair.rl.export import export_policy, read_metadata
 from faststair.rl.pipeline import PipelineArgs
 from faststair.rl.train import TrainLoraArgs
 
@@ -29,10 +29,13 @@ def test_pipeline_writes_every_stage_and_the_policy(run):
   summary = json.loads((run_dir / "pipeline.json").read_text())
   assert list(summary["stages"]) == ["pretrain", "expert-low", "expert-high", "lora"]
   for stage, path in finals.items():
-    assert path.parent == run_dir / stage and read_kind(path)["stage"] == stage
-  lora = read_kind(finals["lora"])
-  assert lora["actor_class"] == "dual-expert" and lora["lora"] == {"rank": 8, "alpha": 16.0}
-  assert lora["init_from"]["expert-low"] == str(finals["expert-low"].resolve())
+    assert path.parent == run_dir / stage and PolicyContract.of_checkpoint(path).stage == stage
+  lora = PolicyContract.of_checkpoint(finals["lora"])
+  assert isinstance(lora.actor, DualExpertActor)
+  assert (lora.actor.lora_rank, lora.actor.lora_alpha, lora.actor.switch_vx) == (8, 16.0, 0.8)
+  low = PolicyContract.of_checkpoint(finals["expert-low"])
+  assert lora.actor.hidden_dims == low.actor.hidden_dims
+  assert lora.init_from["expert-low"] == str(finals["expert-low"].resolve())
   assert (run_dir / "policy.onnx").is_file()
 
 
@@ -45,19 +48,20 @@ def test_rerun_skips_finished_stages_and_resumes_the_missing_one(run, capsys):
   for stage in ("pretrain", "expert-low", "expert-high"):
     assert f"{stage}: {BUDGET[stage]} of {BUDGET[stage]} iterations already done" in out
     assert again[stage].stat().st_mtime_ns == mtimes[stage]
-  assert "lora: fusing" in out and again["lora"].is_file()
+  assert "fusing" in out and again["lora"].is_file()
 
 
 def test_fused_network_reproduces_the_real_experts(run):
   _, finals = run
-  low, _ = load_actor(finals["expert-low"])
-  high, _ = load_actor(finals["expert-high"])
-  fused = build_actor(read_kind(finals["lora"]))
+  low, _ = load_policy(finals["expert-low"])
+  high, _ = load_policy(finals["expert-high"])
+  contract = PolicyContract.of_checkpoint(finals["lora"])
+  fused = contract.build_actor()
   ckpt = {s: torch.load(finals[s], weights_only=False) for s in ("expert-low", "expert-high")}
   fused.load_experts(
     ckpt["expert-low"]["actor_state_dict"], ckpt["expert-high"]["actor_state_dict"]
   )
-  x = torch.randn(6, read_kind(finals["lora"])["actor_obs_dim"])
+  x = torch.randn(6, contract.actor_obs_dim)
   x[:, 0] = torch.tensor([-0.3, 0.3, 0.8, 0.85, 1.2, 1.6])
   obs = TensorDict({"actor": x}, batch_size=[6])
   with torch.no_grad():
@@ -70,18 +74,19 @@ def test_export_matches_torch_on_both_sides_of_the_switch(run, tmp_path):
 
   _, finals = run
   path = export_policy(finals["lora"], tmp_path / "policy.onnx")
-  actor, kind = load_actor(finals["lora"])
+  actor, contract = load_policy(finals["lora"])
   sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
   for vx in (0.4, 1.2):
-    x = torch.randn(1, kind["actor_obs_dim"])
+    x = torch.randn(1, contract.actor_obs_dim)
     x[0, 0] = vx
     with torch.no_grad():
       ref = actor(TensorDict({"actor": x}, batch_size=[1])).numpy()
     np.testing.assert_allclose(sess.run(None, {"obs": x.numpy()})[0], ref, atol=1e-5)
   meta = read_metadata(path)
-  assert len(meta["joint_names"]) == len(meta["default_joint_pos"]) == kind["action_dim"] == 29
+  assert len(meta["joint_names"]) == len(meta["default_joint_pos"]) == contract.action_dim == 29
   assert len(meta["joint_stiffness"]) == 29 and meta["control_rate_hz"] == 50.0
-  assert [t for t, _ in meta["observation_layout"]] == kind["actor_obs_terms"]
+  assert [tuple(t) for t in meta["observation_layout"]] == list(contract.actor_obs_layout)
+  assert meta["action_joint_names"] == list(contract.action_joint_names)
   assert meta["switch"] == {"obs_index": 0, "vx": 0.8}
 
 

@@ -17,13 +17,13 @@ def test_baselines_have_twice_an_experts_parameters():
   ratio = mlp_params(g1_obs, DOUBLE_HIDDEN, g1_act) / mlp_params(g1_obs, EXPERT_HIDDEN, g1_act)
   assert 1.9 < ratio < 2.1
   assert stairs_ppo_cfg("baseline").actor.hidden_dims == DOUBLE_HIDDEN
-  assert stairs_ppo_cfg("pretrained").actor.hidden_dims == DOUBLE_HIDDEN
+  assert stairs_ppo_cfg("stage1-only").actor.hidden_dims == DOUBLE_HIDDEN
   assert stairs_ppo_cfg("expert-low").actor.hidden_dims == EXPERT_HIDDEN
 
 
 def test_baseline_task_has_no_foothold_guidance():
   g1 = robot_spec("g1")
-  base, pre = stairs_env_cfg(g1, "baseline"), stairs_env_cfg(g1, "pretrained")
+  base, pre = stairs_env_cfg(g1, "baseline"), stairs_env_cfg(g1, "stage1-only")
   assert base.rewards["foothold"].weight == 0.0 and pre.rewards["foothold"].weight == 0.6
   assert "foothold_target" not in base.observations["critic"].terms
   assert "foothold_target" in pre.observations["critic"].terms

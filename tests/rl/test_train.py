@@ -1,10 +1,9 @@
 """`faststair train pretrain` on CPU: checkpoints, configs, refusal to overwrite, resume."""
 
-import json
-
 import pytest
 import torch
 
+from faststair.rl.contract import MlpActor, PolicyContract
 from faststair.rl.train import TrainPretrainArgs, latest_checkpoint
 
 
@@ -21,14 +20,17 @@ def test_first_run_writes_checkpoints_configs_and_kind(run_dir):
   assert not list(stage.glob(".*.tmp"))  # atomic writes leave no temporaries
   assert (stage / "params" / "env.yaml").read_text().count("foothold") > 0
   assert (stage / "params" / "agent.yaml").exists()
-  kind = json.loads((stage / "kind.json").read_text())
-  assert kind["stage"] == "pretrain" and kind["robot"] == "g1" and kind["actor_obs_dim"] == 1023
+  contract = PolicyContract.read(stage / "kind.json")
+  assert (contract.stage, contract.robot, contract.actor_obs_dim) == ("pretrain", "g1", 1023)
+  assert isinstance(contract.actor, MlpActor) and contract.actor.hidden_dims == (512, 256, 128)
+  assert (contract.control.control_dt, contract.control.decimation) == (0.02, 4)
+  assert contract.action_dim == len(contract.action_joint_names) == 29
   # Effort limits in the metadata's joint order (mjlab's G1: 88 N m hip pitch, 50 N m ankles);
   # the G1's description gives no velocity limits.
-  dep = kind["deployment"]
+  dep = contract.deployment
   limits = dict(zip(dep["joint_names"], dep["joint_effort_limits"], strict=True))
   assert limits["left_hip_pitch_joint"] == 88.0 and limits["right_ankle_roll_joint"] == 50.0
-  assert dep["joint_velocity_limits"] is None and kind["robot_description"] is None
+  assert dep["joint_velocity_limits"] is None and contract.robot_description is None
   assert list(stage.glob("events.out.tfevents.*"))
   ckpt = torch.load(stage / "model_2.pt", weights_only=False)
   assert ckpt["iter"] == 2
@@ -43,7 +45,9 @@ def test_resume_continues_to_the_total(run_dir, capsys):
   before = torch.load(run_dir / "pretrain" / "model_2.pt", weights_only=False)
   TrainPretrainArgs(num_envs=8, iterations=5, device="cpu", run_dir=run_dir, resume=True).run()
   out = capsys.readouterr().out
-  assert "resuming pretrain from" in out and "[faststair] it     3" in out
+  assert "resuming pretrain from" in out and "[faststair] pretrain it 4/5 [########..]" in out
+  # One line per iteration: rsl_rl's block and mjlab's manager tables only with --verbose.
+  assert "Learning iteration" not in out and "Active Reward Terms" not in out
   path, it = latest_checkpoint(run_dir / "pretrain")
   assert it == 4
   after = torch.load(path, weights_only=False)
@@ -73,8 +77,9 @@ def test_max_minutes_writes_a_checkpoint_stops_and_resumes(tmp_path, capsys):
   assert final.name == "model_0.pt"
   assert sorted(p.name for p in (tmp_path / "pretrain").glob("model_*.pt")) == ["model_0.pt"]
   assert not list((tmp_path / "pretrain").glob(".*.tmp"))
-  TrainPretrainArgs(iterations=2, resume=True, **args).run()
-  assert "resuming pretrain from" in capsys.readouterr().out
+  TrainPretrainArgs(iterations=2, resume=True, verbose=True, **args).run()
+  out = capsys.readouterr().out
+  assert "resuming pretrain from" in out and "Learning iteration 1/2" in out
   assert latest_checkpoint(tmp_path / "pretrain")[1] == 1
   with pytest.raises(ValueError, match="--max-minutes must be > 0, got 0"):
     TrainPretrainArgs(iterations=1, max_minutes=0, **args).run()

@@ -55,16 +55,16 @@ def test_a_period_that_is_no_whole_number_of_physics_steps_is_refused():
   assert control_decimation(0.01, PHYSICS_DT) == 2
 
 
-def test_checkpoint_kind_refuses_a_task_stepping_at_another_rate(oli):
+def test_the_contract_refuses_a_task_stepping_at_another_rate(oli):
   from types import SimpleNamespace
 
-  from faststair.rl.train import checkpoint_kind
+  from faststair.rl.contract import PolicyContract
 
   env = SimpleNamespace(
     observation_manager=SimpleNamespace(active_terms={"actor": []}), step_dt=0.02
   )
   with pytest.raises(ValueError, match=r"steps every 0.02 s, robot 'oli' .* every 0.01 s"):
-    checkpoint_kind(oli, "pretrain", env, None, {})
+    PolicyContract.from_env(oli, "pretrain", env, None, {})
 
 
 def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):
@@ -72,8 +72,10 @@ def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):
   from faststair.sim2sim.runner import Sim2Sim
 
   ckpt, policy = oli_zero_policy
-  deployment = json.loads((ckpt.parent / "kind.json").read_text())["deployment"]
-  assert deployment["control_dt"] == pytest.approx(0.01) and deployment["decimation"] == 2
+  from faststair.rl.contract import PolicyContract
+
+  control = PolicyContract.of_checkpoint(ckpt).control
+  assert control.control_dt == pytest.approx(0.01) and control.decimation == 2
   meta = read_metadata(policy)
   assert meta["control_rate_hz"] == 100.0
   assert (meta["control_dt"], meta["physics_dt"], meta["decimation"]) == (
@@ -124,20 +126,14 @@ def test_sim2sim_refuses_a_rate_it_cannot_run(zero_policy, tmp_path):
     Sim2Sim(tmp_path / "mixed.onnx", "stairs15")
 
 
-def test_export_refuses_a_kind_whose_rate_is_no_whole_number_of_physics_steps(tmp_path):
-  from faststair.rl.export import onnx_metadata
+def test_a_contract_refuses_a_rate_that_is_no_whole_number_of_physics_steps():
+  from faststair.rl.contract import ControlRate
 
-  kind = {
-    "stage": "pretrain",
-    "robot": "g1",
-    "actor_obs_terms": ["all"],
-    "switch": None,
-    "deployment": {"control_dt": 0.012, "physics_dt": PHYSICS_DT, "observation_dims": [3]},
-  }
   with pytest.raises(ValueError, match="not a whole number"):
-    onnx_metadata(kind, tmp_path / "model_0.pt")
-  kind["deployment"]["control_dt"] = 0.01
-  assert json.loads(onnx_metadata(kind, tmp_path / "model_0.pt")["decimation"]) == 2
+    ControlRate(control_dt=0.012, physics_dt=PHYSICS_DT, decimation=2)
+  with pytest.raises(ValueError, match="decimation 3 does not match"):
+    ControlRate(control_dt=0.01, physics_dt=PHYSICS_DT, decimation=3)
+  assert ControlRate(control_dt=0.01, physics_dt=PHYSICS_DT, decimation=2).hz == 100.0
 
 
 def test_bench_policy_budget_is_the_policys_control_period(oli_zero_policy, capsys):
@@ -154,14 +150,15 @@ def test_a_checkpoint_of_another_rate_is_refused_before_training_starts(zero_pol
   error names the file and both rates, before any env is built."""
   import shutil
 
+  from faststair.rl.contract import ControlRate, PolicyContract
   from faststair.rl.train import TrainExpertLowArgs
 
   src = zero_policy[0].parent
   moved = tmp_path / "pretrain"
   shutil.copytree(src, moved)
-  kind = json.loads((moved / "kind.json").read_text())
-  kind["deployment"]["control_dt"] = 0.01
-  (moved / "kind.json").write_text(json.dumps(kind))
+  contract = PolicyContract.read(moved / "kind.json")
+  rate = ControlRate(control_dt=0.01, physics_dt=PHYSICS_DT, decimation=2)
+  dataclasses.replace(contract, control=rate).write(moved)
   args = TrainExpertLowArgs(
     init=moved / zero_policy[0].name, run_dir=tmp_path / "run", device="cpu", num_envs=1
   )

@@ -3,7 +3,6 @@ entity has the 31 actuators in order, the robot stands for a second at its defau
 MuJoCo Warp and in plain MuJoCo (sim2sim), and train/export/eval/bench/registry take
 ``--robot oli``. Everything here skips when the description is absent."""
 
-import json
 import os
 import subprocess
 import sys
@@ -83,9 +82,11 @@ def test_export_records_the_robot_and_its_description(oli_zero_policy, oli_descr
   from faststair.rl.export import read_metadata
 
   ckpt, policy = oli_zero_policy
-  kind = json.loads((ckpt.parent / "kind.json").read_text())
-  assert kind["robot"] == "oli" and kind["robot_description"] == str(oli_description)
-  assert kind["deployment"]["action_joint_names"] == list(OLI_JOINTS)
+  from faststair.rl.contract import PolicyContract
+
+  contract = PolicyContract.of_checkpoint(ckpt)
+  assert contract.robot == "oli" and contract.robot_description == str(oli_description)
+  assert contract.action_joint_names == tuple(OLI_JOINTS)
   meta = read_metadata(policy)
   # The URDF's limits travel to deployment, in the metadata's joint order.
   urdf = joint_limits(oli_description / "urdf" / "HU_D04_01.urdf")
@@ -134,8 +135,10 @@ def test_train_through_the_cli(oli_description, tmp_path, monkeypatch):
     ["train", "pretrain", "--robot", "oli", "--robot-description", str(oli_description)]
     + ["--iterations", "1", *common]
   )
-  kind = json.loads((tmp_path / "pretrain" / "kind.json").read_text())
-  assert kind["robot"] == "oli" and kind["action_dim"] == 31
+  from faststair.rl.contract import PolicyContract
+
+  contract = PolicyContract.read(tmp_path / "pretrain" / "kind.json")
+  assert contract.robot == "oli" and contract.action_dim == 31
   assert (tmp_path / "pretrain" / "model_0.pt").is_file()
   # Resuming finds the description the run recorded: no option, no environment variable.
   main(["train", "pretrain", "--robot", "oli", "--iterations", "2", "--resume", *common])

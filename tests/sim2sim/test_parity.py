@@ -91,6 +91,8 @@ def _snapshot(env, obs) -> dict:
 @pytest.fixture(scope="module", params=["g1", "oli"])
 def case(request):
   """(robot, policy, env, [two snapshots], ray length). The env is left at the second one."""
+  from faststair.tasks.stairs_env_cfg import MAP_SCAN
+
   if request.param == "oli":
     robot = robot_spec("oli", request.getfixturevalue("oli_description"))
     _, policy = request.getfixturevalue("oli_zero_policy")
@@ -105,7 +107,7 @@ def case(request):
   # Rays start 1 m above the base, ~base_height above the stance sole: this length reaches
   # the platform and the first step down, not the second.
   max_distance = 1.0 + robot.base_height + 1.5 * RISE
-  env.scene["elevation_map"].cfg.max_distance = max_distance
+  env.scene[MAP_SCAN].cfg.max_distance = max_distance
   obs, _ = env.reset()
   foothold = env.command_manager.get_term("foothold")
   gen = torch.Generator().manual_seed(0)
@@ -129,7 +131,7 @@ def _sim2sim(case, perception: str = "ground-truth"):
   robot, policy, env, _, max_distance = case
   sim = Sim2Sim(policy, env.sim.mj_model, perception=perception)
   assert sim.robot.name == robot.name
-  sim.emap.max_distance = max_distance
+  sim.map_scan.max_distance = max_distance
   return sim
 
 

@@ -9,8 +9,9 @@ import pytest
 import torch
 
 from faststair.robots import robot_spec
-from faststair.sim2sim.raycast import ElevationMap
+from faststair.sim2sim.raycast import MujocoMapScan
 from faststair.sim2sim.runner import Sim2Sim, build_model
+from faststair.utils.frames import yaw_of_quat
 
 
 @pytest.fixture
@@ -33,12 +34,11 @@ def test_raycast_map_matches_mjlab_sensor_within_a_centimetre(mjlab_env):
   data = mujoco.MjData(model)
   data.qpos[:] = env.sim.data.qpos[0].cpu().numpy()
   mujoco.mj_forward(model, data)
-  emap = ElevationMap(model, robot_spec("g1").planner)
+  scan = MujocoMapScan(model, robot_spec("g1").planner)
   # Cast from the pose the sensor used (it sensed before the command term read the robot).
   sensor = cmd.sensor.data
-  w, x, y, z = sensor.quat_w[0].tolist()
-  yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-  ours = emap.world_heights(data, sensor.pos_w[0].cpu().numpy(), yaw)
+  yaw = float(yaw_of_quat(sensor.quat_w[0].double().cpu().numpy()))
+  ours = scan.world_heights(data, sensor.pos_w[0].cpu().numpy(), yaw)
   theirs = cmd.heights_w[0].cpu().numpy()
   both = np.isfinite(ours) & np.isfinite(theirs)
   assert both.mean() > 0.95
@@ -95,7 +95,7 @@ def test_default_pose_policy_keeps_the_robot_standing(zero_policy, default_pose_
 
 
 def test_policy_through_the_simulated_camera(zero_policy, tmp_path):
-  from faststair.sim2sim.runner import Sim2SimArgs
+  from faststair.sim2sim.command import Sim2SimArgs
 
   _, policy = zero_policy
   res = Sim2SimArgs(policy=policy, duration=0.5, perception="camera", out=tmp_path).run()

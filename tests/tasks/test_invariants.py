@@ -16,7 +16,8 @@ import torch
 from faststair.perception.map_obs import relative_map
 from faststair.robots import robot_spec
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-from faststair.tasks.terrains import SUB_TERRAINS
+from faststair.terrain.generators import SUB_TERRAINS
+from faststair.utils.frames import yaw_to_world_xy
 
 NUM_ENVS = 4
 RESET = torch.tensor([0, 2])
@@ -178,9 +179,8 @@ def test_maps_and_plans_are_of_the_current_pose_at_speed(env):
   cmd = env.command_manager.get_term("foothold")
   for i in range(6):
     # 1.6 m/s forward along each robot's heading: 3.2 cm per control step.
-    yaw = robot.data.heading_w
     vel = torch.zeros(NUM_ENVS, 6)
-    vel[:, 0], vel[:, 1] = 1.6 * torch.cos(yaw), 1.6 * torch.sin(yaw)
+    vel[:, :2] = yaw_to_world_xy(torch.tensor([1.6, 0.0]), robot.data.heading_w)
     robot.write_root_link_velocity_to_sim(vel)
     obs, *_ = env.step(_actions(env, scale=0.05, seed=i))
     # What the step produced: the planner's map, target and reference, and the observations.

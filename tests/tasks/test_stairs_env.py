@@ -1,11 +1,15 @@
 """The stair task on mjlab (CPU, a handful of envs): builds, steps, and its planner behaves."""
 
+import math
+
 import pytest
 import torch
 
+from faststair.planner import cell_index
 from faststair.robots import robot_spec
 from faststair.tasks.stages import TABLE_I
 from faststair.tasks.stairs_env_cfg import ACTOR_TERMS, CRITIC_EXTRA_TERMS, stairs_env_cfg
+from faststair.utils.frames import world_to_yaw_xy
 
 NUM_ENVS = 4
 
@@ -68,6 +72,19 @@ def test_observation_layout(env):
   )
 
 
+def test_gait_clock_is_the_commands_and_what_the_actor_sees(env):
+  obs = step(env, 1)[0][0]
+  cmd = env.command_manager.get_term("foothold")
+  angle = 2 * math.pi * cmd.phase
+  clock = torch.stack((torch.sin(angle), torch.cos(angle)), dim=-1)
+  torch.testing.assert_close(cmd.gait_clock, clock)
+  torch.testing.assert_close(env.command_manager.get_command("foothold"), clock)
+  om = env.observation_manager
+  names, dims = om.active_terms["actor"], [d[0] for d in om.group_obs_term_dim["actor"]]
+  start = sum(dims[: names.index("gait_clock")])
+  torch.testing.assert_close(obs["actor"][:, start : start + 2], clock)
+
+
 def test_elevation_map_is_the_planner_layout(env):
   cmd = env.command_manager.get_term("foothold")
   assert cmd.heights_w.shape == (NUM_ENVS, 37, 25)
@@ -80,19 +97,19 @@ def test_targets_lie_on_the_map_and_on_treads(env):
   cmd = env.command_manager.get_term("foothold")
   robot = env.scene["robot"]
   on_tread, total = 0, 0
+  planner = cmd.planner_cfg
+  half_x, half_y = (s / 2 for s in planner.map_size)  # 0.9 m, 0.6 m
+  fx, fy = (n // 2 for n in planner.foot_kernel)  # 2, 1: a 5 x 3 cell foot box
   for _ in step(env, 20, scale=0.1, seed=1):
     base = robot.data.root_link_pos_w
-    yaw = robot.data.heading_w
-    d = cmd.target_w[:, :2] - base[:, :2]
-    x = torch.cos(yaw) * d[:, 0] + torch.sin(yaw) * d[:, 1]
-    y = -torch.sin(yaw) * d[:, 0] + torch.cos(yaw) * d[:, 1]
-    assert (x.abs() <= 0.9 + 1e-4).all() and (y.abs() <= 0.6 + 1e-4).all()
+    target_yaw = world_to_yaw_xy(cmd.target_w[:, :2] - base[:, :2], robot.data.heading_w)
+    x, y = target_yaw[:, 0], target_yaw[:, 1]
+    assert (x.abs() <= half_x + 1e-4).all() and (y.abs() <= half_y + 1e-4).all()
     assert cmd.valid.all()
-    # The whole foot box (5 x 3 cells around the target cell) on one level.
-    i = torch.round(x / 0.05 + 18).long()
-    j = torch.round(y / 0.05 + 12).long()
+    # The whole foot box around the target cell on one level.
+    i, j = cell_index(planner, target_yaw)
     for e in range(NUM_ENVS):
-      box = cmd.heights_w[e, max(i[e] - 2, 0) : i[e] + 3, max(j[e] - 1, 0) : j[e] + 2]
+      box = cmd.heights_w[e, max(i[e] - fx, 0) : i[e] + fx + 1, max(j[e] - fy, 0) : j[e] + fy + 1]
       on_tread += int(box.max() - box.min() < 0.01)
       total += 1
   assert on_tread / total >= 0.9

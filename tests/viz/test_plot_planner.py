@@ -22,7 +22,8 @@ def test_walk_keeps_every_foot_on_one_tread():
   assert (sides[1:] != sides[:-1]).all()
 
 
-def test_plot_writes_a_png(tmp_path):
+def test_plot_writes_a_png(tmp_path, figure):
   out = PlotPlannerArgs(out=tmp_path / "fig" / "planner.png", steps=4).run()
-  data = out.read_bytes()
-  assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+  # 11 x 8 in at 110 dpi: two maps filling their panels, left (red) and right (cyan) feet.
+  px = figure(out, size=(1210, 880), colours=("tab:red", "tab:cyan"))
+  assert px.ink() > 0.2

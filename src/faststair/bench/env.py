@@ -15,8 +15,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import torch
-
 from faststair.robots.spec import RobotDescription
 
 
@@ -44,9 +42,11 @@ class BenchEnvArgs:
 
 
 def _throughput(cfg, device: str, steps: int, warmup: int) -> dict:
-  from mjlab.envs import ManagerBasedRlEnv
+  import torch
 
-  env = ManagerBasedRlEnv(cfg=cfg, device=device)
+  from faststair.tasks.env import make_env
+
+  env = make_env(cfg, device)
   env.reset()
   actions = torch.zeros(env.num_envs, env.action_manager.total_action_dim, device=device)
   sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)

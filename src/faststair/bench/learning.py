@@ -24,11 +24,12 @@ import time
 from collections import deque
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Literal
-
-import torch
+from typing import TYPE_CHECKING, Literal
 
 from faststair.robots.spec import RobotDescription
+
+if TYPE_CHECKING:  # torch is imported where it runs: `--help` must not wait for it
+  import torch
 
 PRESETS = ("wiring", "stage1")
 
@@ -162,14 +163,16 @@ def wiring_preset(robot, preset: Preset):
 def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool, device: str):
   """One run: ``{"rows": per-iteration rows, "actor_change": ||theta_end - theta_0||, ...}``
   (`_actor_state`: exactly 0 for the frozen control)."""
-  from mjlab.envs import ManagerBasedRlEnv
+  import torch
   from mjlab.rl import MjlabOnPolicyRunner, RslRlVecEnvWrapper
+
+  from faststair.tasks.env import make_env
 
   env_cfg, agent_cfg = wiring_preset(robot, preset)
   env_cfg.scene.num_envs = args.num_envs
   env_cfg.seed = agent_cfg.seed = seed
   agent_cfg.logger = "tensorboard"
-  env = ManagerBasedRlEnv(cfg=env_cfg, device=device)
+  env = make_env(env_cfg, device)
   if preset.clip_reward_at_zero:
     compute = env.reward_manager.compute
     env.reward_manager.compute = lambda dt: compute(dt).clamp_(min=0.0)
@@ -282,6 +285,8 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
 def _actor_state(actor: torch.nn.Module) -> torch.Tensor:
   """The actor's weights, action std and observation-normaliser statistics, flattened; the
   normaliser's sample count is left out (it only counts, and would dominate the norm)."""
+  import torch
+
   return torch.cat(
     [
       t.detach().flatten().float()

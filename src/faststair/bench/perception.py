@@ -2,7 +2,7 @@
 
 The robot's base is moved kinematically (no policy needed) through the 15 cm flight in plain
 MuJoCo at a walking and a running speed, its head camera (the simulated D435i) feeding
-`ElevationMapper`; each frame the fused map is compared with the ray-cast truth on the cells
+`DepthMapFusion`; each frame the fused map is compared with the ray-cast truth on the cells
 both know. A second run stands before the flight, turns 90 degrees in place at 1 rad/s and walks on
 at 0.5 m/s; the lag after the turn is the time, from the end of the turn, until the front half
 of the map (the cells the next footholds come from) is as well known as before the turn.
@@ -17,9 +17,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from faststair.robots.spec import RobotDescription, RobotSpec, robot_spec
+from faststair.robots.registry import robot_spec
+from faststair.robots.spec import RobotDescription, RobotSpec
 
 
 @dataclass(kw_only=True)
@@ -45,8 +44,9 @@ class _Rig:
   def __init__(self, robot: RobotSpec):
     import mujoco
 
+    from faststair.planner import centre_cell
     from faststair.sim2sim.camera import HeadCamera
-    from faststair.sim2sim.raycast import ElevationMap
+    from faststair.sim2sim.raycast import MujocoMapScan
     from faststair.sim2sim.runner import build_model
 
     self.mujoco = mujoco
@@ -55,14 +55,20 @@ class _Rig:
     mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
     self.stand_z = float(self.data.qpos[2])
     self.camera = HeadCamera(self.model, robot)
-    self.truth = ElevationMap(self.model, robot.planner)
+    self.truth = MujocoMapScan(self.model, robot.planner)
+    self.front_row = centre_cell(robot.planner)[0] + 1
+    """First map row ahead of the base's cell: rows from here on are the front half."""
 
   def frame(self, x: float, y: float, yaw: float, t: float) -> tuple[float, float, float, float]:
     """Place the base, fuse one frame; returns (RMSE over cells both know, coverage, front
     half coverage, ms)."""
+    import numpy as np
+
+    from faststair.utils.frames import quat_of_yaw
+
     d = self.data
     d.qpos[0:3] = (x, y, self.layout.height_at(x) + self.stand_z)
-    d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+    d.qpos[3:7] = quat_of_yaw(yaw)
     self.mujoco.mj_kinematics(self.model, d)
     start = time.perf_counter()
     fused = self.camera.update(d, d.qpos[0:3], yaw, t)
@@ -70,11 +76,15 @@ class _Rig:
     truth = self.truth.world_heights(d, d.qpos[0:3], yaw)
     both = np.isfinite(fused) & np.isfinite(truth)
     rmse = float(np.sqrt(np.mean((fused - truth)[both] ** 2))) if both.any() else float("nan")
-    front = np.isfinite(fused[fused.shape[0] // 2 + 1 :]).mean()
+    front = np.isfinite(fused[self.front_row :]).mean()
     return rmse, float(np.isfinite(fused).mean()), float(front), ms
 
 
 def bench_perception(args: BenchPerceptionArgs) -> dict:
+  # numpy (and MuJoCo, in `_Rig`) is imported here, not at the top: `faststair bench
+  # perception --help` must not wait for it.
+  import numpy as np
+
   dt = 1.0 / args.rate_hz
   results: dict = {"speeds": {}}
   robot = robot_spec(args.robot, args.robot_description)

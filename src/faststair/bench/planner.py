@@ -8,17 +8,15 @@ import statistics
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-import osqp
-import scipy.ndimage as ndi
-import scipy.sparse as sp
-import torch
+if TYPE_CHECKING:
+  # numpy, torch, scipy, OSQP and the planner are imported where they run: `faststair bench
+  # planner --help` must not wait for them.
+  import numpy as np
+  import torch
 
-from faststair.bench.memory import PeakTensorMemory
-from faststair.planner import PlannerCfg, PlannerInputs, plan_footholds, sigma
-from faststair.planner.dcm import nominal_offset, nominal_step
-from faststair.terrain import stair_heights
+  from faststair.planner import PlannerCfg, PlannerInputs
 
 
 @dataclass(kw_only=True)
@@ -47,6 +45,11 @@ class BenchPlannerArgs:
 
 def make_batch(cfg: PlannerCfg, num_envs: int, seed: int) -> PlannerInputs:
   """Stair maps with random phase and gait states typical of running up stairs."""
+  import torch
+
+  from faststair.planner import PlannerInputs
+  from faststair.terrain import stair_heights
+
   g = torch.Generator().manual_seed(seed)
 
   def u(lo, hi, *shape):
@@ -76,6 +79,10 @@ class SerialQP:
   """
 
   def __init__(self, cfg: PlannerCfg):
+    import numpy as np
+    import osqp
+    import scipy.sparse as sp
+
     self.cfg = cfg
     a1, a2, _ = cfg.alpha
     P = sp.diags([2 * a1, 2 * a1, 2 * a2, 2 * a2]).tocsc()
@@ -96,31 +103,47 @@ class SerialQP:
     )
 
   def steepness(self, h: np.ndarray) -> np.ndarray:
+    import numpy as np
+    import scipy.ndimage as ndi
+
     gx = ndi.sobel(h, axis=0, mode="nearest")
     gy = ndi.sobel(h, axis=1, mode="nearest")
     slope = np.hypot(gx, gy) / (8 * self.cfg.resolution)
     return ndi.uniform_filter(slope, size=self.cfg.foot_kernel, mode="nearest")
 
-  def solve(self, heights: np.ndarray, xi, stance, t, T, k, v_cmd, swing_left) -> np.ndarray:
-    """Map-frame footholds ``[B, 2]``, one solve per environment."""
+  def solve(self, inputs: PlannerInputs, heights: np.ndarray) -> np.ndarray:
+    """Map-frame footholds ``[B, 2]``, one solve per environment.
+
+    `heights` is ``inputs.heights`` as float64 numpy ``[B, H, W]``, converted by the caller
+    outside the timed solve."""
+    import numpy as np
+    import torch
+
+    from faststair.planner import cell_index, sigma
+    from faststair.planner.dcm import nominal_offset, nominal_step
+
     cfg = self.cfg
     a1, a2, a3 = cfg.alpha
     H, W = cfg.map_shape
     res = cfg.resolution
+    xi, stance, t, T, k = inputs.xi, inputs.stance, inputs.t, inputs.T, inputs.k
+    v_cmd, swing_left = inputs.v_cmd, inputs.swing_left
     sT = sigma(T, k, cfg.z0, cfg.gravity)
     c_all = ((xi - stance) * torch.exp(sT - sigma(t, k, cfg.z0, cfg.gravity))[:, None]).numpy()
     n_all = nominal_step(v_cmd, T, cfg.step_width, swing_left).numpy()
     b_all = nominal_offset(v_cmd, T, sT, cfg.pelvis_width, swing_left).numpy()
     stance = stance.numpy()
+    # The cell nearest each nominal target, one interior cell in so that the central
+    # differences of the steepness stay on the map.
+    i_all, j_all = cell_index(cfg, torch.from_numpy(stance + n_all), clamp=False)
+    i_all, j_all = i_all.clamp(1, H - 2).tolist(), j_all.clamp(1, W - 2).tolist()
     half = np.array(cfg.window) / 2
     lim = np.array(cfg.map_size) / 2
     out = np.empty((heights.shape[0], 2))
     for e in range(heights.shape[0]):
       steep = self.steepness(heights[e])
       n, c, b_nom = n_all[e], c_all[e], b_all[e]
-      target = stance[e] + n
-      i = int(np.clip(round(target[0] / res + (H - 1) / 2), 1, H - 2))
-      j = int(np.clip(round(target[1] / res + (W - 1) / 2), 1, W - 2))
+      i, j = i_all[e], j_all[e]
       grad = np.array([steep[i + 1, j] - steep[i - 1, j], steep[i, j + 1] - steep[i, j - 1]]) / (
         2 * res
       )
@@ -148,10 +171,10 @@ def _time(fn, repeats: int, sync) -> list[float]:
 
 def _straddles(cfg: PlannerCfg, heights: torch.Tensor, xy: torch.Tensor) -> float:
   """Fraction of footholds whose foot box (cells under the sole) spans a height change."""
-  H, W = cfg.map_shape
+  from faststair.planner import cell_index
+
   fx, fy = (n // 2 for n in cfg.foot_kernel)
-  i = torch.round(xy[:, 0] / cfg.resolution + (H - 1) / 2).long()
-  j = torch.round(xy[:, 1] / cfg.resolution + (W - 1) / 2).long()
+  i, j = cell_index(cfg, xy, clamp=False)
   bad = 0
   for e in range(xy.shape[0]):
     foot = heights[
@@ -162,6 +185,13 @@ def _straddles(cfg: PlannerCfg, heights: torch.Tensor, xy: torch.Tensor) -> floa
 
 
 def bench_planner(args: BenchPlannerArgs) -> dict:
+  import numpy as np
+  import osqp
+  import torch
+
+  from faststair.bench.memory import PeakTensorMemory
+  from faststair.planner import PlannerCfg, plan_footholds
+
   if args.device.startswith("cuda") and not torch.cuda.is_available():
     raise ValueError(f"--device {args.device}: no CUDA device is available here")
   if not args.batch_sizes or min(args.batch_sizes) < 1:
@@ -182,10 +212,10 @@ def bench_planner(args: BenchPlannerArgs) -> dict:
     batch = make_batch(variants["eager"], num_envs, args.seed).to(device)
     map_bytes = batch.heights.numel() * batch.heights.element_size()
     # Peak tensor memory of the eager path (a fused compiled graph can only keep less alive).
-    with PeakTensorMemory().ignore(*batch.args()) as mem:
-      plan_footholds(variants["eager"], *batch.args())
+    with PeakTensorMemory().ignore(*batch.tensors()) as mem:
+      plan_footholds(variants["eager"], batch)
     for name, cfg in variants.items():
-      times = _time(functools.partial(plan_footholds, cfg, *batch.args()), args.repeats, sync)
+      times = _time(functools.partial(plan_footholds, cfg, batch), args.repeats, sync)
       rows.append(
         dict(
           variant=name,
@@ -212,9 +242,9 @@ def bench_planner(args: BenchPlannerArgs) -> dict:
   qp = SerialQP(cfg)
   heights_np = batch.heights.double().numpy()
   t0 = time.perf_counter()
-  serial_xy = qp.solve(heights_np, *batch.args()[1:])
+  serial_xy = qp.solve(batch, heights_np)
   serial_s = time.perf_counter() - t0
-  ours = plan_footholds(cfg, *batch.args())
+  ours = plan_footholds(cfg, batch)
   serial_per_env_ms = 1e3 * serial_s / num_serial
   largest = max(args.batch_sizes)
   best = min((r for r in rows if r["num_envs"] == largest), key=lambda r: r["median_ms"])
@@ -222,8 +252,7 @@ def bench_planner(args: BenchPlannerArgs) -> dict:
   flat = make_batch(cfg, 256, args.seed + 1)
   flat.heights.zero_()
   agree = np.abs(
-    qp.solve(flat.heights.double().numpy(), *flat.args()[1:])
-    - plan_footholds(cfg, *flat.args()).xy.numpy()
+    qp.solve(flat, flat.heights.double().numpy()) - plan_footholds(cfg, flat).xy.numpy()
   )
   result = dict(
     device=str(device),

@@ -3,8 +3,8 @@
 The paper's robot runs its policy at 100 Hz on an RK3588; one inference must take well under
 the 10 ms control period. The budget reported is the policy's own control period (its
 metadata's ``control_dt``: 10 ms for Oli, 20 ms for the G1 at mjlab's 50 Hz). Without --onnx
-the bench exports an untrained unified (dual-expert LoRA) policy of the G1's size, so it runs
-on a fresh install.
+the bench exports an untrained unified (dual-expert LoRA) policy of the robot's real task
+layout (a one-robot build of the task gives its contract), so it runs on a fresh install.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+from faststair.robots.spec import RobotDescription
 
 
 @dataclass(kw_only=True)
@@ -24,7 +24,11 @@ class BenchPolicyArgs:
   """Single-thread ONNX Runtime inference latency per control step."""
 
   onnx: Path | None = None
-  """An exported policy (faststair export); default: a fresh unified G1-sized policy."""
+  """An exported policy (faststair export); default: an untrained unified (stage-3) policy of
+  --robot's task."""
+  robot: str = "g1"
+  """Robot of the default policy (g1, oli); ignored with --onnx."""
+  robot_description: RobotDescription = None
   runs: int = 2000
   warmup: int = 100
   threads: int = 1
@@ -35,34 +39,27 @@ class BenchPolicyArgs:
     return bench_policy(self)
 
 
-def _untrained_unified_policy(path: Path) -> Path:
+def _untrained_unified_policy(path: Path, robot_name: str, description: Path | None) -> Path:
+  """An untrained stage-3 policy of `robot`'s real task layout, exported to ONNX: the contract
+  comes from a one-robot build of the task, as training writes it."""
   import torch
 
-  from faststair.rl.export import build_actor, export_policy
-  from faststair.rl.lora import LORA_ALPHA, LORA_RANK
+  from faststair.rl.contract import contract_for_task
+  from faststair.rl.export import export_policy
   from faststair.robots import robot_spec
-  from faststair.utils.io import write_json_atomic
+  from faststair.tasks.stages import STAGES, stage_spec
 
-  kind = {
-    "format": "faststair-checkpoint/1",
-    "stage": "lora",
-    "robot": "g1",
-    "actor_class": "dual-expert",
-    "actor_hidden_dims": [512, 256, 128],
-    "actor_obs_dim": 1023,
-    "action_dim": 29,
-    "actor_obs_terms": ["all"],
-    "switch": {"obs_index": 0, "vx": 0.8},
-    "lora": {"rank": LORA_RANK, "alpha": LORA_ALPHA},
-    "deployment": {"control_dt": robot_spec("g1").control_dt, "observation_dims": [1023]},
-  }
-  ckpt = path / "model_0.pt"
-  torch.save({"actor_state_dict": build_actor(kind).state_dict()}, ckpt)
-  write_json_atomic(path / "kind.json", kind)
-  return export_policy(ckpt, path / "policy.onnx")
+  (unified,) = (s for s in STAGES if stage_spec(s).fuses_experts)
+  contract = contract_for_task(robot_spec(robot_name, description), unified)
+  stage_dir = path / unified
+  stage_dir.mkdir()
+  torch.save({"actor_state_dict": contract.build_actor().state_dict()}, stage_dir / "model_0.pt")
+  contract.write(stage_dir)
+  return export_policy(stage_dir / "model_0.pt", path / "policy.onnx")
 
 
 def bench_policy(args: BenchPolicyArgs) -> dict:
+  import numpy as np
   import onnxruntime as ort
 
   from faststair.rl.export import read_metadata
@@ -72,29 +69,36 @@ def bench_policy(args: BenchPolicyArgs) -> dict:
       raise FileNotFoundError(f"--onnx {args.onnx}: no such file")
     read_metadata(args.onnx)  # a damaged file, or a .pt, named before ONNX Runtime sees it
   with tempfile.TemporaryDirectory() as tmp:
-    path = args.onnx or _untrained_unified_policy(Path(tmp))
+    path = args.onnx or _untrained_unified_policy(Path(tmp), args.robot, args.robot_description)
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = args.threads
     opts.inter_op_num_threads = 1
     sess = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
-    control_dt = read_metadata(path).get("control_dt")  # None: not a FastStair export
+    meta = read_metadata(path)
+    control_dt = meta.get("control_dt")  # None: not a FastStair export
+    # A unified policy's switch: alternate both sides of it, so both branches are timed.
+    switch = meta.get("switch") or None
+    sides = (switch["vx"] - 0.4, switch["vx"] + 0.4) if switch else None
     inp = sess.get_inputs()[0]
     obs = np.random.default_rng(0).standard_normal((1, inp.shape[1])).astype(np.float32)
     for _ in range(args.warmup):
       sess.run(None, {inp.name: obs})
     times = []
     for i in range(args.runs):
-      obs[0, 0] = 0.4 if i % 2 else 1.2  # alternate both sides of the switch
+      if sides is not None:
+        obs[0, switch["obs_index"]] = sides[i % 2]
       start = time.perf_counter()
       sess.run(None, {inp.name: obs})
       times.append(time.perf_counter() - start)
   us = np.array(times) * 1e6
   result = {
-    "onnx": str(args.onnx) if args.onnx else "untrained unified G1 policy",
+    "onnx": str(args.onnx) if args.onnx else f"untrained unified {args.robot} policy",
     "threads": args.threads,
     "median_us": float(statistics.median(us)),
     "p99_us": float(np.percentile(us, 99)),
     "max_us": float(us.max()),
+    "obs_dim": int(inp.shape[1]),
+    "switch": switch,
     "control_dt_s": control_dt,
     "budget_us": 1e6 * control_dt if control_dt else None,
   }

@@ -19,15 +19,19 @@ is any FastStair checkpoint; several (``--policy name=CKPT``) are compared side 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
-
-import numpy as np
-import torch
-from tensordict import TensorDict
+from typing import TYPE_CHECKING, Literal
 
 from faststair.robots.spec import RobotDescription
+
+if TYPE_CHECKING:  # numpy and torch are imported where they run: `--help` must not wait for them
+  import numpy as np
+  import torch
+  from mjlab.envs import ManagerBasedRlEnv
+
+  from faststair.rl.contract import PolicyContract
 
 SUCCESS_SPEEDS = (0.5, 1.0, 1.5, 2.0)
 FOOTHOLD_SPEEDS = (0.4, 0.6, 0.8, 1.0)
@@ -112,7 +116,7 @@ class EvalFootholdArgs(EvalArgs):
 
 def eval_env_cfg(
   args: EvalArgs,
-  kind: dict,
+  contract: PolicyContract,
   *,
   up: bool,
   vx: tuple[float, float],
@@ -120,52 +124,39 @@ def eval_env_cfg(
   camera: bool = False,
 ):
   """The play task of the checkpoint's stage on one staircase, N robots at its centre."""
-  from faststair.rl.checkpoints import require_control_dt
   from faststair.robots import robot_spec
-  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-  from faststair.tasks.terrains import (
-    RandomTreadInvertedPyramidStairsCfg,
-    RandomTreadPyramidStairsCfg,
+  from faststair.tasks.stairs_env_cfg import (
+    fixed_forward_command,
+    single_staircase,
+    stairs_env_cfg,
   )
 
-  if kind["robot"] != args.robot:
-    raise ValueError(f"the policy was trained for {kind['robot']!r}, --robot is {args.robot!r}")
-  robot = robot_spec(args.robot, args.robot_description or kind.get("robot_description"))
-  require_control_dt(kind, robot.control_dt, f"the {kind['stage']} checkpoint")
-  cfg = stairs_env_cfg(robot, kind["stage"], play=True)
+  if contract.robot != args.robot:
+    raise ValueError(f"the policy was trained for {contract.robot!r}, --robot is {args.robot!r}")
+  robot = robot_spec(args.robot, args.robot_description or contract.robot_description)
+  contract.require(f"the {contract.stage} checkpoint", control_dt=robot.control_dt)
+  cfg = stairs_env_cfg(robot, contract.stage, play=True)
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed
   cfg.episode_length_s = args.duration
-  stairs_cls = RandomTreadInvertedPyramidStairsCfg if up else RandomTreadPyramidStairsCfg
-  gen = cfg.scene.terrain.terrain_generator
-  gen.sub_terrains = {
-    "eval": stairs_cls(
-      proportion=1.0,
-      step_height_range=(args.step_height, args.step_height),
-      tread_range=(args.tread, args.tread),
-      platform_width=2.0,
-      border_width=1.0,
-    )
-  }
-  gen.size = (12.0, 12.0)
-  gen.num_rows = gen.num_cols = 1
-  gen.curriculum = False
-  cfg.events.pop("randomize_terrain", None)
+  size, border = (12.0, 12.0), 1.0
+  single_staircase(
+    cfg,
+    rise=args.step_height,
+    up=up,
+    tread=args.tread,
+    platform_width=2.0,
+    border_width=border,
+    size=size,
+  )
   cfg.events["reset_base"].params["pose_range"].update(x=(-0.5, 0.5), y=(-0.5, 0.5))
-  twist = cfg.commands["twist"]
-  twist.heading_command = False
-  twist.rel_standing_envs = twist.rel_world_envs = twist.rel_forward_envs = 0.0
-  twist.init_velocity_prob = 0.0
-  twist.ranges.lin_vel_x = vx
-  twist.ranges.lin_vel_y = twist.ranges.ang_vel_z = (0.0, 0.0)
-  twist.ranges.heading = None
-  twist.resampling_time_range = (resample_s, resample_s)
+  fixed_forward_command(cfg, vx, resample_s)
   if camera:
     from faststair.tasks.stairs_env_cfg import use_camera_perception
 
     use_camera_perception(cfg, robot)
   # The flights span the square |x|, |y| < size/2 - border around the centre.
-  edge = gen.size[0] / 2 - 1.0
+  edge = size[0] / 2 - border
   return cfg, edge
 
 
@@ -177,18 +168,27 @@ def rollout(
   vx: tuple[float, float],
   resample_s: float = 1e9,
   camera: bool = False,
+  act: Callable[[ManagerBasedRlEnv, dict], torch.Tensor] | None = None,
 ) -> dict[str, np.ndarray]:
-  """Run one condition; per robot: outcome, velocity MAE, foothold errors."""
-  from mjlab.envs import ManagerBasedRlEnv
+  """Run one condition; per robot: outcome, velocity MAE, foothold errors.
 
-  from faststair.rl.export import load_actor
+  `act(env, obs) -> actions`, if given, replaces the checkpoint's actor (whose stage and robot
+  still build the task): called once per control step before ``env.step``, it may also write
+  the simulation's state (a scripted robot, for tests). None: the actor acts.
+  """
+  import numpy as np
+  import torch
+  from tensordict import TensorDict
+
+  from faststair.rl.contract import load_policy
   from faststair.rl.launch import resolve_device
+  from faststair.tasks.env import make_env
 
   device = resolve_device(args.device)
-  actor, kind = load_actor(checkpoint)
+  actor, contract = load_policy(checkpoint)
   actor.to(device)
-  cfg, edge = eval_env_cfg(args, kind, up=up, vx=vx, resample_s=resample_s, camera=camera)
-  env = ManagerBasedRlEnv(cfg=cfg, device=device)
+  cfg, edge = eval_env_cfg(args, contract, up=up, vx=vx, resample_s=resample_s, camera=camera)
+  env = make_env(cfg, device)
   obs, _ = env.reset()
   robot = env.scene["robot"]
   twist = env.command_manager.get_term("twist")
@@ -210,7 +210,10 @@ def rollout(
     for _ in range(steps):
       # The swing in effect during this step: its foot and its (re-planned) target.
       target, swing_left = foothold.target_w[:, :2].clone(), foothold.swing_left.clone()
-      actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
+      if act is None:
+        actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
+      else:
+        actions = act(env, obs)
       obs, _, terminated, truncated, _ = env.step(actions)
       # Forward velocity error while the first episode runs (yaw frame ~ base frame here).
       err = (twist.command[:, 0] - robot.data.root_link_lin_vel_b[:, 0]).abs()
@@ -243,6 +246,21 @@ def rollout(
   }
 
 
+def touchdowns(was_down, down):
+  """Contact onsets ``[N, 2]`` bool per robot and foot (left, right): in contact after the step
+  and not before it, ``down & ~was_down``."""
+  return down & ~was_down
+
+
+def latch_swing_targets(planned, target, swing_left):
+  """`planned` ``[N, 2, 2]`` (per foot, the planar target of its current or last swing) with
+  the swinging foot's entry set to this step's `target` ``[N, 2]`` (`swing_left` ``[N]``)."""
+  import torch
+
+  swing = torch.stack((swing_left, ~swing_left), dim=1)
+  return torch.where(swing[..., None], target[:, None, :], planned)
+
+
 def update_touchdowns(planned, target, swing_left, was_down, down, feet, count):
   """One step of the foothold bookkeeping, per robot and foot (left, right).
 
@@ -267,9 +285,11 @@ def update_touchdowns(planned, target, swing_left, was_down, down, feet, count):
   A foot has no target before its first swing of the episode (the stance foot at a reset),
   nor after its landing was counted once the swing has ended (one touchdown per swing).
   """
+  import torch
+
   swing = torch.stack((swing_left, ~swing_left), dim=1)
-  planned = torch.where(swing[..., None], target[:, None, :], planned)
-  touched = down & ~was_down & count[:, None] & ~planned.isnan().any(dim=-1)
+  planned = latch_swing_targets(planned, target, swing_left)
+  touched = touchdowns(was_down, down) & count[:, None] & ~planned.isnan().any(dim=-1)
   dist = torch.linalg.norm(feet - planned, dim=-1)
   error = torch.where(touched, dist, torch.full_like(dist, torch.nan))
   # One touchdown per swing: a landing's contact chatter, or a later scuff of the stance foot,
@@ -300,7 +320,8 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   """Everything checked before the first rollout: values (an error naming the option), the
   output directory, each policy's loadability and kind; one warning line per speed outside a
   policy's trained command band (the paper's 2.0 m/s is, for every stage)."""
-  from faststair.rl.checkpoints import load_checkpoint, read_kind, require_weights_match
+  from faststair.rl.checkpoints import load_checkpoint
+  from faststair.rl.contract import PolicyContract
   from faststair.tasks.stages import stage_spec
   from faststair.utils.checks import output_dir, require_range, warn_outside
 
@@ -323,20 +344,23 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
     require_range(option, v, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
   output_dir("--out", args.out)
   for name, ckpt in policies.items():
-    kind = read_kind(ckpt)
-    require_weights_match(load_checkpoint(ckpt), kind, ckpt)
-    control_dt = float(kind["deployment"].get("control_dt") or 0.02)
+    contract = PolicyContract.of_checkpoint(ckpt)
+    contract.check_weights(load_checkpoint(ckpt), ckpt)
+    control_dt = contract.control.control_dt
     if args.duration < control_dt:  # zero steps: no result, NaN metrics
       raise ValueError(
         f"--duration {args.duration} is shorter than {name}'s control step ({control_dt} s)"
       )
-    band = stage_spec(kind["stage"]).lin_vel_x
+    band = stage_spec(contract.stage).lin_vel_x
     for v in speeds:
-      warn_outside(option, v, band, f"{name}'s ({kind['stage']}) trained v_x band")
+      warn_outside(option, v, band, f"{name}'s ({contract.stage}) trained v_x band")
 
 
 def run_eval(which: str, args: EvalArgs) -> dict:
+  import numpy as np
+
   from faststair.eval.figures import plot_foothold, plot_success, plot_velocity
+  from faststair.utils.provenance import command_line
 
   policies = parse_policies(args.policy)
   check_eval_args(which, args, policies)
@@ -386,14 +410,6 @@ def run_eval(which: str, args: EvalArgs) -> dict:
   figure(results, args.out / f"{which}.png")
   print(f"wrote {args.out / 'results.json'} and {args.out / f'{which}.png'}")
   return results
-
-
-def command_line() -> str:
-  """The command that made these results, for the report."""
-  import shlex
-  import sys
-
-  return shlex.join(["faststair", *sys.argv[1:]]) if sys.argv and "faststair" in sys.argv[0] else ""
 
 
 def _jsonable(args) -> dict:

@@ -19,9 +19,10 @@ import math
 import torch
 
 from faststair.planner import PlannerCfg, cell_centers
+from faststair.utils.frames import yaw_to_world_xy
 
 
-class ElevationMapper:
+class DepthMapFusion:
   """Batched over environments; one `update` per control step."""
 
   def __init__(
@@ -36,7 +37,7 @@ class ElevationMapper:
     device=None,
   ):
     if central < 1:
-      raise ValueError(f"ElevationMapper: central must be >= 1, got {central}")
+      raise ValueError(f"DepthMapFusion: central must be >= 1, got {central}")
     self.central = central
     """Points per cell (the nearest its centre) whose median height the cell takes."""
     self.cfg = cfg
@@ -129,12 +130,10 @@ class ElevationMapper:
 
   def robot_map(self, base_pos_w: torch.Tensor, yaw: torch.Tensor) -> torch.Tensor:
     """The memory read at the planner's yaw-aligned cell centres around the base ``[B, H, W]``."""
-    c, s = torch.cos(yaw)[:, None, None], torch.sin(yaw)[:, None, None]
-    gx, gy = self._grid[..., 0], self._grid[..., 1]
-    wx = base_pos_w[:, None, None, 0] + c * gx - s * gy
-    wy = base_pos_w[:, None, None, 1] + s * gx + c * gy
-    i = torch.floor(wx / self.res + 0.5).long() - self.origin[:, None, None, 0]
-    j = torch.floor(wy / self.res + 0.5).long() - self.origin[:, None, None, 1]
+    # Each cell centre [H, W, 2] turned by the env's yaw and set on its base: world [B, H, W, 2].
+    cell_w = base_pos_w[:, None, None, :2] + yaw_to_world_xy(self._grid, yaw[:, None, None])
+    i = torch.floor(cell_w[..., 0] / self.res + 0.5).long() - self.origin[:, None, None, 0]
+    j = torch.floor(cell_w[..., 1] / self.res + 0.5).long() - self.origin[:, None, None, 1]
     inside = (i >= 0) & (i < self.n) & (j >= 0) & (j < self.n)
     flat = (i.clamp(0, self.n - 1) * self.n + j.clamp(0, self.n - 1)).reshape(len(yaw), -1)
     out = self.heights.reshape(len(yaw), -1).gather(1, flat).reshape(i.shape)

@@ -6,19 +6,14 @@ missed, a depth pixel that dropped out, a cell the camera has not seen yet) read
 the **stance sole**, ``z_stance - z_base``: the ground the robot stands on, continued. That
 invents no obstacle: reading 0 (the base's own height) would put a wall at pelvis height,
 about 0.75 m above the G1's feet, wherever the map has a hole. The stance sole is the foot the
-gait clock is not swinging (the right one while phi < 1/2), read from forward kinematics, so
-the robot knows it too. No observed/unobserved mask is added: the filled value is a plausible
-surface, and the actor keeps its 925 map inputs.
+gait clock is not swinging (the right one while phi < 1/2: `faststair.planner.stance_foot`),
+read from forward kinematics, so the robot knows it too. No observed/unobserved mask is
+added: the filled value is a plausible surface, and the actor keeps its 925 map inputs.
 """
 
 from __future__ import annotations
 
 import torch
-
-
-def stance_sole_z(feet_z: torch.Tensor, swing_left: torch.Tensor) -> torch.Tensor:
-  """Height of the clock's stance sole ``[B]`` from (left, right) sole heights ``[B, 2]``."""
-  return torch.where(swing_left, feet_z[:, 1], feet_z[:, 0])
 
 
 def relative_map(

@@ -1,8 +1,10 @@
-"""Planner configuration and the elevation-map grid layout.
+"""Planner configuration; the elevation-map grid it lays out is `faststair.utils.grid`.
 
 The map frame (`_yaw` in the rest of FastStair) has its origin under the robot base,
 x along the base heading and y to its left. Cell ``(i, j)`` of a ``[H, W]`` map lies
-at ``x = (i - (H-1)/2) * res``, ``y = (j - (W-1)/2) * res``.
+at ``x = (i - (H-1)/2) * res``, ``y = (j - (W-1)/2) * res``. A `PlannerCfg` is a
+`faststair.utils.grid.MapGrid` (its `resolution` and `map_size`); the grid functions
+`cell_centers`, `cell_index`, `cell_coords` and `centre_cell` are re-exported here.
 """
 
 from __future__ import annotations
@@ -11,6 +13,18 @@ import math
 from dataclasses import dataclass
 
 import torch
+
+from faststair.utils import grid
+from faststair.utils.grid import cell_centers, cell_coords, cell_index, centre_cell
+
+__all__ = [
+  "PlannerCfg",
+  "cell_centers",
+  "cell_coords",
+  "cell_index",
+  "centre_cell",
+  "height_at",
+]
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -77,7 +91,7 @@ class PlannerCfg:
   @property
   def map_shape(self) -> tuple[int, int]:
     """(H, W): cells along x and y, ``round(size / res) + 1`` (37 x 25 by default)."""
-    return tuple(round(s / self.resolution) + 1 for s in self.map_size)  # type: ignore[return-value]
+    return grid.map_shape(self)
 
   @property
   def window_half_cells(self) -> tuple[int, int]:
@@ -88,24 +102,6 @@ class PlannerCfg:
   def foot_kernel(self) -> tuple[int, int]:
     """Odd kernel size (cells along x, y) of the foot-sized steepness aggregation (5 x 3)."""
     return tuple(2 * round(f / (2 * self.resolution)) + 1 for f in self.foot_size)  # type: ignore[return-value]
-
-
-def cell_centers(
-  cfg: PlannerCfg, device: torch.device | str | None = None
-) -> tuple[torch.Tensor, torch.Tensor]:
-  """Map-frame coordinates of the cell centres: x ``[H]`` (row i), y ``[W]`` (column j)."""
-  h, w = cfg.map_shape
-  x = (torch.arange(h, device=device, dtype=torch.float32) - (h - 1) / 2) * cfg.resolution
-  y = (torch.arange(w, device=device, dtype=torch.float32) - (w - 1) / 2) * cfg.resolution
-  return x, y
-
-
-def cell_index(cfg: PlannerCfg, xy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-  """Nearest map cell (i, j) of map-frame points ``[..., 2]``, clamped into the map."""
-  h, w = cfg.map_shape
-  i = torch.round(xy[..., 0] / cfg.resolution + (h - 1) / 2).long().clamp(0, h - 1)
-  j = torch.round(xy[..., 1] / cfg.resolution + (w - 1) / 2).long().clamp(0, w - 1)
-  return i, j
 
 
 def height_at(cfg: PlannerCfg, heights: torch.Tensor, xy: torch.Tensor) -> torch.Tensor:

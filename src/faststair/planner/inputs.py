@@ -9,28 +9,29 @@ import torch
 
 @dataclass
 class PlannerInputs:
-  """`plan_footholds` arguments for a batch of B environments (map frame)."""
+  """`plan_footholds` inputs for a batch of B environments; planar quantities in the map frame
+  (`_yaw`: origin under the base, x along its heading)."""
 
   heights: torch.Tensor
-  """``[B, H, W]`` elevation map."""
+  """``[B, H, W]`` elevation map in the cfg's layout; NaN/inf cells are unobserved."""
   xi: torch.Tensor
-  """``[B, 2]`` DCM."""
+  """``[B, 2]`` current DCM."""
   stance: torch.Tensor
-  """``[B, 2]`` stance foot."""
+  """``[B, 2]`` stance-foot position."""
   t: torch.Tensor
-  """``[B]`` time since lift-off."""
+  """``[B]`` time since lift-off, 0 <= t <= T."""
   T: torch.Tensor
-  """``[B]`` swing duration."""
+  """``[B]`` swing duration (> 0)."""
   k: torch.Tensor
-  """``[B]`` CoM height slope."""
+  """``[B]`` CoM height slope over the swing, z(t) = k t + z0."""
   v_cmd: torch.Tensor
-  """``[B, 2]`` commanded velocity."""
+  """``[B, 2]`` commanded planar velocity."""
   swing_left: torch.Tensor
-  """``[B]`` bool, the left foot swings."""
+  """``[B]`` bool, True where the left foot swings."""
 
-  def args(self) -> tuple[torch.Tensor, ...]:
-    """Positional arguments of `plan_footholds` after the config."""
+  def tensors(self) -> tuple[torch.Tensor, ...]:
+    """The fields in declaration order."""
     return tuple(getattr(self, f.name) for f in fields(self))
 
   def to(self, device: torch.device | str) -> PlannerInputs:
-    return PlannerInputs(*(x.to(device) for x in self.args()))
+    return PlannerInputs(*(x.to(device) for x in self.tensors()))

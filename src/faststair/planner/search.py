@@ -14,12 +14,13 @@ batched over environments and candidates. Steepness is evaluated only on the win
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import torch
 
-from faststair.planner.config import PlannerCfg
+from faststair.planner.config import PlannerCfg, cell_coords, cell_index
 from faststair.planner.dcm import nominal_offset, nominal_step, sigma
+from faststair.planner.inputs import PlannerInputs
 from faststair.planner.steepness import fill_unobserved, steepness_window
 
 
@@ -39,65 +40,53 @@ class Footholds:
   """False where no candidate in the window was on the map and observed ``[B]``."""
 
 
-def plan_footholds(
-  cfg: PlannerCfg,
-  heights: torch.Tensor,
-  xi: torch.Tensor,
-  stance: torch.Tensor,
-  t: torch.Tensor,
-  T: torch.Tensor,
-  k: torch.Tensor,
-  v_cmd: torch.Tensor,
-  swing_left: torch.Tensor,
-) -> Footholds:
+def plan_footholds(cfg: PlannerCfg, inputs: PlannerInputs) -> Footholds:
   """Pick each environment's swing-foot target by a discrete search over the map.
 
   Args:
     cfg: planner parameters.
-    heights: elevation map ``[B, H, W]`` in the cfg's layout; NaN/inf cells are unobserved.
-    xi: current DCM, map frame ``[B, 2]``.
-    stance: stance-foot position, map frame ``[B, 2]``.
-    t: time since lift-off ``[B]``, 0 <= t <= T.
-    T: swing duration ``[B]`` (> 0).
-    k: CoM height slope over the swing, z(t) = k t + z0 ``[B]``.
-    v_cmd: commanded planar velocity in the map frame ``[B, 2]``.
-    swing_left: True where the left foot swings ``[B]``.
+    inputs: one batch of B environments (`PlannerInputs`: heights ``[B, H, W]`` in the cfg's
+      layout, NaN/inf unobserved; DCM, stance foot and commanded velocity ``[B, 2]`` in the
+      map frame; t, T, k ``[B]``; swing_left ``[B]`` bool).
   """
-  _check_shapes(cfg, heights, xi, stance, t, T, k, v_cmd, swing_left)
+  if not isinstance(inputs, PlannerInputs):
+    raise TypeError(
+      f"plan_footholds(cfg, inputs): inputs must be a PlannerInputs, got {type(inputs).__name__}"
+    )
+  _check_shapes(cfg, inputs)
+  heights = inputs.heights
   dtype = heights.dtype
-  xi, stance, t, T, k, v_cmd = (x.to(dtype) for x in (xi, stance, t, T, k, v_cmd))
+  inputs = replace(inputs, **{name: getattr(inputs, name).to(dtype) for name in _FLOAT_INPUTS})
   # A sum is finite iff every term is: one cheap reduction decides whether any cell is
   # unobserved, so fully observed maps (training) skip the element-wise mask altogether. It
   # rides on the input check's one host sync.
-  map_finite = _check_values(
-    cfg, torch.isfinite(heights.sum()), xi=xi, stance=stance, t=t, T=T, k=k, v_cmd=v_cmd
-  )
+  map_finite = _check_values(cfg, torch.isfinite(heights.sum()), inputs)
   if map_finite:
-    observed, filled = None, heights
+    observed = None
   else:
     observed = torch.isfinite(heights)
-    filled = fill_unobserved(heights, observed)
+    inputs = replace(inputs, heights=fill_unobserved(heights, observed))
   search = _search_compiled() if cfg.compile else _search
-  xy, z, cost, offset, valid = search(cfg, filled, observed, xi, stance, t, T, k, v_cmd, swing_left)
+  xy, z, cost, offset, valid = search(cfg, inputs, observed)
   return Footholds(xy=xy, z=z, cost=cost, offset=offset, valid=valid)
 
 
-def _search(
-  cfg: PlannerCfg,
-  heights: torch.Tensor,
-  observed: torch.Tensor | None,
-  xi: torch.Tensor,
-  stance: torch.Tensor,
-  t: torch.Tensor,
-  T: torch.Tensor,
-  k: torch.Tensor,
-  v_cmd: torch.Tensor,
-  swing_left: torch.Tensor,
-) -> tuple[torch.Tensor, ...]:
-  """The search proper on validated inputs; `heights` finite, `observed` None if all are.
+_FLOAT_INPUTS = ("xi", "stance", "t", "T", "k", "v_cmd")
+"""The `PlannerInputs` fields taken in the map's dtype (checked for finite values in order)."""
 
-  Free of host syncs and data-dependent control flow, so `torch.compile` fuses it whole.
+
+def _search(
+  cfg: PlannerCfg, inputs: PlannerInputs, observed: torch.Tensor | None
+) -> tuple[torch.Tensor, ...]:
+  """The search proper on validated inputs; `inputs.heights` finite, `observed` None if all are.
+
+  Free of host syncs and data-dependent control flow, so `torch.compile` fuses it whole. The
+  dataclass goes in as it is: dynamo reads its tensor fields as graph inputs (guarding on the
+  object's type and the tensors' shapes, as for tensors passed one by one), so one graph covers
+  the search and no unpacked signature is needed.
   """
+  heights, xi, stance = inputs.heights, inputs.xi, inputs.stance
+  t, T, k, v_cmd, swing_left = inputs.t, inputs.T, inputs.k, inputs.v_cmd, inputs.swing_left
   dtype, device = heights.dtype, heights.device
   num_envs, num_x, num_y = heights.shape
   a1, a2, a3 = cfg.alpha
@@ -109,11 +98,10 @@ def _search(
   u_nom = nominal_step(v_cmd, T, cfg.step_width, swing_left)
   b_nom = nominal_offset(v_cmd, T, sigma_T, cfg.pelvis_width, swing_left)
 
-  # Window of candidate cells centred on the cell nearest the nominal target.
-  res = cfg.resolution
+  # Window of candidate cells centred on the cell nearest the nominal target; it may overhang
+  # the map (unclamped centre), the cells off the map are masked below.
   target = stance + u_nom
-  ci = torch.round(target[:, 0] / res + (num_x - 1) / 2).long()
-  cj = torch.round(target[:, 1] / res + (num_y - 1) / 2).long()
+  ci, cj = cell_index(cfg, target, clamp=False)
   hx, hy = cfg.window_half_cells
   ii = ci[:, None] + torch.arange(-hx, hx + 1, device=device)  # [B, Wx]
   jj = cj[:, None] + torch.arange(-hy, hy + 1, device=device)  # [B, Wy]
@@ -122,8 +110,9 @@ def _search(
   ii_c, jj_c = ii.clamp(0, num_x - 1), jj.clamp(0, num_y - 1)
 
   # The quadratic terms separate into x and y parts: [B, Wx] + [B, Wy] -> [B, Wx, Wy].
-  ux = (ii.to(dtype) - (num_x - 1) / 2) * res - stance[:, :1]
-  uy = (jj.to(dtype) - (num_y - 1) / 2) * res - stance[:, 1:]
+  cell_x, cell_y = cell_coords(cfg, ii, jj, dtype)
+  ux = cell_x - stance[:, :1]
+  uy = cell_y - stance[:, 1:]
   qx = a1 * (ux - u_nom[:, :1]) ** 2 + a2 * (c[:, :1] - ux - b_nom[:, :1]) ** 2
   qy = a1 * (uy - u_nom[:, 1:]) ** 2 + a2 * (c[:, 1:] - uy - b_nom[:, 1:]) ** 2
   steep_win = steepness_window(cfg, heights, ci - hx, cj - hy, (2 * hx + 1, 2 * hy + 1))
@@ -141,9 +130,7 @@ def _search(
   wy = 2 * hy + 1
   bi = ii_c.gather(1, (best // wy)[:, None]).squeeze(1)
   bj = jj_c.gather(1, (best % wy)[:, None]).squeeze(1)
-  cell_xy = torch.stack(
-    ((bi.to(dtype) - (num_x - 1) / 2) * res, (bj.to(dtype) - (num_y - 1) / 2) * res), -1
-  )
+  cell_xy = torch.stack(cell_coords(cfg, bi, bj, dtype), -1)
   xy = torch.where(valid[:, None], cell_xy, target)
   z = heights.reshape(num_envs, -1).gather(1, (bi * num_y + bj)[:, None]).squeeze(1)
   z = torch.where(valid, z, torch.full((), torch.nan, dtype=dtype, device=device))
@@ -156,13 +143,12 @@ def _search_compiled():
   return torch.compile(_search, dynamic=False)
 
 
-def _check_shapes(cfg: PlannerCfg, heights, xi, stance, t, T, k, v_cmd, swing_left) -> None:
-  named = dict(
-    heights=heights, xi=xi, stance=stance, t=t, T=T, k=k, v_cmd=v_cmd, swing_left=swing_left
-  )
+def _check_shapes(cfg: PlannerCfg, inputs: PlannerInputs) -> None:
+  named = {f.name: getattr(inputs, f.name) for f in fields(inputs)}
   for name, x in named.items():
     if not isinstance(x, torch.Tensor):
       raise TypeError(f"plan_footholds: {name} must be a torch.Tensor, got {type(x).__name__}")
+  heights, swing_left = inputs.heights, inputs.swing_left
   if heights.ndim != 3 or tuple(heights.shape[1:]) != cfg.map_shape:
     raise ValueError(
       f"plan_footholds: heights must be [B, H, W] = [B, {cfg.map_shape[0]}, {cfg.map_shape[1]}] "
@@ -193,10 +179,11 @@ def _check_shapes(cfg: PlannerCfg, heights, xi, stance, t, T, k, v_cmd, swing_le
     raise ValueError(f"plan_footholds: swing_left must be a bool tensor, got {swing_left.dtype}")
 
 
-def _check_values(cfg: PlannerCfg, also: torch.Tensor, **x: torch.Tensor) -> bool:
+def _check_values(cfg: PlannerCfg, also: torch.Tensor, inputs: PlannerInputs) -> bool:
   """Raise on a bad input value; returns the boolean `also` fetched in the same host sync.
 
   One fused check, one sync per call; the slow diagnosis runs only on failure."""
+  x = {name: getattr(inputs, name) for name in _FLOAT_INPUTS}
   t, T, k = x["t"], x["T"], x["k"]
   bad = {name: ~torch.isfinite(v) for name, v in x.items()}
   bad["T"] = bad["T"] | (T <= 0)

@@ -23,7 +23,8 @@ from pathlib import Path
 
 import tyro
 
-from faststair.rl.checkpoints import KIND_FILE, is_compact, load_checkpoint, read_kind
+from faststair.rl.checkpoints import is_compact, load_checkpoint
+from faststair.rl.contract import CONTRACT_FILE, PolicyContract
 from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
@@ -116,6 +117,8 @@ class ChunkRunArgs:
   """A `faststair bench env` result (JSON) of the same call, robot and envs, folded into the
   report (train_chunk.sh runs the benchmark first, in its own process)."""
   seed: int = 42
+  verbose: bool = False
+  """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
   def run(self) -> ChunkReport:
     return run_chunk(self)
@@ -158,7 +161,8 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
       continue
     dst = run_dir / s
     dst.mkdir(parents=True)
-    for name in (ckpt.name, KIND_FILE, PROGRESS_FILE):
+    PolicyContract.of_checkpoint(ckpt).write(dst)
+    for name in (ckpt.name, PROGRESS_FILE):
       if (src / name).is_file():
         shutil.copy2(src / name, dst / name)
   inits = {}
@@ -181,7 +185,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   started = process_started_monotonic()
   if not args.minutes > 0:
     raise ValueError(f"--minutes must be > 0, got {args.minutes}")
-  if args.stage == "lora":
+  if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before the device time is spent, not at commit.
     raise ValueError("the lora stage cannot be trained in chunks yet: its checkpoint is over 10 MB")
@@ -213,6 +217,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     seed=args.seed,
     save_interval=50,
     max_minutes=train_min,
+    verbose=args.verbose,
   )
   stage_dir = run_dir / args.stage
   context = _ReturnContext(
@@ -259,9 +264,9 @@ class _ReturnContext:
     for old in out.glob("model_*.pt"):
       if old != compact:
         old.unlink()
-    for name in (KIND_FILE, PROGRESS_FILE):
-      with atomic_path(out / name) as tmp:
-        shutil.copyfile(self.stage_dir / name, tmp)
+    PolicyContract.read(self.stage_dir / CONTRACT_FILE).write(out)
+    with atomic_path(out / PROGRESS_FILE) as tmp:
+      shutil.copyfile(self.stage_dir / PROGRESS_FILE, tmp)
     rows = [r for r in read_progress(self.stage_dir / PROGRESS_FILE) if r.iteration >= self.first]
     last = rows[-1] if rows else None
     report = ChunkReport(
@@ -347,7 +352,7 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
   committed-file limit, is of another robot, or does not continue the committed checkpoint
   (a return from an older state would throw committed training away)."""
   returned, checkpoints = Path(returned), Path(checkpoints)
-  for name in (REPORT_FILE, KIND_FILE, PROGRESS_FILE):
+  for name in (REPORT_FILE, CONTRACT_FILE, PROGRESS_FILE):
     if not (returned / name).is_file():
       raise FileNotFoundError(f"{returned} is not a chunk's return: no {name}")
   report = ChunkReport.read(returned / REPORT_FILE)
@@ -360,18 +365,18 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
       f"{ckpt} is {ckpt.stat().st_size / 1e6:.1f} MB, over the {MAX_COMMITTED_BYTES / 1e6:g} MB "
       "a committed checkpoint may have"
     )
-  kind = read_kind(ckpt)
-  if kind["stage"] != report.stage or kind["robot"] != report.robot:
+  contract = PolicyContract.of_checkpoint(ckpt)
+  if contract.stage != report.stage or contract.robot != report.robot:
     raise ValueError(
-      f"{returned}: kind.json is {kind['robot']}/{kind['stage']}, chunk.json "
+      f"{returned}: kind.json is {contract.robot}/{contract.stage}, chunk.json "
       f"{report.robot}/{report.stage}"
     )
   stage_dir = checkpoints / report.stage
   committed = newest(stage_dir) if stage_dir.is_dir() else None
   if committed is not None:
-    committed_kind = read_kind(committed)
-    if committed_kind["robot"] != report.robot:
-      raise ValueError(f"{stage_dir} holds robot {committed_kind['robot']!r}, not {report.robot!r}")
+    committed_robot = PolicyContract.of_checkpoint(committed).robot
+    if committed_robot != report.robot:
+      raise ValueError(f"{stage_dir} holds robot {committed_robot!r}, not {report.robot!r}")
     next_it = int(load_checkpoint(committed)["iter"]) + 1
     if report.first_iteration != next_it:
       raise ValueError(
@@ -392,14 +397,16 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
   target = stage_dir / ckpt.name
   with atomic_path(target) as tmp:
     shutil.copyfile(ckpt, tmp)
-  kind["init_from"] = {s: _relative_init(p, checkpoints) for s, p in kind["init_from"].items()}
-  write_json_atomic(stage_dir / KIND_FILE, kind)
+  contract = contract.with_init_from(
+    {s: _relative_init(p, checkpoints) for s, p in contract.init_from.items()}
+  )
+  contract.write(stage_dir)
   shutil.copy2(returned / PROGRESS_FILE, stage_dir / PROGRESS_FILE)
   reports = _read_reports(stage_dir) + [report]
   write_json_atomic(stage_dir / CHUNKS_FILE, {"chunks": [r.to_json() for r in reports]})
   if committed is not None and committed != target:
     committed.unlink()
-  write_model_card(stage_dir, kind, reports, rows)
+  write_model_card(stage_dir, contract, reports, rows)
   print(f"[faststair chunk] committed {target} ({target.stat().st_size / 1e6:.1f} MB)")
   return target
 
@@ -418,17 +425,20 @@ def _read_reports(stage_dir: Path) -> list[ChunkReport]:
   return [ChunkReport.from_json(d) for d in json.loads(path.read_text())["chunks"]]
 
 
-def write_model_card(stage_dir: Path, kind: dict, reports: list[ChunkReport], rows) -> Path:
+def write_model_card(
+  stage_dir: Path, contract: PolicyContract, reports: list[ChunkReport], rows
+) -> Path:
   """``MODEL_CARD.md`` and ``curve.png`` of a committed stage, from its chunks and progress."""
   _plot_curves(rows, stage_dir / CURVE_FILE)
   last = rows[-1]
   gpus = sorted({r.gpu_name or r.device for r in reports})
   evals = sorted(p.name for p in stage_dir.glob("eval_*.json"))
   lines = [
-    f"# FastStair {kind['robot']} / {kind['stage']}",
+    f"# FastStair {contract.robot} / {contract.stage}",
     "",
-    f"- stage: `{kind['stage']}` (paper Sec. III-B; reward weights Table I), robot "
-    f"`{kind['robot']}`, actor {kind['actor_class']} {kind['actor_hidden_dims']}",
+    f"- stage: `{contract.stage}` (paper Sec. III-B; reward weights Table I), robot "
+    f"`{contract.robot}`, actor {contract.actor.TAG} {list(contract.actor.hidden_dims)} at "
+    f"{contract.control.hz:g} Hz",
     f"- iterations: {last.iteration + 1} (checkpoint `{reports[-1].checkpoint}`), "
     f"env steps: {last.env_steps:,}",
     f"- training wall time: {last.train_s / 3600:.2f} h over {len(reports)} chunk(s), on "

@@ -22,10 +22,7 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from tensordict import TensorDict
 
-from faststair.tasks.stages import LORA_SWITCH_VX
-
-LORA_RANK, LORA_ALPHA = 8, 16.0
-"""The paper's LoRA hyper-parameters (Sec. IV-B: alpha = 16, rank 8)."""
+from faststair.tasks.stages import LORA_ALPHA, LORA_RANK, LORA_SWITCH_VX
 
 
 class LoRALinear(nn.Module):

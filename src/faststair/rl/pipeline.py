@@ -54,6 +54,8 @@ class PipelineArgs:
   seed: int = 42
   iterations: dict[str, int] = field(default_factory=dict)
   """Override a preset's iterations per stage, e.g. --iterations pretrain 100 lora 50."""
+  verbose: bool = False
+  """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
   def run(self) -> dict[str, Path]:
     return run_pipeline(self)
@@ -82,6 +84,7 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
       robot_description=args.robot_description,
       seed=args.seed,
       save_interval=max(1, min(50, budgets[stage] // 4)),
+      verbose=args.verbose,
     )
     finals[stage] = train_stage(stage, train_args, {s: finals[s] for s in spec.init_from})
   policy = export_policy(finals["lora"], args.run_dir / "policy.onnx")

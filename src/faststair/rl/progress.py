@@ -99,3 +99,55 @@ def read_progress(path: Path) -> list[ProgressRow]:
 
 def nan_if_none(x: float | None) -> float:
   return math.nan if x is None else float(x)
+
+
+def progress_line(
+  stage: str,
+  it: int,
+  total: int,
+  *,
+  start: int,
+  elapsed_s: float,
+  env_steps_per_s: float,
+  mean_reward: float,
+  terrain_level: float,
+  foothold_r: float,
+  planner_ms: float,
+  bar: int = 10,
+) -> str:
+  """The console's line for iteration `it` (0-based, of `total`) of `stage`:
+
+  ``[faststair] pretrain it   12/3000 [..........]   0.4% ETA 1:23:45    8123 env-steps/s
+  reward  -1.234  terrain 1.50  foothold r 0.500  planner 12.06 ms`` (one line).
+
+  The count is of the iterations done (it + 1). This process began at iteration `start`
+  (a resume begins later) and has run for `elapsed_s`: the ETA is that time per iteration
+  times the iterations left. A number that is NaN (the reward before any episode ended, the
+  terrain level without a curriculum) shows as "-", progress.csv keeps the NaN."""
+  done = it + 1
+  frac = min(max(done / total, 0.0), 1.0)
+  filled = int(frac * bar)
+  eta = elapsed_s / max(done - start, 1) * max(total - done, 0)
+  return (
+    f"[faststair] {stage} it {done:>{len(str(total))}}/{total} "
+    f"[{'#' * filled}{'.' * (bar - filled)}] {100 * frac:5.1f}% ETA {_hms(eta)}  "
+    f"{_num(env_steps_per_s, '6.0f')} env-steps/s  reward {_num(mean_reward, '7.3f')}  "
+    f"terrain {_num(terrain_level, '4.2f')}  foothold r {_num(foothold_r, '5.3f')}  "
+    f"planner {_num(planner_ms, '5.2f')} ms"
+  )
+
+
+def _num(x: float, spec: str) -> str:
+  """`x` formatted by `spec`, or "-" as wide where it is NaN."""
+  if math.isnan(x):
+    return "-".rjust(len(format(0.0, spec)))
+  return format(x, spec)
+
+
+def _hms(seconds: float) -> str:
+  """``H:MM:SS`` (hours past 24 go on counting); "-" when unknown."""
+  if not math.isfinite(seconds):
+    return "-"
+  m, s = divmod(round(seconds), 60)
+  h, m = divmod(m, 60)
+  return f"{h}:{m:02d}:{s:02d}"

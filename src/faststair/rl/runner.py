@@ -11,6 +11,7 @@ import torch
 from mjlab.rl import MjlabOnPolicyRunner
 
 from faststair.rl.checkpoints import INFOS_KEY, is_compact, load_checkpoint
+from faststair.utils.console import quiet_stdout, silenced
 from faststair.utils.io import atomic_path
 
 
@@ -20,10 +21,20 @@ class FastStairRunner(MjlabOnPolicyRunner):
 
   ``env_steps`` and ``train_s`` count env steps and training wall time over the whole run,
   resumes included (kept in the checkpoint's infos); the learning rate the adaptive schedule
-  has reached is recorded beside them so the compact form can restore it."""
+  has reached is recorded beside them so the compact form can restore it.
 
-  def __init__(self, *args, **kwargs):
-    super().__init__(*args, **kwargs)
+  ``verbose=False`` (`faststair train` without ``--verbose``) keeps rsl_rl's prints off the
+  console: its observation sets and both networks at construction, the git-diff note and
+  the ~40-line block it prints per iteration (the tensorboard scalars are still written);
+  `faststair.rl.train` prints one line per iteration instead."""
+
+  def __init__(self, *args, verbose: bool = True, **kwargs):
+    with quiet_stdout(not verbose):
+      super().__init__(*args, **kwargs)
+    if not verbose:
+      # Per instance, around rsl_rl's own methods: its Logger has no switch for the print.
+      self.logger.log = silenced(self.logger.log)
+      self.logger.init_logging_writer = silenced(self.logger.init_logging_writer)
     self.env_steps = 0
     self.train_s = 0.0
 

@@ -1,13 +1,13 @@
 """`faststair train <stage>`: PPO on the stair task through mjlab's rsl_rl runner.
 
 Each stage writes ``RUN_DIR/<stage>/``: the resolved configs (``params/env.yaml``,
-``params/agent.yaml``), a ``kind.json`` that describes what the checkpoints are (and what a
-deployment needs), tensorboard events and ``model_<iter>.pt`` checkpoints, written
+``params/agent.yaml``), its `PolicyContract` (``kind.json``: what the checkpoints are and what
+a deployment needs), tensorboard events and ``model_<iter>.pt`` checkpoints, written
 atomically. ``--resume`` continues from the newest checkpoint to the requested total.
 
 Stage initialisation (paper Sec. III-B): the experts start from the stage-1 checkpoint
 (actor, critic and normalisers; a fresh optimiser); the LoRA stage loads both experts into
-the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_lora`).
+the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_fused`).
 """
 
 from __future__ import annotations
@@ -21,17 +21,8 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import torch
-
-from faststair.rl.checkpoints import (
-  FORMAT,
-  KIND_FILE,
-  load_checkpoint,
-  read_kind_file,
-  require_control_dt,
-  require_kind,
-  require_weights_match,
-)
+from faststair.rl.checkpoints import load_checkpoint
+from faststair.rl.contract import CONTRACT_FILE, PolicyContract
 from faststair.rl.launch import (
   GpuIds,
   LaunchPlan,
@@ -39,11 +30,10 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
-from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row, restart_at
-from faststair.robots import RobotDescription, RobotSpec, robot_spec
-from faststair.tasks.stages import LORA_SWITCH_VX, Stage, stage_spec
+from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row, progress_line, restart_at
+from faststair.robots import RobotDescription, robot_spec
+from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
-from faststair.utils.io import write_json_atomic
 from faststair.utils.lock import run_dir_lock
 
 CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
@@ -76,6 +66,8 @@ class TrainArgs:
   max_minutes: float | None = None
   """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
   before the next iteration would overrun it; ``--resume`` continues (a 10-minute GPU call)."""
+  verbose: bool = False
+  """Also print mjlab's and rsl_rl's output: manager tables, networks, a block per iteration."""
 
 
 @dataclass(kw_only=True)
@@ -130,11 +122,11 @@ class TrainBaselineArgs(TrainArgs):
 
 
 @dataclass(kw_only=True)
-class TrainPretrainedArgs(TrainArgs):
+class TrainStage1OnlyArgs(TrainArgs):
   """Ablation (Sec. IV-E): stage 1 only, 2x parameters, full speed range."""
 
   def run(self) -> Path:
-    return train_stage("pretrained", self)
+    return train_stage("stage1-only", self)
 
 
 def _checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
@@ -210,7 +202,7 @@ def train_stage(
 
 def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_dir: Path):
   """Everything checkable before the stage directory is touched: the options, the run
-  directory's path, the robot and each init (kind, rate, loadability, weights vs kind)."""
+  directory's path, the robot and each init (contract, rate, loadability, weights vs contract)."""
   from faststair.utils.checks import require_dir_path
 
   spec = stage_spec(stage)
@@ -227,12 +219,17 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
   robot = robot_spec(
     args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
   )
-  init_kinds = {s: require_kind(p, s, robot.name, stage) for s, p in inits.items()}
-  for s, k in init_kinds.items():
-    require_control_dt(k, robot.control_dt, inits[s])
+  init_contracts = {}
+  for s, path in inits.items():
+    contract = PolicyContract.of_checkpoint(path).require(
+      path, stage=s, robot=robot.name, control_dt=robot.control_dt, for_what=f"stage {stage!r}"
+    )
     # Damaged, foreign or of another kind: said now, not after the env build.
-    require_weights_match(load_checkpoint(inits[s]), k, inits[s])
-  return spec, robot, init_kinds
+    contract.check_weights(load_checkpoint(path), path)
+    init_contracts[s] = contract
+  if spec.fuses_experts:
+    _check_experts_match(init_contracts)
+  return spec, robot, init_contracts
 
 
 def _train_stage(
@@ -246,17 +243,20 @@ def _train_stage(
   on_checkpoint: Callable[[Path], None] | None = None,
 ) -> Path:
   rank, local_rank, _ = worker_rank()
-  spec, robot, init_kinds = checked
+  spec, robot, init_contracts = checked
   device = plan.device if plan is not None else f"cuda:{local_rank}"
   if rank == 0:
     _remove_orphans(stage_dir)
   previous = resumable_checkpoint(stage_dir) if args.resume else latest_checkpoint(stage_dir)
-  if args.resume and previous is not None and (stage_dir / KIND_FILE).is_file():
+  resumed: PolicyContract | None = None
+  if args.resume and previous is not None and (stage_dir / CONTRACT_FILE).is_file():
     # The run being resumed is this stage's, robot's and rate's, and its weights are what its
-    # kind says: checked before the env is built and kind.json rewritten.
-    kind = require_kind(previous[0], stage, robot.name, stage)
-    require_control_dt(kind, robot.control_dt, stage_dir / KIND_FILE)
-    require_weights_match(load_checkpoint(previous[0]), kind, previous[0])
+    # contract says: checked before the env is built and kind.json rewritten.
+    resumed = PolicyContract.of_checkpoint(previous[0]).require(
+      previous[0], stage=stage, robot=robot.name, control_dt=robot.control_dt,
+      for_what=f"resuming stage {stage!r}",
+    )  # fmt: skip
+    resumed.check_weights(load_checkpoint(previous[0]), previous[0])
   if previous is not None and not args.resume:
     raise ValueError(
       f"{stage_dir} already holds {previous[0].name}; pass --resume to continue it, or choose "
@@ -269,12 +269,12 @@ def _train_stage(
     print(f"[faststair] {stage}: {start_iter} of {args.iterations} iterations already done")
     return previous[0]
 
-  from mjlab.envs import ManagerBasedRlEnv
   from mjlab.rl import RslRlVecEnvWrapper
   from mjlab.utils.os import dump_yaml
 
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.rl.runner import FastStairRunner
+  from faststair.tasks.env import make_env
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   env_cfg = stairs_env_cfg(robot, stage)
@@ -282,46 +282,53 @@ def _train_stage(
   # Each GPU worker its own seed, as in mjlab's train (different rollouts per rank), and each
   # resume another one: a chunked run would otherwise replay the same random streams.
   env_cfg.seed = args.seed + rank + start_iter
-  agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
+  if resumed is not None:
+    # The networks the checkpoint holds, whatever today's defaults are.
+    agent_cfg = resumed.runner_cfg()
+  else:
+    agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
+    if spec.fuses_experts:
+      # Each branch is an expert: the experts' own networks.
+      low = init_contracts[spec.init_from[0]]
+      agent_cfg.actor.hidden_dims = tuple(low.actor.hidden_dims)
+      agent_cfg.critic.hidden_dims = tuple(low.critic_hidden_dims)
   agent_cfg.seed = env_cfg.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval
-  if stage == "lora":
-    _check_experts_match(init_kinds)
-    agent_cfg.actor.hidden_dims = tuple(init_kinds["expert-low"]["actor_hidden_dims"])
-    agent_cfg.critic.hidden_dims = tuple(init_kinds["expert-low"]["critic_hidden_dims"])
 
-  env = ManagerBasedRlEnv(cfg=env_cfg, device=device)
+  if rank == 0:
+    print(f"[faststair] {stage}: building {args.num_envs} envs on {device} ...", flush=True)
+  env = make_env(env_cfg, device, verbose=args.verbose)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   stage_dir.mkdir(parents=True, exist_ok=True)
   if rank == 0:
     dump_yaml(stage_dir / "params" / "env.yaml", asdict(env_cfg))
     dump_yaml(stage_dir / "params" / "agent.yaml", asdict(agent_cfg))
   train_cfg = asdict(agent_cfg)
-  kind = checkpoint_kind(robot, stage, env, agent_cfg, inits)
-  for s, k in init_kinds.items():
-    if k["actor_obs_dim"] != kind["actor_obs_dim"] or k["action_dim"] != kind["action_dim"]:
+  contract = PolicyContract.from_env(robot, stage, env, agent_cfg, inits)
+  for s, c in init_contracts.items():
+    if (c.actor_obs_layout, c.action_dim) != (contract.actor_obs_layout, contract.action_dim):
       raise ValueError(
-        f"{inits[s]} has actor observations {k['actor_obs_dim']} / actions {k['action_dim']}, "
-        f"this task has {kind['actor_obs_dim']} / {kind['action_dim']}"
+        f"{inits[s]} has actor observations {c.actor_obs_layout} and {c.action_dim} actions, "
+        f"this task has {contract.actor_obs_layout} and {contract.action_dim}"
       )
   if rank == 0:
-    write_json_atomic(stage_dir / KIND_FILE, kind)
+    contract.write(stage_dir)
 
-  runner = FastStairRunner(vec_env, train_cfg, str(stage_dir), device)
+  runner = FastStairRunner(vec_env, train_cfg, str(stage_dir), device, verbose=args.verbose)
   if start_iter:
     print(f"[faststair] resuming {stage} from {previous[0]}")
     runner.load(str(previous[0]))
     runner.current_learning_iteration = start_iter
-  elif stage == "lora":
-    _init_lora(runner, inits, device)
+  elif spec.fuses_experts:
+    _init_fused(runner, inits, spec.init_from, device)
   elif inits:
     (path,) = inits.values()
     print(f"[faststair] {stage}: initialising actor and critic from {path}")
     runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
   if rank == 0:
     restart_at(stage_dir / PROGRESS_FILE, start_iter)
-  _print_progress_lines(runner, env, stage_dir)
+  _print_progress_lines(runner, env, stage_dir, stage)
   if on_checkpoint is not None and rank == 0:
     save = runner.save
 
@@ -389,6 +396,8 @@ def _stop_within(runner, stage_dir: Path, started: float, budget_s: float) -> No
     elapsed = time.monotonic() - started
     stop = elapsed + 1.5 * (collect_time + learn_time + save_s[0]) >= budget_s
     if runner.is_distributed:
+      import torch
+
       flag = torch.tensor([float(stop)], device=runner.device)
       torch.distributed.broadcast(flag, src=0)
       stop = bool(flag.item())
@@ -405,105 +414,65 @@ def _stop_within(runner, stage_dir: Path, started: float, budget_s: float) -> No
 def _recorded_description(args: TrainArgs, stage_dir: Path, inits: dict[str, Path]) -> str | None:
   """The robot description recorded by the run being resumed or by the checkpoints this stage
   starts from (for robots read from a path), so later stages and resumes need not repeat
-  ``--robot-description``. Only kinds of the same robot and paths that still exist count (a
+  ``--robot-description``. Only contracts of the same robot and paths that still exist count (a
   moved description falls back to the environment); the rest is checked later."""
-  kinds = [stage_dir / KIND_FILE] if args.resume else []
-  kinds += [Path(p).parent / KIND_FILE for p in inits.values()]
-  for path in kinds:
+  paths = [stage_dir / CONTRACT_FILE] if args.resume else []
+  paths += [Path(p).parent / CONTRACT_FILE for p in inits.values()]
+  for path in paths:
     if path.is_file():
-      kind = read_kind_file(path)
-      recorded = kind.get("robot_description")
-      if kind.get("robot") == args.robot and recorded and Path(recorded).is_dir():
+      contract = PolicyContract.read(path)
+      recorded = contract.robot_description
+      if contract.robot == args.robot and recorded and Path(recorded).is_dir():
         return recorded
   return None
 
 
-def checkpoint_kind(robot: RobotSpec, stage: Stage, env, agent_cfg, inits: dict[str, Path]) -> dict:
-  """What this run's checkpoints are, and what deploying them needs."""
-  from mjlab.rl.exporter_utils import get_base_metadata
-
-  from faststair.rl.lora import LORA_ALPHA, LORA_RANK
-
-  om = env.observation_manager
-  actor_terms = list(om.active_terms["actor"])
-  if abs(env.step_dt - robot.control_dt) > 1e-9:
-    raise ValueError(
-      f"the task steps every {env.step_dt} s, robot {robot.name!r} is controlled every "
-      f"{robot.control_dt} s (RobotSpec.control_dt)"
-    )
-  deployment = get_base_metadata(env, str(inits) if inits else "local")
-  # Effort limits (the actuators' force range) and velocity limits (the robot's description,
-  # where it has them) in the metadata's joint order, for the robot-side driver to enforce.
-  entity = env.scene["robot"]
-  effort = {
-    a.target.split("/")[-1]: float(env.sim.mj_model.actuator_forcerange[a.id, 1])
-    for a in entity.spec.actuators
-  }
-  names = deployment["joint_names"]
-  vel = robot.joint_velocity_limits
-  deployment.update(
-    joint_effort_limits=[effort.get(n) for n in names],
-    joint_velocity_limits=[vel.get(n) for n in names] if vel else None,
-    action_joint_names=list(env.action_manager.get_term("joint_pos").target_names),
-    observation_dims=[int(d[0]) for d in om.group_obs_term_dim["actor"]],
-    # The policy period is the task's (robot.control_dt through its decimation); deployment
-    # must run at it, and sim2sim refuses a period that is no whole number of physics steps.
-    control_dt=float(env.step_dt),
-    physics_dt=float(env.physics_dt),
-    decimation=int(env.cfg.decimation),
-    # rsl_rl clips the actions it sends to the env (and so what the `actions` term reads);
-    # None: unclipped.
-    clip_actions=agent_cfg.clip_actions,
-  )
-  return {
-    "format": FORMAT,
-    "stage": stage,
-    "robot": robot.name,
-    "robot_description": str(robot.description) if robot.description else None,
-    "actor_class": "dual-expert" if stage == "lora" else "mlp",
-    "actor_hidden_dims": list(agent_cfg.actor.hidden_dims),
-    "critic_hidden_dims": list(agent_cfg.critic.hidden_dims),
-    "actor_obs_terms": actor_terms,
-    "actor_obs_dim": int(om.group_obs_dim["actor"][0]),
-    "critic_obs_dim": int(om.group_obs_dim["critic"][0]),
-    "action_dim": int(env.action_manager.total_action_dim),
-    "switch": {"obs_index": 0, "vx": LORA_SWITCH_VX} if stage == "lora" else None,
-    "lora": {"rank": LORA_RANK, "alpha": LORA_ALPHA} if stage == "lora" else None,
-    "init_from": {s: str(Path(p).resolve()) for s, p in inits.items()},
-    "deployment": deployment,
-  }
+def _check_experts_match(contracts: dict[str, PolicyContract]) -> None:
+  low, high = contracts.values()
+  for key in ("actor", "critic_hidden_dims", "actor_obs_dims", "action_dim"):
+    if getattr(low, key) != getattr(high, key):
+      raise ValueError(
+        f"the experts differ in {key}: {low.stage} {getattr(low, key)} vs {high.stage} "
+        f"{getattr(high, key)}"
+      )
 
 
-def _check_experts_match(kinds: dict[str, dict]) -> None:
-  low, high = kinds["expert-low"], kinds["expert-high"]
-  for key in ("actor_hidden_dims", "critic_hidden_dims", "actor_obs_dim", "action_dim"):
-    if low[key] != high[key]:
-      raise ValueError(f"the experts differ in {key}: low {low[key]} vs high {high[key]}")
-
-
-def _init_lora(runner, inits: dict[str, Path], device: str) -> None:
-  """Both experts into the fused actor (frozen, adapters at zero: it reproduces them) and the
-  dual critic. The critic starts from the two experts' critics behind the same switch, each
-  trained in full: on each side of the switch it then values the very policy that acts there
-  at the start of fine-tuning, which a single expert's critic would not across the boundary."""
-  low = load_checkpoint(inits["expert-low"], device)
-  high = load_checkpoint(inits["expert-high"], device)
-  print(f"[faststair] lora: fusing {inits['expert-low']} and {inits['expert-high']}")
+def _init_fused(runner, inits: dict[str, Path], order: tuple[str, ...], device: str) -> None:
+  """Both experts (`order`: low-speed, high-speed) into the fused actor (frozen, adapters at
+  zero: it reproduces them) and the dual critic. The critic starts from the two experts'
+  critics behind the same switch, each trained in full: on each side of the switch it then
+  values the very policy that acts there at the start of fine-tuning, which a single expert's
+  critic would not across the boundary."""
+  low = load_checkpoint(inits[order[0]], device)
+  high = load_checkpoint(inits[order[1]], device)
+  print(f"[faststair] fusing {inits[order[0]]} and {inits[order[1]]}")
   runner.alg.actor.load_experts(low["actor_state_dict"], high["actor_state_dict"])
   runner.alg.critic.load_experts(low["critic_state_dict"], high["critic_state_dict"])
 
 
-def _print_progress_lines(runner, env, stage_dir: Path) -> None:
-  """After rsl_rl's per-iteration block, one FastStair line with the numbers that matter, and
-  the same as a row of ``progress.csv`` (rank 0 only: the other ranks' loggers are silent)."""
+def _print_progress_lines(runner, env, stage_dir: Path, stage: Stage) -> None:
+  """After each iteration one FastStair line (`progress_line`: a progress bar, the ETA and the
+  numbers that matter; rsl_rl's own block before it only with ``--verbose``) and the same
+  numbers as a row of ``progress.csv`` (rank 0 only: the other ranks' loggers are silent)."""
+  import torch
+
   log = runner.logger.log
   cmd = env.command_manager.get_term("foothold")
   cuda = str(runner.device).startswith("cuda")
   nvml = _nvml_handle(runner.device) if cuda else None
+  began: float | None = None
+  """When this process's first iteration began (monotonic), for the ETA."""
 
-  def log_and_summarise(*, it, collect_time, learn_time, loss_dict, learning_rate, **kw):
+  def log_and_summarise(
+    *, it, start_it, total_it, collect_time, learn_time, loss_dict, learning_rate, **kw
+  ):
+    nonlocal began
+    if began is None:
+      began = time.monotonic() - (collect_time + learn_time)
     log(
       it=it,
+      start_it=start_it,
+      total_it=total_it,
       collect_time=collect_time,
       learn_time=learn_time,
       loss_dict=loss_dict,
@@ -537,13 +506,19 @@ def _print_progress_lines(runner, env, stage_dir: Path) -> None:
       time=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     )
     append_row(stage_dir / PROGRESS_FILE, row)
-    print(
-      f"[faststair] it {it:5d}  {row.env_steps_per_s:8.0f} env-steps/s  "
-      f"reward {row.mean_reward:8.3f}  terrain level {row.terrain_level:5.2f}  "
-      f"foothold r {row.foothold_r:.3f}  planner {row.planner_ms:6.2f} ms/step  "
-      f"({time.strftime('%H:%M:%S')})",
-      flush=True,
+    line = progress_line(
+      stage,
+      it,
+      total_it,
+      start=start_it,
+      elapsed_s=time.monotonic() - began,
+      env_steps_per_s=row.env_steps_per_s,
+      mean_reward=row.mean_reward,
+      terrain_level=row.terrain_level,
+      foothold_r=row.foothold_r,
+      planner_ms=row.planner_ms,
     )
+    print(line, flush=True)
 
   runner.logger.log = log_and_summarise
 
@@ -552,6 +527,7 @@ def _nvml_handle(device: str):
   """An NVML handle of `device`'s GPU, or None where NVML (nvidia-ml-py) is not there."""
   try:
     import pynvml
+    import torch
 
     pynvml.nvmlInit()
     # By UUID: NVML numbers the physical GPUs, torch those CUDA_VISIBLE_DEVICES lists.

@@ -1,12 +1,11 @@
 """A humanoid as FastStair sees it: the mjlab entity plus the names and sizes the task needs.
 
-Another humanoid drops in as one more factory returning a `RobotSpec`; the task, planner and
-CLI read only these fields.
+Another humanoid drops in as one more factory returning a `RobotSpec` (registered in
+`faststair.robots.registry`); the task, planner and CLI read only these fields.
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,11 +13,14 @@ from typing import TYPE_CHECKING, Annotated
 
 import tyro
 
-from faststair.planner import PlannerCfg
-
-if TYPE_CHECKING:  # mjlab is imported by the factories, see `faststair.tasks`
+if TYPE_CHECKING:
+  # mjlab and the planner (torch) are imported by the factories: every command's options
+  # (RobotDescription) come from here, and `faststair ... --help` must not wait for torch.
   from mjlab.entity import EntityCfg
   from mjlab.envs import ManagerBasedRlEnvCfg
+  from mjlab.sim import MujocoCfg
+
+  from faststair.planner import PlannerCfg
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -69,6 +71,11 @@ class RobotSpec:
   """The robot description this spec was built from, for robots read from a path
   (``--robot-description``); None for robots shipped with mjlab."""
 
+  def mujoco_options(self) -> MujocoCfg:
+    """The MuJoCo solver options (timestep, integrator, cone, iterations, ...) of the robot's
+    velocity task, which the stair task keeps: what plain MuJoCo (sim2sim) must apply."""
+    return self.velocity_env_cfg(True).sim.mujoco
+
 
 def control_decimation(control_dt: float, physics_dt: float) -> int:
   """Physics steps per policy step; a control period that is no whole number of physics
@@ -81,48 +88,6 @@ def control_decimation(control_dt: float, physics_dt: float) -> int:
   return n
 
 
-def g1(description: str | os.PathLike | None = None) -> RobotSpec:
-  """Unitree G1 (29 DoF) from mjlab's asset zoo.
-
-  Numbers read off the model in its knees-bent keyframe: CoM 0.672 m above the soles, sole
-  sites 0.237 m apart, sole capsules spanning ~0.19 m x 0.07 m, pelvis 0.76 m over the soles.
-  """
-  if description is not None:
-    raise ValueError(
-      f"--robot-description {description}: the G1 comes with mjlab and takes no description"
-    )
-  from mjlab.asset_zoo.robots import get_g1_robot_cfg
-  from mjlab.tasks.velocity.config.g1.env_cfgs import unitree_g1_rough_env_cfg
-
-  return RobotSpec(
-    name="g1",
-    entity_cfg=get_g1_robot_cfg,
-    velocity_env_cfg=unitree_g1_rough_env_cfg,
-    velocity_task_id="Mjlab-Velocity-Rough-Unitree-G1",
-    base_body="pelvis",
-    torso_body="torso_link",
-    foot_sites=("left_foot", "right_foot"),
-    foot_geoms=tuple(f"{s}_foot{i}_collision" for s in ("left", "right") for i in range(1, 8)),
-    planner=PlannerCfg(z0=0.67, step_width=0.24, pelvis_width=0.24, foot_size=(0.20, 0.07)),
-    base_height=0.75,
-    randomized_bodies=(
-      "pelvis",
-      "torso_link",
-      "waist_.*_link",
-      ".*_hip_.*_link",
-      ".*_knee_link",
-      ".*_ankle_.*_link",
-    ),
-  )
-
-
-def oli(description: str | os.PathLike | None = None) -> RobotSpec:
-  """LimX Oli from its public description (see `faststair.robots.oli_mjlab.oli`)."""
-  from faststair.robots.oli_mjlab import oli as make_oli
-
-  return make_oli(description)
-
-
 RobotDescription = Annotated[
   Path | None,
   tyro.conf.arg(
@@ -131,14 +96,3 @@ RobotDescription = Annotated[
   ),
 ]
 """The ``--robot-description`` option of every command that builds a robot."""
-
-ROBOTS: dict[str, Callable[..., RobotSpec]] = {"g1": g1, "oli": oli}
-"""Robot factories, ``(description=None) -> RobotSpec``."""
-
-
-def robot_spec(name: str, description: str | os.PathLike | None = None) -> RobotSpec:
-  """The spec of robot `name` (built from `description` for robots read from a path), or a
-  ValueError listing the known robots."""
-  if name not in ROBOTS:
-    raise ValueError(f"unknown robot {name!r}; known robots: {sorted(ROBOTS)}")
-  return ROBOTS[name](description)

@@ -71,7 +71,7 @@ class HeadCamera:
 
     import torch
 
-    from faststair.perception import ElevationMapper
+    from faststair.perception import DepthMapFusion
 
     self.model, self.torch = model, torch
     self.cfg = DepthCameraCfg()
@@ -79,18 +79,18 @@ class HeadCamera:
     self.body_id = model.body(f"robot/{body}").id
     self.mount = np.array(mount, dtype=np.float64)
     self.pitch = math.radians(pitch)
-    self.mapper = ElevationMapper(robot.planner, 1)
+    self.mapper = DepthMapFusion(robot.planner, 1)
     self.gen = torch.Generator().manual_seed(seed)
     self.depth = self.points = self.valid = None
     """The last frame: noisy depth ``[1, h, w]``, world points ``[1, N, 3]``, validity."""
 
   def pose(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
     """Camera position and camera-to-world rotation (it yaws with its body, tilt fixed)."""
-    import math
+    from faststair.utils.frames import yaw_of_matrix
 
     rot = data.xmat[self.body_id].reshape(3, 3)
     pos = data.xpos[self.body_id] + rot @ self.mount
-    return pos, look_rotation(self.pitch, math.atan2(rot[1, 0], rot[0, 0]))
+    return pos, look_rotation(self.pitch, float(yaw_of_matrix(rot)))
 
   def update(self, data: mujoco.MjData, base_pos: np.ndarray, yaw: float, t: float) -> np.ndarray:
     """Fuse one frame; the robot-centred map ``[H, W]`` (world heights, NaN = unknown)."""

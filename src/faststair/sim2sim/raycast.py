@@ -1,22 +1,23 @@
-"""The elevation map in plain MuJoCo: the planner's 37 x 25 grid of vertical rays (``mj_ray``).
+"""The map scan in plain MuJoCo: the planner's 37 x 25 grid of vertical rays (``mj_ray``).
 
-The same pattern as the training sensor (`faststair.tasks.mdp.sensors.RaisedGridPatternCfg`):
+`MujocoMapScan` casts the same pattern as the training sensor ``map_scan``
+(`faststair.tasks.mdp.sensors.MapScanSensorCfg` with a `RaisedGridPatternCfg`):
 rays start `origin_height` above the base, on a yaw-aligned grid centred under it, and only
 see terrain geoms (group 0).
 """
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
 from faststair.planner import PlannerCfg, cell_centers
+from faststair.utils.frames import yaw_to_world_xy
 
 
-class ElevationMap:
-  """Ray casts the planner's map layout from a base pose in a plain-MuJoCo model."""
+class MujocoMapScan:
+  """Ray casts the planner's map layout from a base pose in a plain-MuJoCo model (the true
+  terrain, as the training ``map_scan`` sensor sees it)."""
 
   def __init__(
     self,
@@ -38,15 +39,12 @@ class ElevationMap:
 
   def world_heights(self, data: mujoco.MjData, base_pos: np.ndarray, yaw: float) -> np.ndarray:
     """Terrain heights ``[H, W]`` (world z; NaN where a ray misses within max_distance)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    gx, gy = self.grid[..., 0], self.grid[..., 1]
-    px = base_pos[0] + c * gx - s * gy
-    py = base_pos[1] + s * gx + c * gy
+    ray_xy = base_pos[:2] + yaw_to_world_xy(self.grid, yaw)  # [H, W, 2] world
     z0 = base_pos[2] + self.origin_height
-    out = np.full(gx.shape, np.nan)
+    out = np.full(ray_xy.shape[:2], np.nan)
     pnt = np.zeros(3)
-    for idx in np.ndindex(gx.shape):
-      pnt[:] = (px[idx], py[idx], z0)
+    for idx in np.ndindex(out.shape):
+      pnt[:] = (*ray_xy[idx], z0)
       dist = mujoco.mj_ray(self.model, data, pnt, self._down, self.geomgroup, 1, -1, self._geomid)
       if 0 <= dist <= self.max_distance:
         out[idx] = z0 - dist

@@ -21,21 +21,18 @@ Scenes:
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
 
 import mujoco
 import numpy as np
 
-from faststair.perception.map_obs import relative_map, stance_sole_z
-from faststair.robots.spec import RobotDescription, RobotSpec
-from faststair.sim2sim.raycast import ElevationMap
+from faststair.perception.map_obs import relative_map
+from faststair.robots.spec import RobotSpec
+from faststair.sim2sim.raycast import MujocoMapScan
 from faststair.sim2sim.scenes import StairsLayout, TowerLayout, add_stairs, add_tower
+from faststair.utils.frames import quat_of_yaw, world_to_yaw_xy, yaw_of_matrix, yaw_of_quat
 
 REQUIRED_METADATA = (
   "joint_names",
@@ -48,32 +45,6 @@ REQUIRED_METADATA = (
   "physics_dt",
   "faststair_robot",
 )
-
-
-@dataclass(kw_only=True)
-class Sim2SimArgs:
-  """Run an exported policy in plain MuJoCo on the 15 cm stairs or the 33-step tower."""
-
-  policy: Path
-  """policy.onnx from `faststair export` (or RUN_DIR/policy.onnx from the pipeline)."""
-  scene: Literal["stairs15", "tower"] = "stairs15"
-  duration: float | None = None
-  """Seconds to simulate (default: 24 for stairs15, 30 for the tower)."""
-  out: Path = Path("sim2sim")
-  """Directory for SCENE.json (results), SCENE.csv (the trajectory) and SCENE.png."""
-  gait_freq: float = 1.25
-  """Stepping frequency f of the gait clock [Hz] (training drew it from [1.0, 1.5])."""
-  max_speed: float = 1.6
-  """Peak commanded forward speed [m/s]."""
-  perception: Literal["ground-truth", "camera"] = "ground-truth"
-  """Where the policy's elevation map comes from: ray casts of the true terrain, or the
-  simulated head-mounted D435i through `faststair.perception` (depth noise, dropouts, fusion)."""
-  robot: str | None = None
-  """The robot the policy must be for (g1, oli); default: whichever its metadata names."""
-  robot_description: RobotDescription = None
-
-  def run(self) -> dict:
-    return run_sim2sim(self)
 
 
 def stairs_profile(t: float, v_max: float) -> float:
@@ -155,7 +126,7 @@ class Sim2Sim:
     self.gait_freq = gait_freq
     self._index()
     self.planner_cfg = self.robot.planner
-    self.emap = ElevationMap(self.model, self.planner_cfg)
+    self.map_scan = MujocoMapScan(self.model, self.planner_cfg)
     if perception not in ("ground-truth", "camera"):
       raise ValueError(f"perception must be 'ground-truth' or 'camera', got {perception!r}")
     self.perception = perception
@@ -214,7 +185,7 @@ class Sim2Sim:
     else:
       yaw = 0.0
       self.data.qpos[0:2] = (0.0, 0.0)
-    self.data.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+    self.data.qpos[3:7] = quat_of_yaw(yaw)
     self.data.qpos[self.qadr] = self.default
     mujoco.mj_forward(self.model, self.data)
     self.last_action = np.zeros(len(self.act_names), dtype=np.float32)
@@ -227,13 +198,10 @@ class Sim2Sim:
 
   # --- state ------------------------------------------------------------------------------
   def base_yaw(self) -> float:
-    w, x, y, z = self.data.qpos[3:7]
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return float(yaw_of_quat(self.data.qpos[3:7]))
 
   def forward_speed(self) -> float:
-    yaw = self.base_yaw()
-    vx, vy = self.data.qvel[0:2]
-    return math.cos(yaw) * vx + math.sin(yaw) * vy
+    return float(world_to_yaw_xy(self.data.qvel[0:2], self.base_yaw())[0])
 
   def projected_gravity(self) -> np.ndarray:
     rot = np.zeros(9)
@@ -255,8 +223,10 @@ class Sim2Sim:
     """Height of the clock's stance sole (the right one while the left swings)."""
     import torch
 
+    from faststair.planner.gait import stance_foot
+
     feet_z = torch.tensor(self.data.site_xpos[self.sole_sites, 2])[None]
-    return float(stance_sole_z(feet_z, torch.tensor([self.swing_left]))[0])
+    return float(stance_foot(feet_z, torch.tensor([self.swing_left]))[0])
 
   def set_state(
     self,
@@ -330,9 +300,9 @@ class Sim2Sim:
   def world_map(self) -> np.ndarray:
     """The policy's elevation map (world heights ``[H, W]``, NaN = unknown)."""
     base = self.data.xpos[self.base_body]
-    rot = self.data.xmat[self.base_body].reshape(3, 3)
-    yaw = math.atan2(rot[1, 0], rot[0, 0])  # mjlab's yaw alignment: the body x axis, levelled
-    truth = self.emap.world_heights(self.data, base, yaw)
+    # mjlab's yaw alignment: the body x axis, levelled.
+    yaw = float(yaw_of_matrix(self.data.xmat[self.base_body].reshape(3, 3)))
+    truth = self.map_scan.world_heights(self.data, base, yaw)
     if self.perception == "ground-truth":
       return truth
     start = time.perf_counter()
@@ -370,15 +340,13 @@ def build_model(robot: RobotSpec, scene: str) -> tuple[mujoco.MjModel, StairsLay
   training task's solver options (timestep, integrator, cone, iterations, ...)."""
   from mjlab.scene import Scene, SceneCfg
 
-  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-
   builders = {"stairs15": add_stairs, "tower": add_tower}
   if scene not in builders:
     raise ValueError(f"unknown scene {scene!r}; scenes: {sorted(builders)}")
   spec = Scene(SceneCfg(entities={"robot": robot.entity_cfg()}), device="cpu").spec
   layout = builders[scene](spec)
   model = spec.compile()
-  stairs_env_cfg(robot, "pretrain", play=True).sim.mujoco.apply(model)
+  robot.mujoco_options().apply(model)
   return model, layout
 
 
@@ -410,137 +378,3 @@ def tower_command(
   err = math.atan2(math.sin(desired - sim.base_yaw()), math.cos(desired - sim.base_yaw()))
   wz = float(np.clip(v / R + 2.0 * err, -yaw_rate_limit, yaw_rate_limit))
   return np.array([v, 0.0, wz])
-
-
-def _warn_untrained(args: Sim2SimArgs, meta: dict) -> None:
-  """One line for a legal command outside what the policy was trained on (its stage's
-  forward-speed band, the task's gait-frequency range)."""
-  from faststair.tasks.mdp.foothold_command import FootholdCommandCfg
-  from faststair.tasks.stages import stage_spec
-  from faststair.utils.checks import warn_outside
-
-  stage = meta.get("faststair_stage")
-  if stage:
-    band = stage_spec(stage).lin_vel_x
-    warn_outside("--max-speed", args.max_speed, band, f"the {stage} policy's trained v_x band")
-  freq = FootholdCommandCfg.__dataclass_fields__["gait_freq_range"].default
-  warn_outside("--gait-freq", args.gait_freq, freq, "the trained gait frequencies")
-
-
-def run_sim2sim(args: Sim2SimArgs) -> dict:
-  from faststair.utils.checks import output_dir, require_range
-
-  if args.duration is not None:
-    require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
-  require_range("--gait-freq", args.gait_freq, 0.0, 4.0, lo_open=True, unit="Hz")
-  require_range("--max-speed", args.max_speed, 0.0, 5.0, unit="m/s")
-  from faststair.rl.export import read_metadata
-
-  control_dt = float(read_metadata(args.policy).get("control_dt") or 0.02)
-  if args.duration is not None and args.duration < control_dt:
-    raise ValueError(f"--duration {args.duration} is shorter than one control step ({control_dt})")
-  output_dir("--out", args.out)
-  sim = Sim2Sim(
-    args.policy, args.scene, args.gait_freq, args.perception, args.robot_description, args.robot
-  )
-  _warn_untrained(args, sim.meta)
-  duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
-  steps = int(round(duration / sim.control_dt))
-  rows, computes, fell_at, top_at = [], [], None, None
-  wall_start = time.perf_counter()
-  for _ in range(steps):
-    t = sim.time
-    if args.scene == "stairs15":
-      command = np.array([stairs_profile(t, args.max_speed), 0.0, 0.0])
-    else:
-      command = tower_command(sim, min(args.max_speed, args.max_speed * t / 3.0))
-    computes.append(sim.step(command))
-    x, y, z = sim.data.qpos[0:3]
-    rows.append((round(sim.time, 4), command[0], sim.forward_speed(), x, y, z))
-    if isinstance(sim.layout, TowerLayout) and top_at is None:
-      if sim.lowest_sole() >= sim.layout.top_height - 0.03:
-        top_at = sim.time
-    if sim.fallen():
-      fell_at = sim.time
-      break
-  wall = time.perf_counter() - wall_start
-  computes_ms = 1e3 * np.array(computes)
-  from faststair.eval.mjlab_eval import command_line
-
-  result = {
-    "scene": args.scene,
-    "command": command_line(),
-    "policy": str(args.policy),
-    "simulated_s": rows[-1][0] if rows else 0.0,
-    "fell_at_s": fell_at,
-    "control_rate_hz": 1.0 / sim.control_dt,
-    "real_time_factor": (rows[-1][0] if rows else 0.0) / wall,
-    "compute_ms_mean": float(computes_ms.mean()),
-    "compute_ms_max": float(computes_ms.max()),
-    "deadline_misses": int((computes_ms > 1e3 * sim.control_dt).sum()),
-    "peak_speed_mps": float(max(r[2] for r in rows)),
-    "fell": fell_at is not None,
-    "perception": args.perception,
-  }
-  if isinstance(sim.layout, TowerLayout):
-    result.update(
-      steps=sim.layout.steps,
-      rise_m=sim.layout.rise,
-      reached_top=top_at is not None,
-      time_to_top_s=top_at,
-      paper_time_to_top_s=12.0,
-    )
-  else:
-    result.update(
-      rise_m=sim.layout.rise,
-      final_x_m=float(rows[-1][3]),
-      passed_descent=bool(rows[-1][3] > sim.layout.end_x),
-    )
-  if sim.map_errors:
-    err = np.array(sim.map_errors)
-    result.update(
-      map_rmse_m=float(np.nanmean(err[:, 0])),
-      map_coverage=float(err[:, 1].mean()),
-      perception_ms_mean=float(np.mean(sim.perception_ms)),
-    )
-  args.out.mkdir(parents=True, exist_ok=True)
-  with open(args.out / f"{args.scene}.csv", "w", newline="") as f:
-    w = csv.writer(f)
-    w.writerow(("t_s", "cmd_vx_mps", "meas_vx_mps", "x_m", "y_m", "z_m"))
-    w.writerows(rows)
-  (args.out / f"{args.scene}.json").write_text(json.dumps(result, indent=2) + "\n")
-  _plot(args, rows, result)
-  print(json.dumps(result, indent=2))
-  return result
-
-
-def _plot(args: Sim2SimArgs, rows: list, result: dict) -> None:
-  import matplotlib
-
-  matplotlib.use("Agg")
-  import matplotlib.pyplot as plt
-
-  a = np.array(rows)
-  fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-  axes[0].plot(a[:, 0], a[:, 1], label="commanded")
-  axes[0].plot(a[:, 0], a[:, 2], label="measured")
-  axes[0].set_xlabel("time [s]")
-  axes[0].set_ylabel("forward velocity [m/s]")
-  axes[0].legend()
-  if args.scene == "tower":
-    axes[1].plot(a[:, 0], a[:, 5])
-    axes[1].set_ylabel("base height [m]")
-    axes[1].set_xlabel("time [s]")
-    top = "reached the top" if result["reached_top"] else "did not reach the top"
-    fig.suptitle(
-      f"Tower: 33 steps x 17 cm, {top}"
-      + (f" in {result['time_to_top_s']:.1f} s" if result["reached_top"] else "")
-    )
-  else:
-    axes[1].plot(a[:, 3], a[:, 5])
-    axes[1].set_xlabel("x [m]")
-    axes[1].set_ylabel("base height [m]")
-    fig.suptitle("15 cm stairs: ascent and descent (paper Fig. 8)")
-  fig.tight_layout()
-  fig.savefig(args.out / f"{args.scene}.png", dpi=110)
-  plt.close(fig)

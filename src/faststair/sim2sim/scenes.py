@@ -10,6 +10,9 @@ import math
 from dataclasses import dataclass
 
 import mujoco
+import numpy as np
+
+from faststair.utils.frames import quat_of_yaw, rotate_xy
 
 TERRAIN_GROUP = 0
 
@@ -33,10 +36,17 @@ class StairsLayout:
     return self.top_start + self.top_length + self.steps * self.tread
 
   def height_at(self, x: float) -> float:
-    """Terrain height at world x on the flight's centre line."""
-    up = min(max(math.floor((x - self.start_x) / self.tread) + 1, 0), self.steps)
-    down = min(max(math.floor((self.end_x - x) / self.tread) + 1, 0), self.steps)
-    return self.rise * min(up, down)
+    """Terrain height at world x on the flight's centre line: the lower of the ascent (a
+    staircase up along +x from `start_x`) and the descent (one up along -x from `end_x`)."""
+    from faststair.terrain.heightmaps import staircase_height  # torch: loaded on first use
+
+    up = staircase_height(
+      x, rise=self.rise, tread=self.tread, first_edge=self.start_x, steps=self.steps
+    )
+    down = staircase_height(
+      -x, rise=self.rise, tread=self.tread, first_edge=-self.end_x, steps=self.steps
+    )
+    return float(min(up, down))
 
 
 @dataclass(frozen=True)
@@ -94,7 +104,14 @@ class TowerLayout:
     a = self.angle_of(x, y)
     if a < self.start_angle or a > self.end_angle:
       return 0.0
-    return self.rise * min(math.floor((a - self.start_angle) / self.step_angle) + 1, self.steps)
+    from faststair.terrain.heightmaps import staircase_height  # torch: loaded on first use
+
+    # A staircase in the angle: step n spans [riser n, riser n + 1) at (n + 1) rise.
+    return float(
+      staircase_height(
+        a, rise=self.rise, tread=self.step_angle, first_edge=self.start_angle, steps=self.steps
+      )
+    )
 
 
 def _floor(spec: mujoco.MjSpec) -> None:
@@ -108,13 +125,12 @@ def _floor(spec: mujoco.MjSpec) -> None:
 
 
 def _box(spec: mujoco.MjSpec, name: str, center, half, yaw: float = 0.0) -> None:
-  quat = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
   spec.worldbody.add_geom(
     name=name,
     type=mujoco.mjtGeom.mjGEOM_BOX,
     pos=list(center),
     size=list(half),
-    quat=quat,
+    quat=quat_of_yaw(yaw).tolist(),
     group=TERRAIN_GROUP,
     rgba=[0.7, 0.65, 0.55, 1],
   )
@@ -202,9 +218,8 @@ def add_tower(
   def slab(name: str, a: float, top: float, sign: float = 1.0) -> None:
     """The box with its face on the radial line at angle a, covering the next alpha of angle
     (sign +1) or the previous alpha (sign -1)."""
-    cx, cy = (x0 + x1) / 2, sign * y1 / 2
-    c = (cx * math.cos(a) - cy * math.sin(a), cx * math.sin(a) + cy * math.cos(a), top - rise / 2)
-    _box(spec, name, c, half, yaw=a)
+    c_xy = rotate_xy(np.array([(x0 + x1) / 2, sign * y1 / 2]), a)
+    _box(spec, name, (*c_xy.tolist(), top - rise / 2), half, yaw=a)
 
   for n in range(steps):
     slab(f"terrain_step_{n}", layout.riser_angle(n), (n + 1) * rise)

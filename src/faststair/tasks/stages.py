@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-Stage = Literal["pretrain", "expert-low", "expert-high", "lora", "baseline", "pretrained"]
+Stage = Literal["pretrain", "expert-low", "expert-high", "lora", "baseline", "stage1-only"]
 STAGES: tuple[Stage, ...] = ("pretrain", "expert-low", "expert-high", "lora")
 """FastStair's three stages, in pipeline order."""
-BASELINES: tuple[Stage, ...] = ("baseline", "pretrained")
+BASELINES: tuple[Stage, ...] = ("baseline", "stage1-only")
 """The paper's comparison policies (Sec. IV-E), trained with the same command."""
 
 # reward term -> (stage 1, stage 2, stage 3) weights, in the paper's row order.
@@ -48,6 +48,9 @@ class StageSpec:
   """False: no foothold reward and no planner target in the critic (the unguided baseline)."""
   double_actor: bool = False
   """Actor with twice an expert's parameters (the paper's baseline and ablation)."""
+  fuses_experts: bool = False
+  """The actor is the dual-expert LoRA network built from the `init_from` experts (stage 3);
+  otherwise one MLP."""
 
   def weights(self) -> dict[str, float]:
     """Table I's weights for this stage (foothold 0 without guidance)."""
@@ -70,11 +73,16 @@ STAGE_SPECS: dict[Stage, StageSpec] = {
     name="expert-high", table_column=1, lin_vel_x=(0.8, 1.6), init_from=("pretrain",)
   ),
   "lora": StageSpec(
-    name="lora", table_column=2, lin_vel_x=(-0.3, 1.6), init_from=("expert-low", "expert-high")
+    name="lora",
+    table_column=2,
+    lin_vel_x=(-0.3, 1.6),
+    init_from=("expert-low", "expert-high"),
+    fuses_experts=True,
   ),
   # Sec. IV-E: "Baseline", end-to-end RL without foothold guidance, and "Pre-trained", stage 1
-  # only; both one policy with twice an expert's parameters over the full speed range, with
-  # stage 1's weights (the baseline without the foothold term).
+  # only (named `stage1-only` here, apart from stage 1's `pretrain`); both one policy with twice
+  # an expert's parameters over the full speed range, with stage 1's weights (the baseline
+  # without the foothold term).
   "baseline": StageSpec(
     name="baseline",
     table_column=0,
@@ -83,8 +91,8 @@ STAGE_SPECS: dict[Stage, StageSpec] = {
     foothold_guidance=False,
     double_actor=True,
   ),
-  "pretrained": StageSpec(
-    name="pretrained", table_column=0, lin_vel_x=(-0.3, 1.6), init_from=(), double_actor=True
+  "stage1-only": StageSpec(
+    name="stage1-only", table_column=0, lin_vel_x=(-0.3, 1.6), init_from=(), double_actor=True
   ),
 }
 
@@ -96,6 +104,8 @@ COMMAND_RESAMPLE_S = 10.0
 """Commands are resampled every 10 s (paper Sec. IV-B)."""
 LORA_SWITCH_VX = 0.8
 """The rule switch: the high-speed branch acts when the commanded v_x > 0.8 m/s."""
+LORA_RANK, LORA_ALPHA = 8, 16.0
+"""The paper's LoRA hyper-parameters of stage 3 (Sec. IV-B: alpha = 16, rank 8)."""
 
 
 def stage_spec(stage: str) -> StageSpec:

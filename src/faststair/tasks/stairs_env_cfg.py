@@ -29,7 +29,7 @@ from faststair.robots import RobotSpec
 from faststair.robots.spec import control_decimation
 from faststair.tasks import mdp
 from faststair.tasks.mdp.events import geom_restitution
-from faststair.tasks.mdp.sensors import ElevationMapSensorCfg, RaisedGridPatternCfg
+from faststair.tasks.mdp.sensors import MapScanSensorCfg, RaisedGridPatternCfg
 from faststair.tasks.stages import (
   ANG_VEL_Z,
   COMMAND_RESAMPLE_S,
@@ -38,10 +38,15 @@ from faststair.tasks.stages import (
   Stage,
   stage_spec,
 )
-from faststair.tasks.terrains import stairs_terrain_cfg
+from faststair.terrain.generators import (
+  TREAD_RANGE,
+  RandomTreadInvertedPyramidStairsCfg,
+  RandomTreadPyramidStairsCfg,
+  stairs_terrain_cfg,
+)
 
-ELEVATION_MAP = "elevation_map"
-"""Name of the ray-cast sensor that feeds the planner and the actor."""
+MAP_SCAN = "map_scan"
+"""Name of the ray-cast sensor that feeds the planner and the actor's `elevation_map` term."""
 
 ACTOR_TERMS = (
   "command",
@@ -92,9 +97,9 @@ def stairs_env_cfg(
     terrain_type="generator", terrain_generator=terrain_gen, max_init_terrain_level=3
   )
 
-  # Elevation map: the planner's 37 x 25 yaw-aligned grid, replacing mjlab's coarser scan.
-  elevation = ElevationMapSensorCfg(
-    name=ELEVATION_MAP,
+  # Map scan: the planner's 37 x 25 yaw-aligned grid, replacing mjlab's coarser scan.
+  map_scan = MapScanSensorCfg(
+    name=MAP_SCAN,
     frame=ObjRef(type="body", name=robot.base_body, entity="robot"),
     ray_alignment="yaw",
     pattern=RaisedGridPatternCfg(size=planner.map_size, resolution=planner.resolution),
@@ -113,7 +118,7 @@ def stairs_env_cfg(
     num_slots=1,
   )
   others = tuple(s for s in (cfg.scene.sensors or ()) if s.name != "terrain_scan")
-  cfg.scene.sensors = (*others, elevation, base_contact)
+  cfg.scene.sensors = (*others, map_scan, base_contact)
 
   # Commands: the paper's bands, resampled every 10 s; the gait clock + planner term.
   twist = cfg.commands["twist"]
@@ -125,7 +130,7 @@ def stairs_env_cfg(
   cfg.commands["foothold"] = mdp.FootholdCommandCfg(
     planner=planner,
     foot_sites=robot.foot_sites,
-    sensor_name=ELEVATION_MAP,
+    sensor_name=MAP_SCAN,
     swing_clearance=robot.swing_clearance,
     resampling_time_range=(COMMAND_RESAMPLE_S, COMMAND_RESAMPLE_S),
   )
@@ -150,9 +155,7 @@ def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None
     "joint_pos": old["joint_pos"],
     "joint_vel": old["joint_vel"],
     "actions": old["actions"],
-    "gait_clock": ObservationTermCfg(
-      func=envs_mdp.generated_commands, params={"command_name": "foothold"}
-    ),
+    "gait_clock": ObservationTermCfg(func=mdp.gait_clock),
     "elevation_map": ObservationTermCfg(
       func=mdp.elevation_map,
       params={"drop_prob": 0.0 if play else 0.05},
@@ -257,10 +260,10 @@ def _events(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, play: bool) -> None:
 def use_camera_perception(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec) -> ManagerBasedRlEnvCfg:
   """Feed the actor the map the robot would build from its head camera (paper Sec. III-C)
   instead of the ray-cast truth: a simulated D435i on the head (`HeadDepthPatternCfg`) and
-  the fused map of `faststair.tasks.mdp.camera_map` in the ``elevation_map`` slot. The
-  planner keeps the true map (it only shapes training rewards)."""
+  the fused map (`faststair.tasks.mdp.camera_map.fused_camera_map`) in the ``elevation_map``
+  slot. The planner keeps the true map (it only shapes training rewards)."""
   from faststair.perception import DepthCameraCfg
-  from faststair.tasks.mdp.camera_map import HEAD_DEPTH, camera_elevation_map
+  from faststair.tasks.mdp.camera_map import HEAD_DEPTH, fused_camera_map
   from faststair.tasks.mdp.sensors import HeadDepthPatternCfg
 
   body, mount, pitch = robot.head_camera
@@ -274,5 +277,68 @@ def use_camera_perception(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec) -> Manage
     include_geom_groups=(0,),
   )
   cfg.scene.sensors = (*(cfg.scene.sensors or ()), camera)
-  cfg.observations["actor"].terms["elevation_map"] = ObservationTermCfg(func=camera_elevation_map)
+  cfg.observations["actor"].terms["elevation_map"] = ObservationTermCfg(func=fused_camera_map)
+  return cfg
+
+
+def single_staircase(
+  cfg: ManagerBasedRlEnvCfg,
+  *,
+  rise: float,
+  up: bool,
+  platform_width: float,
+  tread: float | None = None,
+  border_width: float = 1.0,
+  size: tuple[float, float] | None = None,
+  num_cols: int = 1,
+) -> ManagerBasedRlEnvCfg:
+  """Put the task on one staircase instead of the curriculum grid (in place; returns `cfg`).
+
+  One row of `num_cols` patches of the same staircase, side by side, with the curriculum off
+  and mjlab's play-mode ``randomize_terrain`` reset event dropped (it would move each reset
+  robot to a random patch). The robots spawn at a patch's centre: with `up` it is an inverted
+  pyramid, whose flights lead up out of the central pit; otherwise a pyramid, whose flights
+  lead down from its top platform (`platform_width` wide). Every flight rises `rise`; the
+  tread is `tread`, or drawn per patch from `TREAD_RANGE`. `size` is the patch's (default the
+  curriculum's 8 m x 8 m), `border_width` the flat frame around the flights.
+  """
+  stairs_cls = RandomTreadInvertedPyramidStairsCfg if up else RandomTreadPyramidStairsCfg
+  gen = cfg.scene.terrain.terrain_generator
+  gen.sub_terrains = {
+    "stairs": stairs_cls(
+      proportion=1.0,
+      step_height_range=(rise, rise),
+      tread_range=(tread, tread) if tread is not None else TREAD_RANGE,
+      platform_width=platform_width,
+      border_width=border_width,
+    )
+  }
+  if size is not None:
+    gen.size = size
+  gen.num_rows, gen.num_cols = 1, num_cols
+  gen.curriculum = False
+  cfg.scene.terrain.max_init_terrain_level = None  # one row: every robot on it
+  cfg.events.pop("randomize_terrain", None)
+  return cfg
+
+
+def fixed_forward_command(
+  cfg: ManagerBasedRlEnvCfg, vx: float | tuple[float, float], resample_s: float | None = None
+) -> ManagerBasedRlEnvCfg:
+  """Command forward speed only (in place; returns `cfg`): v_x drawn uniformly from `vx` (a
+  range, or one speed), v_y = w_z = 0, and none of mjlab's special envs (heading control,
+  standing, world-frame or forward-only commands, a start at the commanded velocity), so
+  every robot gets exactly that command; redrawn every `resample_s` s (default: the task's
+  period)."""
+  twist = cfg.commands["twist"]
+  assert isinstance(twist, UniformVelocityCommandCfg)
+  twist.heading_command = False
+  twist.rel_standing_envs = twist.rel_heading_envs = 0.0
+  twist.rel_world_envs = twist.rel_forward_envs = 0.0
+  twist.init_velocity_prob = 0.0
+  twist.ranges.lin_vel_x = (vx, vx) if isinstance(vx, int | float) else tuple(vx)
+  twist.ranges.lin_vel_y = twist.ranges.ang_vel_z = (0.0, 0.0)
+  twist.ranges.heading = None
+  if resample_s is not None:
+    twist.resampling_time_range = (resample_s, resample_s)
   return cfg

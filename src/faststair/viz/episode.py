@@ -1,25 +1,24 @@
 """`faststair plot episode`: a rollout on stairs seen from above, planned vs actual footholds.
 
 One robot walks forward on a staircase for a few seconds. The figure shows the terrain the
-elevation map saw (its ray hits, coloured by height), the base path, the planner's landing
-targets at each touchdown and the soles' actual touchdown points, left and right, with a
-line from each target to its touchdown. With a checkpoint the trained policy acts; without
-one the robot holds its default pose and only the planner's targets move.
+elevation map saw (its ray hits, coloured by height), the base path, the soles' touchdown
+points, left and right, and for each landing the foothold evaluation counts
+(`faststair.eval.mjlab_eval.update_touchdowns`: a swing's last planned target against its
+landing, late ones included) the target, with a line from it to the touchdown. With a
+checkpoint the trained policy acts; without one the robot holds its default pose and only the
+planner's targets move.
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+from faststair.robots.spec import RobotDescription
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-
-from faststair.robots.spec import RobotDescription  # noqa: E402
+if TYPE_CHECKING:
+  from faststair.rl.contract import PolicyContract
 
 
 @dataclass(kw_only=True)
@@ -44,48 +43,53 @@ class PlotEpisodeArgs:
     return plot_episode(self)
 
 
-def episode_env_cfg(args: PlotEpisodeArgs):
+def episode_env_cfg(args: PlotEpisodeArgs, contract: PolicyContract | None = None):
+  """The play task of the checkpoint's stage (stage 1 without one) on one staircase."""
   from faststair.robots import robot_spec
-  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-  from faststair.tasks.terrains import STEP_HEIGHT_RANGE, RandomTreadPyramidStairsCfg
+  from faststair.tasks.stairs_env_cfg import (
+    fixed_forward_command,
+    single_staircase,
+    stairs_env_cfg,
+  )
+  from faststair.terrain.generators import STEP_HEIGHT_RANGE
 
-  robot = robot_spec(args.robot, args.robot_description)
-  cfg = stairs_env_cfg(robot, "pretrain", play=True)
+  recorded = contract.robot_description if contract is not None else None
+  robot = robot_spec(args.robot, args.robot_description or recorded)
+  if contract is not None:
+    contract.require(args.checkpoint, robot=robot.name, control_dt=robot.control_dt)
+  cfg = stairs_env_cfg(robot, contract.stage if contract is not None else "pretrain", play=True)
   cfg.scene.num_envs = 1
   cfg.seed = args.seed
   lo, hi = STEP_HEIGHT_RANGE
   if not lo <= args.rise <= hi:
     raise ValueError(f"--rise must be within {STEP_HEIGHT_RANGE} m, got {args.rise}")
-  gen = cfg.scene.terrain.terrain_generator
-  gen.sub_terrains = {
-    "stairs": RandomTreadPyramidStairsCfg(
-      proportion=1.0, step_height_range=STEP_HEIGHT_RANGE, platform_width=1.0, border_width=1.0
-    )
-  }
-  gen.difficulty_range = ((args.rise - lo) / (hi - lo),) * 2
-  gen.num_rows = gen.num_cols = 1
-  twist = cfg.commands["twist"]
-  twist.ranges.lin_vel_x = (args.speed, args.speed)
-  twist.ranges.lin_vel_y = twist.ranges.ang_vel_z = (0.0, 0.0)
-  twist.rel_standing_envs = twist.rel_heading_envs = 0.0
-  cfg.events.pop("randomize_terrain", None)
+  single_staircase(cfg, rise=args.rise, up=False, platform_width=1.0)
+  fixed_forward_command(cfg, args.speed)
   return cfg, robot
 
 
 def rollout(args: PlotEpisodeArgs) -> dict:
-  from mjlab.envs import ManagerBasedRlEnv
+  import torch
   from mjlab.rl import RslRlVecEnvWrapper
 
-  cfg, robot = episode_env_cfg(args)
-  env = ManagerBasedRlEnv(cfg=cfg, device=args.device)
-  vec = RslRlVecEnvWrapper(env)
+  from faststair.eval.mjlab_eval import latch_swing_targets, touchdowns, update_touchdowns
+  from faststair.rl.checkpoints import load_checkpoint
+  from faststair.rl.contract import PolicyContract
+  from faststair.tasks.env import make_env
+
+  contract = None
   if args.checkpoint is not None:
-    from faststair.rl.ppo_cfg import stairs_ppo_cfg
+    contract = PolicyContract.of_checkpoint(args.checkpoint)
+    contract.check_weights(load_checkpoint(args.checkpoint), args.checkpoint)
+  cfg, robot = episode_env_cfg(args, contract)
+  env = make_env(cfg, args.device)
+  vec = RslRlVecEnvWrapper(env)
+  if contract is not None:
     from faststair.rl.runner import FastStairRunner
 
-    runner = FastStairRunner(
-      vec, asdict(stairs_ppo_cfg("pretrain", robot.name, robot.control_dt)), None, args.device
-    )
+    # Any kind (stage 1, an expert, the unified LoRA policy, a baseline): the runner of the
+    # checkpoint's own networks, as mjlab's play builds it.
+    runner = FastStairRunner(vec, asdict(contract.runner_cfg()), None, args.device)
     runner.load(str(args.checkpoint), load_cfg={"actor": True})
     policy = runner.get_inference_policy(args.device)
   else:
@@ -98,22 +102,31 @@ def rollout(args: PlotEpisodeArgs) -> dict:
   cmd = env.command_manager.get_term("foothold")
   contact = env.scene["feet_ground_contact"]
   rec = {k: [] for k in ("base", "hits", "targets", "touchdowns", "falls")}
-  was_down = contact.data.found[0].clone().bool()
+  was_down = contact.data.found.bool().clone()
+  planned = torch.full((1, 2, 2), torch.nan, device=args.device)
   steps = int(args.seconds / env.step_dt)
   with torch.inference_mode():
     for _ in range(steps):
-      target = cmd.target_w[0].clone()
-      swing_left = bool(cmd.swing_left[0])
+      # The swing in effect during this step: its foot and its (re-planned) target.
+      target, swing_left = cmd.target_w[:, :2].clone(), cmd.swing_left.clone()
       obs, _, dones, _ = vec.step(policy(obs))
       rec["base"].append(env.scene["robot"].data.root_link_pos_w[0].cpu().numpy())
       rec["hits"].append(cmd.sensor.data.hit_pos_w[0, ::3].cpu().numpy())
-      down = contact.data.found[0].bool()
-      feet = cmd.feet_w()[0]
+      down = contact.data.found.bool()
+      feet = cmd.feet_w()
+      # Every touchdown is drawn; the target lines are those the foothold evaluation counts
+      # (`update_touchdowns`: each swing's last target against its landing, late ones too,
+      # none for a reset robot), drawn from the target that swing latched.
+      latched = latch_swing_targets(planned, target, swing_left)
+      planned, error, _ = update_touchdowns(
+        planned, target, swing_left, was_down, down, feet[:, :, :2], ~dones.bool()
+      )
+      onset = touchdowns(was_down, down)[0]
       for side in (0, 1):
-        if down[side] and not was_down[side]:
-          rec["touchdowns"].append((side, feet[side].cpu().numpy()))
-          if (side == 0) == swing_left:
-            rec["targets"].append((side, target.cpu().numpy(), feet[side].cpu().numpy()))
+        if onset[side]:
+          rec["touchdowns"].append((side, feet[0, side].cpu().numpy()))
+        if not error[0, side].isnan():
+          rec["targets"].append((side, latched[0, side].cpu().numpy(), feet[0, side].cpu().numpy()))
       was_down = down.clone()
       if bool(dones[0]):
         rec["falls"].append(len(rec["base"]))
@@ -122,6 +135,13 @@ def rollout(args: PlotEpisodeArgs) -> dict:
 
 
 def plot_episode(args: PlotEpisodeArgs) -> dict:
+  # Imported here, not at the top: `faststair plot episode --help` must not wait for them.
+  import matplotlib
+
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
+  import numpy as np
+
   if args.checkpoint is not None and not args.checkpoint.is_file():
     raise FileNotFoundError(f"--checkpoint {args.checkpoint}: no such file")
   rec = rollout(args)

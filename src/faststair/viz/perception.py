@@ -6,13 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from faststair.robots.spec import RobotDescription  # noqa: E402
+from faststair.robots.spec import RobotDescription
 
 
 @dataclass(kw_only=True)
@@ -33,11 +27,17 @@ class PlotPerceptionArgs:
 
 
 def plot_perception(args: PlotPerceptionArgs) -> dict:
+  # Imported here, not at the top: `faststair plot perception --help` must not wait for them.
+  import matplotlib
+
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
   import mujoco
+  import numpy as np
 
   from faststair.robots import robot_spec
   from faststair.sim2sim.camera import HeadCamera
-  from faststair.sim2sim.raycast import ElevationMap
+  from faststair.sim2sim.raycast import MujocoMapScan
   from faststair.sim2sim.runner import build_model
 
   robot = robot_spec(args.robot, args.robot_description)
@@ -45,7 +45,7 @@ def plot_perception(args: PlotPerceptionArgs) -> dict:
   data = mujoco.MjData(model)
   mujoco.mj_resetDataKeyframe(model, data, 0)
   camera = HeadCamera(model, robot)
-  truth_map = ElevationMap(model, robot.planner)
+  truth_map = MujocoMapScan(model, robot.planner)
   for f in range(args.frames):
     data.qpos[0] = layout.start_x - args.distance + 0.05 * f
     mujoco.mj_forward(model, data)

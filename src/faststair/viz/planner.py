@@ -13,18 +13,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+if TYPE_CHECKING:
+  # matplotlib, numpy, torch and the planner are imported where they run: `faststair plot
+  # planner --help` must not wait for them.
+  import numpy as np
+  import torch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
-
-from faststair.planner import PlannerCfg, plan_footholds, sigma, steepness_map  # noqa: E402
-from faststair.planner.dcm import nominal_offset, nominal_step  # noqa: E402
-from faststair.terrain import stair_heights  # noqa: E402
+  from faststair.planner import PlannerCfg
 
 
 @dataclass(kw_only=True)
@@ -47,6 +44,8 @@ class PlotPlannerArgs:
   """World x of the first riser [m]."""
 
   def run(self) -> Path:
+    from faststair.planner import PlannerCfg
+
     walk = walk_stairs(PlannerCfg(), self)
     return draw(PlannerCfg(), self, walk)
 
@@ -63,11 +62,18 @@ class Step:
 
 def world_heights(args: PlotPlannerArgs, x_w: torch.Tensor) -> torch.Tensor:
   """Terrain height at world x (the staircase ascends along +x, uniform in y)."""
-  steps = torch.clamp(torch.floor((x_w - args.first_edge) / args.tread) + 1.0, min=0.0)
-  return args.rise * steps
+  from faststair.terrain import staircase_height
+
+  return staircase_height(x_w, rise=args.rise, tread=args.tread, first_edge=args.first_edge)
 
 
 def walk_stairs(cfg: PlannerCfg, args: PlotPlannerArgs) -> list[Step]:
+  import torch
+
+  from faststair.planner import PlannerInputs, plan_footholds, sigma
+  from faststair.planner.dcm import nominal_offset, nominal_step
+  from faststair.terrain import stair_heights
+
   T = torch.tensor([args.swing_time])
   v = torch.tensor([[args.speed, 0.0]])
   swing_left = torch.tensor([True])
@@ -90,7 +96,9 @@ def walk_stairs(cfg: PlannerCfg, args: PlotPlannerArgs) -> list[Step]:
     # target over the swing, clipped to the paper's [-1, 1].
     dz = world_heights(args, (nominal + origin)[:, 0]) - world_heights(args, stance_w[:, 0])
     k = torch.clamp(dz / T, -1.0, 1.0)
-    out = plan_footholds(cfg, heights, xi_w - origin, stance, zero, T, k, v, swing_left)
+    out = plan_footholds(
+      cfg, PlannerInputs(heights, xi_w - origin, stance, zero, T, k, v, swing_left)
+    )
     target_w = out.xy + origin
     walk.append(
       Step(
@@ -107,6 +115,16 @@ def walk_stairs(cfg: PlannerCfg, args: PlotPlannerArgs) -> list[Step]:
 
 
 def draw(cfg: PlannerCfg, args: PlotPlannerArgs, walk: list[Step]) -> Path:
+  import matplotlib
+
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
+  import numpy as np
+  import torch
+  from matplotlib.patches import Rectangle
+
+  from faststair.planner import steepness_map
+
   x_hi = max(s.target_w[0] for s in walk) + 0.5
   region = (-0.4, x_hi, -0.6, 0.6)
   big = replace(cfg, map_size=(region[1] - region[0], region[3] - region[2]))

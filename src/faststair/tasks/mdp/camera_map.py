@@ -2,7 +2,7 @@
 
 A stateful observation term: each step it turns the head depth sensor's ray distances into a
 z-depth image, applies the D435i's imperfections, back-projects and fuses it with
-`faststair.perception.ElevationMapper` (one memory per environment, reset with it), and
+`faststair.perception.DepthMapFusion` (one memory per environment, reset with it), and
 returns the map in the same layout and units as `elevation_map`.
 """
 
@@ -14,7 +14,7 @@ import torch
 from mjlab.managers.manager_base import ManagerTermBase
 from mjlab.utils.lab_api.math import matrix_from_quat
 
-from faststair.perception import DepthCameraCfg, ElevationMapper, backproject, corrupt_depth
+from faststair.perception import DepthCameraCfg, DepthMapFusion, backproject, corrupt_depth
 from faststair.perception.camera import pixel_rays
 from faststair.perception.map_obs import relative_map
 
@@ -25,7 +25,7 @@ HEAD_DEPTH = "head_depth"
 """Name of the head depth ray sensor."""
 
 
-class camera_elevation_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as functions
+class fused_camera_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as functions
   """Fused camera map, heights relative to the base ``[B, H * W]``; cells the camera has not
   seen read the stance sole's height (`faststair.perception.map_obs`), as in `elevation_map`.
   The memory is reset on both of mjlab's reset paths (the observation manager's `reset`)."""
@@ -39,7 +39,7 @@ class camera_elevation_map(ManagerTermBase):  # noqa: N801 - mjlab names terms a
     self.mount_pos = torch.tensor(pattern.mount_pos, device=env.device)
     self.cam_to_body = pattern.camera_to_body().to(env.device)
     self.ray_norm = torch.linalg.vector_norm(pixel_rays(self.cam, env.device), dim=1)
-    self.mapper = ElevationMapper(cmd.cfg.planner, env.num_envs, device=env.device)
+    self.mapper = DepthMapFusion(cmd.cfg.planner, env.num_envs, device=env.device)
     self.robot = env.scene["robot"]
     self.gen = torch.Generator(device=env.device).manual_seed(0)
     self.last_map = torch.full(

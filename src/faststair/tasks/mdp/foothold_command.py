@@ -30,10 +30,18 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from faststair.perception.map_obs import stance_sole_z
-from faststair.planner import PlannerCfg, bezier_swing, height_at, plan_footholds
+from faststair.planner import (
+  PlannerCfg,
+  PlannerInputs,
+  bezier_swing,
+  height_at,
+  plan_footholds,
+  stance_foot,
+  swing_foot,
+)
 from faststair.planner.dcm import nominal_step
-from faststair.tasks.mdp.sensors import ElevationMapSensor
+from faststair.tasks.mdp.sensors import MapScanSensor
+from faststair.utils.frames import world_to_yaw_xy, yaw_to_world_xy
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
@@ -43,14 +51,15 @@ from mjlab.managers.command_manager import CommandTerm, CommandTermCfg
 
 @dataclass(kw_only=True)
 class FootholdCommandCfg(CommandTermCfg):
-  """Gait clock + planner command term; its `command` is the clock [sin 2 pi phi, cos 2 pi phi]."""
+  """Gait clock + planner command term; its `gait_clock` (mjlab's `command`) is
+  [sin 2 pi phi, cos 2 pi phi]."""
 
   planner: PlannerCfg
   """Planner parameters (robot-specific: z0, step width, foot size)."""
   foot_sites: tuple[str, str]
   """(left, right) sole sites of the robot entity."""
   entity_name: str = "robot"
-  sensor_name: str = "elevation_map"
+  sensor_name: str = "map_scan"
   """Ray-cast grid sensor in the planner's layout (yaw-aligned, base-centred)."""
   twist_name: str = "twist"
   """Velocity command term whose [v_x, v_y] the planner follows."""
@@ -109,10 +118,10 @@ class FootholdCommand(CommandTerm):
     self._check_sensor()
 
   def _check_sensor(self) -> None:
-    if not isinstance(self.sensor, ElevationMapSensor):
+    if not isinstance(self.sensor, MapScanSensor):
       raise TypeError(
         f"FootholdCommand: sensor {self.cfg.sensor_name!r} is a {type(self.sensor).__name__}; "
-        "the planner needs an ElevationMapSensorCfg (it counts the casts, so the planner "
+        "the planner needs a MapScanSensorCfg (it counts the casts, so the planner "
         "never reads the previous step's rays)"
       )
     h, w = self.cfg.planner.map_shape
@@ -144,10 +153,17 @@ class FootholdCommand(CommandTerm):
     return self._desired_w
 
   @property
-  def command(self) -> torch.Tensor:
-    """Gait clock ``[B, 2]``: [sin(2 pi phi), cos(2 pi phi)]."""
+  def gait_clock(self) -> torch.Tensor:
+    """Gait clock ``[num_envs, 2]``: [sin(2 pi phi), cos(2 pi phi)] of the phase phi in [0, 1)
+    (left swing for phi < 1/2); continuous across the wrap at phi = 1."""
     angle = 2 * math.pi * self.phase
     return torch.stack((torch.sin(angle), torch.cos(angle)), dim=-1)
+
+  @property
+  def command(self) -> torch.Tensor:
+    """mjlab's command of this term (what `get_command` and `generated_commands` return): the
+    gait clock, `gait_clock` ``[num_envs, 2]``."""
+    return self.gait_clock
 
   @property
   def swing_time(self) -> torch.Tensor:
@@ -164,16 +180,16 @@ class FootholdCommand(CommandTerm):
     return self.robot.data.site_pos_w[:, self.site_ids]
 
   def swing_foot_w(self) -> torch.Tensor:
-    feet = self.feet_w()
-    return torch.where(self.swing_left[:, None], feet[:, 0], feet[:, 1])
+    """The clock's swing sole in the world ``[B, 3]``."""
+    return swing_foot(self.feet_w(), self.swing_left)
 
   def stance_foot_w(self) -> torch.Tensor:
-    feet = self.feet_w()
-    return torch.where(self.swing_left[:, None], feet[:, 1], feet[:, 0])
+    """The clock's stance sole in the world ``[B, 3]``."""
+    return stance_foot(self.feet_w(), self.swing_left)
 
   def stance_sole_z(self) -> torch.Tensor:
     """Height of the clock's stance sole in the world ``[B]``."""
-    return stance_sole_z(self.feet_w()[..., 2], self.swing_left)
+    return stance_foot(self.feet_w()[..., 2], self.swing_left)
 
   # mjlab's CommandTerm interface.
 
@@ -250,11 +266,9 @@ class FootholdCommand(CommandTerm):
     data = self.robot.data
     base = data.root_link_pos_w
     yaw = data.heading_w
-    cos, sin = torch.cos(yaw), torch.sin(yaw)
 
     def to_map(p_w: torch.Tensor) -> torch.Tensor:
-      d = p_w[:, :2] - base[:, :2]
-      return torch.stack((cos * d[:, 0] + sin * d[:, 1], -sin * d[:, 0] + cos * d[:, 1]), -1)
+      return world_to_yaw_xy(p_w[:, :2] - base[:, :2], yaw)
 
     self._heights_w = self.sensor_heights()
     # The paper's DCM is of the whole-body CoM (Sec. III-A), not of the pelvis link.
@@ -274,14 +288,12 @@ class FootholdCommand(CommandTerm):
       torch.cuda.synchronize(self._heights_w.device)
     start = time.perf_counter()
     out = plan_footholds(
-      cfg, self._heights_w, to_map(xi_w), stance, t, T, k, v_cmd, self.swing_left
+      cfg, PlannerInputs(self._heights_w, to_map(xi_w), stance, t, T, k, v_cmd, self.swing_left)
     )
     if sync:
       torch.cuda.synchronize(self._heights_w.device)
     self.planner_ms = 1e3 * (time.perf_counter() - start)
-    target_xy = base[:, :2] + torch.stack(
-      (cos * out.xy[:, 0] - sin * out.xy[:, 1], sin * out.xy[:, 0] + cos * out.xy[:, 1]), -1
-    )
+    target_xy = base[:, :2] + yaw_to_world_xy(out.xy, yaw)
     target_z = torch.where(out.valid, out.z, stance_w[:, 2])
     self._target_w = torch.cat((target_xy, target_z[:, None]), -1)
     self.valid = out.valid

@@ -1,4 +1,5 @@
-"""Observation terms: the elevation map in the planner's layout and the planner's target."""
+"""Observation terms: the gait clock, the elevation map in the planner's layout and the
+planner's target."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import torch
 from mjlab.managers.scene_entity_config import SceneEntityCfg
 
 from faststair.perception.map_obs import relative_map
+from faststair.utils.frames import world_to_yaw_xy
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
@@ -15,6 +17,12 @@ if TYPE_CHECKING:
   from faststair.tasks.mdp.foothold_command import FootholdCommand
 
 _ROBOT = SceneEntityCfg("robot")
+
+
+def gait_clock(env: ManagerBasedRlEnv, command_name: str = "foothold") -> torch.Tensor:
+  """The foothold command's gait clock [sin 2 pi phi, cos 2 pi phi] ``[B, 2]``."""
+  cmd: FootholdCommand = env.command_manager.get_term(command_name)
+  return cmd.gait_clock
 
 
 def elevation_map(
@@ -44,13 +52,10 @@ def foothold_target_b(
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
   data = env.scene[asset_cfg.name].data
   yaw = data.heading_w
-  cos, sin = torch.cos(yaw), torch.sin(yaw)
 
   def to_yaw(p_w: torch.Tensor) -> torch.Tensor:
     d = p_w - data.root_link_pos_w
-    return torch.stack(
-      (cos * d[:, 0] + sin * d[:, 1], -sin * d[:, 0] + cos * d[:, 1], d[:, 2]), dim=-1
-    )
+    return torch.cat((world_to_yaw_xy(d[:, :2], yaw), d[:, 2:]), dim=-1)
 
   return torch.cat((to_yaw(cmd.target_w), to_yaw(cmd.desired_w)), dim=-1)
 

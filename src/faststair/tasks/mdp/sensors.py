@@ -1,5 +1,5 @@
-"""The elevation-map sensor: mjlab's ray caster on a grid cast from above the base, counting
-its casts so the planner knows when the map is of this step's pose."""
+"""The map-scan sensor: mjlab's ray caster on a grid cast from above the base, counting its
+casts so the planner knows when the map is of this step's pose."""
 
 from __future__ import annotations
 
@@ -12,14 +12,14 @@ from mjlab.sensor.raycast_sensor import RayCastSensor
 
 
 @dataclass(kw_only=True)
-class ElevationMapSensorCfg(RayCastSensorCfg):
-  """mjlab's `RayCastSensorCfg`, building an `ElevationMapSensor`."""
+class MapScanSensorCfg(RayCastSensorCfg):
+  """mjlab's `RayCastSensorCfg`, building a `MapScanSensor`."""
 
-  def build(self) -> ElevationMapSensor:
-    return ElevationMapSensor(self)
+  def build(self) -> MapScanSensor:
+    return MapScanSensor(self)
 
 
-class ElevationMapSensor(RayCastSensor):
+class MapScanSensor(RayCastSensor):
   """A `RayCastSensor` with `sense_count`, the number of casts so far.
 
   mjlab casts the rays in `sim.sense()`, after `command_manager.compute` in its step; a
@@ -28,7 +28,7 @@ class ElevationMapSensor(RayCastSensor):
   command plan only once this step's cast exists.
   """
 
-  def __init__(self, cfg: ElevationMapSensorCfg) -> None:
+  def __init__(self, cfg: MapScanSensorCfg) -> None:
     super().__init__(cfg)
     self.sense_count = 0
     """Completed casts (`sim.sense()` calls) since the sensor was built."""

@@ -1,12 +1,16 @@
 """Registers FastStair's tasks with mjlab, so mjlab's own ``train``/``play``/``list_envs`` see
 them: ``FastStair-<Stage>-<Robot>`` and a ``-Play`` variant (no observation noise, pushes or
-curriculum).
+curriculum), each with its PPO config and `FastStairRunner`. It sits in the rl layer, above the
+task configs and the runner it pairs (as mjlab's ``tasks/velocity/config/g1/__init__.py``
+pairs its env and rl configs); nothing in FastStair imports it.
 
-mjlab loads this module through its ``mjlab.tasks`` entry point whenever mjlab is imported.
-When that import is itself triggered from inside a FastStair module that is still being
-imported, registering now would re-enter that half-initialised module; the registration is
-then skipped (FastStair's own commands build their configs directly) and `register_all` can
-be called later by whoever wants mjlab's registry in such a process.
+mjlab loads this module through its ``mjlab.tasks`` entry point whenever mjlab is first
+imported. When that first import happens inside a FastStair module that is still being
+imported (``import faststair.rl.runner`` runs ``import mjlab`` at its top), registering now
+would read that half-initialised module: mjlab's design makes every first ``import mjlab``
+re-enter its task packages, whatever their import graph. The registration is then skipped
+(FastStair's own commands build their configs directly) and `register_all` can be called
+later by whoever wants mjlab's registry in such a process.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ def register_all() -> None:
 
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.rl.runner import FastStairRunner
-  from faststair.robots.spec import ROBOTS
+  from faststair.robots.registry import ROBOTS
   from faststair.tasks.stages import BASELINES, STAGES
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 

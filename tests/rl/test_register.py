@@ -3,12 +3,13 @@
 import subprocess
 import sys
 
-from faststair.tasks.register import task_id
+from faststair.rl.register import task_id
 
 
 def test_task_ids():
   assert task_id("pretrain", "g1") == "FastStair-Pretrain-G1"
   assert task_id("expert-low", "g1", play=True) == "FastStair-ExpertLow-G1-Play"
+  assert task_id("stage1-only", "oli") == "FastStair-Stage1Only-OLI"
 
 
 def test_mjlab_lists_the_tasks_when_imported_first():

@@ -1,0 +1,534 @@
+"""The stage -> policy -> deployment contract: what a stage's checkpoints are, as one type.
+
+`faststair train` writes one `PolicyContract` per stage directory (``kind.json``, beside the
+``model_<iter>.pt`` files); export, eval, sim2sim (through the ONNX metadata export writes
+from it), bench and viz only read it. It names the stage and robot, the actor's architecture
+(`MlpActor` or the stage-3 `DualExpertActor`), the critic, the observation and action layout,
+the control rate and the deployment metadata, and it builds what it describes: the empty
+actor (`build_actor`), the PPO runner config (`runner_cfg`) and the ONNX metadata
+(`onnx_metadata`). Nothing else parses ``kind.json``.
+
+Versions: ``faststair-policy/2`` (this one). Stage directories written before it
+(``faststair-checkpoint/1``) are migrated on reading (`_from_v1`: the same facts under other
+keys); any other format is a ValueError naming the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from faststair.tasks.stages import LORA_ALPHA, LORA_RANK, LORA_SWITCH_VX, Stage, stage_spec
+
+if TYPE_CHECKING:
+  import torch
+  from mjlab.rl import RslRlOnPolicyRunnerCfg
+
+  from faststair.robots import RobotSpec
+
+CONTRACT_FILE = "kind.json"
+"""The contract's file name in a stage directory (kept from version 1)."""
+FORMAT = "faststair-policy/2"
+LEGACY_FORMAT = "faststair-checkpoint/1"
+
+GAUSSIAN_SCALAR_STD = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
+"""The action distribution of every FastStair actor (rsl_rl's, one learned std per action);
+version-1 contracts did not record it and were all trained with it."""
+
+
+@dataclass(kw_only=True, frozen=True)
+class MlpActor:
+  """One MLP (rsl_rl's ``MLPModel``): stage 1, the experts, the baselines."""
+
+  TAG: ClassVar[str] = "mlp"
+  hidden_dims: tuple[int, ...]
+
+  def model_kwargs(self) -> dict:
+    return {}
+
+  def to_json(self) -> dict:
+    return {"type": self.TAG, "hidden_dims": list(self.hidden_dims)}
+
+  @classmethod
+  def from_json(cls, d: Mapping) -> MlpActor:
+    return cls(hidden_dims=tuple(int(h) for h in d["hidden_dims"]))
+
+
+@dataclass(kw_only=True, frozen=True)
+class DualExpertActor:
+  """Both experts behind the v_x rule switch, LoRA adapters on every linear layer (stage 3,
+  paper Sec. III-B-6; `faststair.rl.lora.DualExpertModel`)."""
+
+  TAG: ClassVar[str] = "dual-expert"
+  hidden_dims: tuple[int, ...]
+  """Each expert branch's hidden layers (the experts' own)."""
+  switch_obs_index: int = 0
+  """Column of the raw actor observation holding the commanded v_x."""
+  switch_vx: float = LORA_SWITCH_VX
+  """The high-speed branch acts where v_x > switch_vx [m/s]."""
+  lora_rank: int = LORA_RANK
+  lora_alpha: float = LORA_ALPHA
+
+  def model_kwargs(self) -> dict:
+    return {
+      "switch_index": self.switch_obs_index,
+      "switch_vx": self.switch_vx,
+      "lora_rank": self.lora_rank,
+      "lora_alpha": self.lora_alpha,
+    }
+
+  def to_json(self) -> dict:
+    return {
+      "type": self.TAG,
+      "hidden_dims": list(self.hidden_dims),
+      "switch": {"obs_index": self.switch_obs_index, "vx": self.switch_vx},
+      "lora": {"rank": self.lora_rank, "alpha": self.lora_alpha},
+    }
+
+  @classmethod
+  def from_json(cls, d: Mapping) -> DualExpertActor:
+    return cls(
+      hidden_dims=tuple(int(h) for h in d["hidden_dims"]),
+      switch_obs_index=int(d["switch"]["obs_index"]),
+      switch_vx=float(d["switch"]["vx"]),
+      lora_rank=int(d["lora"]["rank"]),
+      lora_alpha=float(d["lora"]["alpha"]),
+    )
+
+
+ActorSpec = MlpActor | DualExpertActor
+_ACTORS: dict[str, type[MlpActor] | type[DualExpertActor]] = {
+  cls.TAG: cls for cls in (MlpActor, DualExpertActor)
+}
+
+
+@dataclass(kw_only=True, frozen=True)
+class ControlRate:
+  """The policy period and how it is made of physics steps."""
+
+  control_dt: float
+  """Policy period [s] (the robot's: 0.02 for the G1, 0.01 for Oli)."""
+  physics_dt: float
+  """Physics step [s]."""
+  decimation: int
+  """Physics steps per policy step, control_dt / physics_dt (a whole number)."""
+
+  def __post_init__(self) -> None:
+    if not (self.control_dt > 0 and self.physics_dt > 0):
+      raise ValueError(f"control_dt and physics_dt must be > 0, got {self}")
+    from faststair.robots.spec import control_decimation
+
+    n = control_decimation(self.control_dt, self.physics_dt)  # a whole number, or an error
+    if n != self.decimation:
+      raise ValueError(
+        f"decimation {self.decimation} does not match control_dt {self.control_dt} s at "
+        f"{self.physics_dt} s physics steps ({n})"
+      )
+
+  @property
+  def hz(self) -> float:
+    return 1.0 / self.control_dt
+
+
+@dataclass(kw_only=True, frozen=True)
+class PolicyContract:
+  """What a stage's checkpoints are, and what deploying them needs (``kind.json``)."""
+
+  stage: Stage
+  robot: str
+  """Robot name (``--robot``)."""
+  robot_description: str | None = None
+  """The description directory it was trained on, for robots read from a path (Oli)."""
+  actor: ActorSpec
+  critic_hidden_dims: tuple[int, ...]
+  distribution: Mapping[str, Any] = field(default_factory=lambda: dict(GAUSSIAN_SCALAR_STD))
+  """The actor's action distribution (rsl_rl ``distribution_cfg``)."""
+  actor_obs_terms: tuple[str, ...]
+  """The actor observation's terms, in order (names of the task's ``actor`` group)."""
+  actor_obs_dims: tuple[int, ...]
+  """Each term's width; the observation is their concatenation."""
+  critic_obs_dim: int
+  action_dim: int
+  action_joint_names: tuple[str, ...]
+  """The joints the actions drive, in action order."""
+  control: ControlRate
+  clip_actions: float | None = None
+  """rsl_rl's action clip (None: unclipped)."""
+  init_from: Mapping[str, str] = field(default_factory=dict)
+  """Stage -> checkpoint this stage started from."""
+  deployment: Mapping[str, Any] = field(default_factory=dict)
+  """mjlab's export metadata (joint order, default pose, PD gains, action scale, observation
+  scales and clips) and the joints' effort and velocity limits: what a robot-side driver
+  needs beyond the fields above."""
+
+  def __post_init__(self) -> None:
+    stage_spec(self.stage)  # an unknown stage is named here
+    if len(self.actor_obs_terms) != len(self.actor_obs_dims):
+      raise ValueError(
+        f"{len(self.actor_obs_terms)} observation terms but {len(self.actor_obs_dims)} widths"
+      )
+    if len(self.action_joint_names) != self.action_dim:
+      raise ValueError(
+        f"action_dim {self.action_dim} but {len(self.action_joint_names)} action joints"
+      )
+    if stage_spec(self.stage).fuses_experts != isinstance(self.actor, DualExpertActor):
+      raise ValueError(f"stage {self.stage!r} cannot have a {self.actor.TAG} actor")
+
+  @property
+  def actor_obs_dim(self) -> int:
+    return sum(self.actor_obs_dims)
+
+  @property
+  def actor_obs_layout(self) -> tuple[tuple[str, int], ...]:
+    """``((term, width), ...)`` of the actor observation, in order."""
+    return tuple(zip(self.actor_obs_terms, self.actor_obs_dims, strict=True))
+
+  # --- the file ----------------------------------------------------------------------------
+  def to_json(self) -> dict:
+    return {
+      "format": FORMAT,
+      "stage": self.stage,
+      "robot": self.robot,
+      "robot_description": self.robot_description,
+      "actor": self.actor.to_json(),
+      "critic": {"hidden_dims": list(self.critic_hidden_dims)},
+      "distribution": dict(self.distribution),
+      "observations": {
+        "actor": {"terms": list(self.actor_obs_terms), "dims": list(self.actor_obs_dims)},
+        "critic_dim": self.critic_obs_dim,
+      },
+      "actions": {"dim": self.action_dim, "joint_names": list(self.action_joint_names)},
+      "control": dataclasses.asdict(self.control),
+      "clip_actions": self.clip_actions,
+      "init_from": dict(self.init_from),
+      "deployment": dict(self.deployment),
+    }
+
+  @classmethod
+  def from_json(cls, d: Any, source: Path | str = "kind.json") -> PolicyContract:
+    """The contract in `d` (a parsed ``kind.json``); a version-1 one is migrated. Anything
+    else (another format, a missing or malformed field) is a ValueError naming `source`."""
+    if not isinstance(d, dict):
+      raise ValueError(f"{source} holds a JSON {type(d).__name__}, not a checkpoint kind")
+    fmt = d.get("format")
+    if fmt == LEGACY_FORMAT:
+      d = _from_v1(d, source)
+    elif fmt != FORMAT:
+      raise ValueError(
+        f"{source}: unknown checkpoint format {fmt!r}, expected {FORMAT} (or {LEGACY_FORMAT})"
+      )
+    try:
+      actor_cls = _ACTORS.get(d["actor"]["type"])
+      if actor_cls is None:
+        raise ValueError(f"unknown actor type {d['actor']['type']!r}")
+      obs = d["observations"]
+      return cls(
+        stage=d["stage"],
+        robot=str(d["robot"]),
+        robot_description=d.get("robot_description"),
+        actor=actor_cls.from_json(d["actor"]),
+        critic_hidden_dims=tuple(int(h) for h in d["critic"]["hidden_dims"]),
+        distribution=dict(d.get("distribution") or GAUSSIAN_SCALAR_STD),
+        actor_obs_terms=tuple(obs["actor"]["terms"]),
+        actor_obs_dims=tuple(int(n) for n in obs["actor"]["dims"]),
+        critic_obs_dim=int(obs["critic_dim"]),
+        action_dim=int(d["actions"]["dim"]),
+        action_joint_names=tuple(d["actions"]["joint_names"]),
+        control=ControlRate(**d["control"]),
+        clip_actions=d.get("clip_actions"),
+        init_from=dict(d.get("init_from") or {}),
+        deployment=dict(d.get("deployment") or {}),
+      )
+    except (KeyError, TypeError) as e:
+      raise ValueError(f"{source} lacks or mis-types {e}: not a complete checkpoint kind") from None
+    except ValueError as e:
+      raise ValueError(f"{source}: {e}") from None
+
+  def write(self, stage_dir: Path) -> Path:
+    """Write ``stage_dir/kind.json`` atomically; returns its path."""
+    from faststair.utils.io import write_json_atomic
+
+    path = Path(stage_dir) / CONTRACT_FILE
+    write_json_atomic(path, self.to_json())
+    return path
+
+  @classmethod
+  def read(cls, path: Path) -> PolicyContract:
+    """The contract in a ``kind.json`` file."""
+    path = Path(path)
+    try:
+      d = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+      raise ValueError(f"{path} is not valid JSON ({e})") from None
+    return cls.from_json(d, path)
+
+  @classmethod
+  def of_checkpoint(cls, checkpoint: Path) -> PolicyContract:
+    """The contract of `checkpoint` (``model_<iter>.pt``), from the ``kind.json`` beside it."""
+    checkpoint = Path(checkpoint)
+    if not checkpoint.is_file():
+      raise FileNotFoundError(f"checkpoint not found: {checkpoint}")
+    path = checkpoint.parent / CONTRACT_FILE
+    if not path.is_file():
+      raise ValueError(
+        f"{checkpoint} is not a FastStair checkpoint: no {CONTRACT_FILE} beside it "
+        f"(expected {path}, written by `faststair train`)"
+      )
+    return cls.read(path)
+
+  # --- checks ------------------------------------------------------------------------------
+  def require(
+    self,
+    source: Path | str,
+    *,
+    stage: str | None = None,
+    robot: str | None = None,
+    control_dt: float | None = None,
+    for_what: str = "",
+  ) -> PolicyContract:
+    """Insist on a stage, a robot and a policy period; the error names what `source` is
+    instead. A policy trained at 50 Hz and fine-tuned, resumed or evaluated at 100 Hz would
+    see another MDP (and a resume would switch its rollout length and discount mid-run)."""
+    if stage is not None and self.stage != stage:
+      raise ValueError(
+        f"{for_what or 'this'} needs a checkpoint of stage {stage!r} here, but {source} is of "
+        f"stage {self.stage!r}"
+      )
+    if robot is not None and self.robot != robot:
+      raise ValueError(f"{source} was trained for robot {self.robot!r}, this run is for {robot!r}")
+    if control_dt is not None and abs(self.control.control_dt - control_dt) > 1e-9:
+      dt = self.control.control_dt
+      raise ValueError(
+        f"{source} was trained at a {dt} s control period ({1 / dt:g} Hz); this robot's task "
+        f"runs at {control_dt} s ({1 / control_dt:g} Hz)"
+      )
+    return self
+
+  def check_weights(self, state: Mapping, source: Path | str) -> None:
+    """The checkpoint's weights have this contract's shapes: inputs (normaliser and first
+    layer) of actor_obs_dim / critic_obs_dim, outputs of action_dim / 1. A kind copied from
+    another stage or robot is named here, before its labels go into an export or a run."""
+    want = {
+      "actor_state_dict": (self.actor_obs_dim, self.action_dim),
+      "critic_state_dict": (self.critic_obs_dim, 1),
+    }
+    for key, (n_in, n_out) in want.items():
+      weights = state.get(key) or {}
+      if key == "critic_state_dict" and not weights:
+        continue  # an actor-only file (an exported policy's weights)
+      nets: dict[str, list[tuple[int, tuple]]] = {}
+      for name, t in weights.items():
+        if m := _LAYER.match(name):
+          nets.setdefault(m[1], []).append((int(m[2]), tuple(t.shape)))
+        elif name.endswith("obs_normalizer._mean") and t.shape[-1] != n_in:
+          raise ValueError(self._mismatch(source, f"{key} {name} {tuple(t.shape)}", n_in))
+      for net, layers in nets.items():
+        layers.sort()
+        if layers[0][1][1] != n_in or layers[-1][1][0] != n_out:
+          got = f"{key} {net}: {layers[0][1][1]} inputs, {layers[-1][1][0]} outputs"
+          raise ValueError(self._mismatch(source, got, n_in, n_out))
+
+  def _mismatch(self, source, got: str, n_in: int, n_out: int | None = None) -> str:
+    want = f"{n_in} inputs" + (f", {n_out} outputs" if n_out is not None else "")
+    return (
+      f"{source}: its weights do not match its kind.json ({self.robot} / {self.stage}, "
+      f"{want}): {got}"
+    )
+
+  # --- what it builds ----------------------------------------------------------------------
+  def build_actor(self) -> torch.nn.Module:
+    """An empty actor of this architecture (an rsl_rl model), ready for its state dict."""
+    import copy
+
+    import torch
+    from rsl_rl.models import MLPModel
+    from tensordict import TensorDict
+
+    from faststair.rl.lora import DualExpertModel
+
+    model_cls = DualExpertModel if isinstance(self.actor, DualExpertActor) else MLPModel
+    obs = TensorDict({"actor": torch.zeros(1, self.actor_obs_dim)}, batch_size=[1])
+    return model_cls(
+      obs,
+      {"actor": ["actor"], "critic": ["actor"]},
+      "actor",
+      self.action_dim,
+      self.actor.hidden_dims,
+      "elu",
+      True,
+      copy.deepcopy(dict(self.distribution)),
+      **self.actor.model_kwargs(),
+    )
+
+  def runner_cfg(self) -> RslRlOnPolicyRunnerCfg:
+    """The stage's PPO settings at this policy's rate, with this contract's networks."""
+    from faststair.rl.ppo_cfg import stairs_ppo_cfg
+
+    cfg = stairs_ppo_cfg(self.stage, self.robot, self.control.control_dt)
+    cfg.actor.hidden_dims = tuple(self.actor.hidden_dims)
+    cfg.actor.distribution_cfg = dict(self.distribution)
+    cfg.critic.hidden_dims = tuple(self.critic_hidden_dims)
+    return cfg
+
+  def onnx_metadata(self, checkpoint: Path) -> dict[str, str]:
+    """The exported policy's string metadata: every deployment field as JSON, the control
+    rate and layout, and the policy's identity (what `faststair sim2sim` and a robot read)."""
+    meta = {k: json.dumps(v) for k, v in self.deployment.items()}
+    control = self.control
+    meta.update(
+      action_joint_names=json.dumps(list(self.action_joint_names)),
+      observation_dims=json.dumps(list(self.actor_obs_dims)),
+      control_dt=json.dumps(control.control_dt),
+      physics_dt=json.dumps(control.physics_dt),
+      decimation=json.dumps(control.decimation),
+      clip_actions=json.dumps(self.clip_actions),
+      control_rate_hz=f"{control.hz:.1f}",
+      observation_layout=json.dumps([list(t) for t in self.actor_obs_layout]),
+      switch=json.dumps(
+        self.actor.to_json()["switch"] if isinstance(self.actor, DualExpertActor) else None
+      ),
+      faststair_stage=self.stage,
+      faststair_robot=self.robot,
+      faststair_robot_description=self.robot_description or "",
+      faststair_checkpoint=str(Path(checkpoint).resolve()),
+      faststair_contract=FORMAT,
+    )
+    return meta
+
+  # --- how training makes one --------------------------------------------------------------
+  @classmethod
+  def from_env(
+    cls, robot: RobotSpec, stage: Stage, env, agent_cfg, inits: Mapping[str, Path]
+  ) -> PolicyContract:
+    """The contract of `stage`'s checkpoints trained on `env` (a built ``ManagerBasedRlEnv``)
+    with `agent_cfg` (its PPO config), started from `inits`."""
+    from mjlab.rl.exporter_utils import get_base_metadata
+
+    if abs(env.step_dt - robot.control_dt) > 1e-9:
+      raise ValueError(
+        f"the task steps every {env.step_dt} s, robot {robot.name!r} is controlled every "
+        f"{robot.control_dt} s (RobotSpec.control_dt)"
+      )
+    om = env.observation_manager
+    deployment = get_base_metadata(env, str(dict(inits)) if inits else "local")
+    # Effort limits (the actuators' force range) and velocity limits (the robot's
+    # description, where it has them) in the metadata's joint order, for the driver.
+    entity = env.scene["robot"]
+    effort = {
+      a.target.split("/")[-1]: float(env.sim.mj_model.actuator_forcerange[a.id, 1])
+      for a in entity.spec.actuators
+    }
+    names = deployment["joint_names"]
+    vel = robot.joint_velocity_limits
+    deployment.update(
+      joint_effort_limits=[effort.get(n) for n in names],
+      joint_velocity_limits=[vel.get(n) for n in names] if vel else None,
+    )
+    hidden = tuple(agent_cfg.actor.hidden_dims)
+    actor: ActorSpec = (
+      DualExpertActor(hidden_dims=hidden)
+      if stage_spec(stage).fuses_experts
+      else MlpActor(hidden_dims=hidden)
+    )
+    return cls(
+      stage=stage,
+      robot=robot.name,
+      robot_description=str(robot.description) if robot.description else None,
+      actor=actor,
+      critic_hidden_dims=tuple(agent_cfg.critic.hidden_dims),
+      distribution=dict(agent_cfg.actor.distribution_cfg or GAUSSIAN_SCALAR_STD),
+      actor_obs_terms=tuple(om.active_terms["actor"]),
+      actor_obs_dims=tuple(int(d[0]) for d in om.group_obs_term_dim["actor"]),
+      critic_obs_dim=int(om.group_obs_dim["critic"][0]),
+      action_dim=int(env.action_manager.total_action_dim),
+      action_joint_names=tuple(env.action_manager.get_term("joint_pos").target_names),
+      # The policy period is the task's (robot.control_dt through its decimation).
+      control=ControlRate(
+        control_dt=float(env.step_dt),
+        physics_dt=float(env.physics_dt),
+        decimation=int(env.cfg.decimation),
+      ),
+      clip_actions=agent_cfg.clip_actions,
+      init_from={s: str(Path(p).resolve()) for s, p in inits.items()},
+      deployment=deployment,
+    )
+
+  def with_init_from(self, init_from: Mapping[str, str]) -> PolicyContract:
+    return dataclasses.replace(self, init_from=dict(init_from))
+
+  def with_robot_description(self, description: str | None) -> PolicyContract:
+    return dataclasses.replace(self, robot_description=description)
+
+
+_LAYER = re.compile(r"^(mlp\w*)\.(\d+)\.(?:base\.)?weight$")
+
+
+def _from_v1(d: dict, source: Path | str) -> dict:
+  """A ``faststair-checkpoint/1`` kind in this version's layout (the same facts: version 1
+  kept the actor type in ``actor_class``, the rate and action joints in ``deployment``)."""
+  try:
+    dep = dict(d["deployment"])
+    actor = {"type": d["actor_class"], "hidden_dims": d["actor_hidden_dims"]}
+    if d["actor_class"] == DualExpertActor.TAG:
+      actor.update(switch=d["switch"], lora=d["lora"])
+    control_dt = float(dep.pop("control_dt"))
+    physics_dt = float(dep.pop("physics_dt"))
+    decimation = int(dep.pop("decimation", round(control_dt / physics_dt)))
+    terms = d.get("actor_obs_terms") or dep.get("observation_names")
+    dims = dep.pop("observation_dims")
+    return {
+      "format": FORMAT,
+      "stage": d["stage"],
+      "robot": d["robot"],
+      "robot_description": d.get("robot_description"),
+      "actor": actor,
+      "critic": {"hidden_dims": d["critic_hidden_dims"]},
+      "observations": {"actor": {"terms": terms, "dims": dims}, "critic_dim": d["critic_obs_dim"]},
+      "actions": {"dim": d["action_dim"], "joint_names": dep.pop("action_joint_names")},
+      "control": {"control_dt": control_dt, "physics_dt": physics_dt, "decimation": decimation},
+      "clip_actions": dep.pop("clip_actions", None),
+      "init_from": d.get("init_from") or {},
+      "deployment": dep,
+    }
+  except (KeyError, TypeError) as e:
+    raise ValueError(
+      f"{source}: a {LEGACY_FORMAT} kind that lacks {e}, so it cannot be migrated"
+    ) from None
+
+
+def load_policy(checkpoint: Path, map_location: str = "cpu"):
+  """``(actor, contract)``: `checkpoint`'s actor in eval mode, its weights checked against
+  its contract."""
+  from faststair.rl.checkpoints import load_checkpoint
+
+  contract = PolicyContract.of_checkpoint(checkpoint)
+  state = load_checkpoint(checkpoint, map_location)
+  contract.check_weights(state, checkpoint)
+  actor = contract.build_actor()
+  actor.load_state_dict(state["actor_state_dict"])
+  return actor.eval(), contract
+
+
+def contract_for_task(robot: RobotSpec, stage: Stage) -> PolicyContract:
+  """The contract `faststair train` would write for `stage` on `robot`, from a one-robot
+  build of the task (seconds on a CPU): the real observation and action layout, without a
+  training run (`faststair bench policy`, tests)."""
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.tasks.env import make_env
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  cfg = stairs_env_cfg(robot, stage, play=True)
+  cfg.scene.num_envs = 1
+  gen = cfg.scene.terrain.terrain_generator
+  gen.num_rows = gen.num_cols = 1
+  env = make_env(cfg, "cpu")
+  try:
+    agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
+    return PolicyContract.from_env(robot, stage, env, agent_cfg, {})
+  finally:
+    env.close()

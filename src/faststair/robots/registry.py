@@ -1,0 +1,67 @@
+"""The robots FastStair knows, by name: ``robot_spec("g1")``, ``robot_spec("oli", path)``.
+
+Another humanoid drops in as one more factory here, ``(description=None) -> RobotSpec``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+
+from faststair.robots.spec import RobotSpec
+
+
+def g1(description: str | os.PathLike | None = None) -> RobotSpec:
+  """Unitree G1 (29 DoF) from mjlab's asset zoo.
+
+  Numbers read off the model in its knees-bent keyframe: CoM 0.672 m above the soles, sole
+  sites 0.237 m apart, sole capsules spanning ~0.19 m x 0.07 m, pelvis 0.76 m over the soles.
+  """
+  if description is not None:
+    raise ValueError(
+      f"--robot-description {description}: the G1 comes with mjlab and takes no description"
+    )
+  from mjlab.asset_zoo.robots import get_g1_robot_cfg
+  from mjlab.tasks.velocity.config.g1.env_cfgs import unitree_g1_rough_env_cfg
+
+  from faststair.planner import PlannerCfg
+
+  return RobotSpec(
+    name="g1",
+    entity_cfg=get_g1_robot_cfg,
+    velocity_env_cfg=unitree_g1_rough_env_cfg,
+    velocity_task_id="Mjlab-Velocity-Rough-Unitree-G1",
+    base_body="pelvis",
+    torso_body="torso_link",
+    foot_sites=("left_foot", "right_foot"),
+    foot_geoms=tuple(f"{s}_foot{i}_collision" for s in ("left", "right") for i in range(1, 8)),
+    planner=PlannerCfg(z0=0.67, step_width=0.24, pelvis_width=0.24, foot_size=(0.20, 0.07)),
+    base_height=0.75,
+    randomized_bodies=(
+      "pelvis",
+      "torso_link",
+      "waist_.*_link",
+      ".*_hip_.*_link",
+      ".*_knee_link",
+      ".*_ankle_.*_link",
+    ),
+  )
+
+
+def oli(description: str | os.PathLike | None = None) -> RobotSpec:
+  """LimX Oli from its public description (see `faststair.robots.oli_mjlab.oli`)."""
+  from faststair.robots.oli_mjlab import oli as make_oli
+
+  return make_oli(description)
+
+
+ROBOTS: dict[str, Callable[..., RobotSpec]] = {"g1": g1, "oli": oli}
+"""Robot factories, ``(description=None) -> RobotSpec``."""
+
+
+def robot_spec(name: str, description: str | os.PathLike | None = None) -> RobotSpec:
+  """The spec of robot `name` (built from `description` for robots read from a path), or a
+  ValueError listing the known robots."""
+  if name not in ROBOTS:
+    raise ValueError(f"unknown robot {name!r}; known robots: {sorted(ROBOTS)}")
+  return ROBOTS[name](description)

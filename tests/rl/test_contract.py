@@ -1,0 +1,136 @@
+"""The policy contract (kind.json) as a type: what it records, migrates, refuses and builds."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+import torch
+
+from faststair.rl.contract import (
+  FORMAT,
+  ControlRate,
+  DualExpertActor,
+  MlpActor,
+  PolicyContract,
+  load_policy,
+)
+from faststair.rl.lora import DualExpertModel, class_path
+from faststair.sim2sim.runner import REQUIRED_METADATA
+
+
+@pytest.fixture(scope="module")
+def contract(zero_policy) -> PolicyContract:
+  """The stage-1 G1 contract of a real one-robot task (what `faststair train` writes)."""
+  return PolicyContract.of_checkpoint(zero_policy[0])
+
+
+def _unified(contract: PolicyContract) -> PolicyContract:
+  return dataclasses.replace(
+    contract, stage="lora", actor=DualExpertActor(hidden_dims=contract.actor.hidden_dims)
+  )
+
+
+def test_the_file_round_trips(contract, tmp_path):
+  for c in (contract, _unified(contract)):
+    assert PolicyContract.read(c.write(tmp_path)) == c
+    assert json.loads((tmp_path / "kind.json").read_text())["format"] == FORMAT
+
+
+def test_it_records_the_tasks_layout(contract):
+  # 3 + 3 + 3 + 2 + 29 + 29 + 29 + 37 x 25 map cells: the G1 stair task's actor observation.
+  assert contract.actor_obs_dim == 1023 and sum(contract.actor_obs_dims) == 1023
+  assert contract.actor_obs_layout[0] == ("command", 3)  # v_x first: the LoRA switch column
+  assert dict(contract.actor_obs_layout)["elevation_map"] == 37 * 25
+  assert contract.control == ControlRate(control_dt=0.02, physics_dt=0.005, decimation=4)
+  assert contract.distribution["class_name"] == "GaussianDistribution"
+
+
+def test_a_version_1_kind_is_migrated_to_the_same_contract(contract, tmp_path):
+  """The layout `faststair train` wrote before this version, from the same facts."""
+  unified = _unified(contract)
+  d = unified.deployment
+  v1 = {
+    "format": "faststair-checkpoint/1",
+    "stage": "lora",
+    "robot": "g1",
+    "robot_description": None,
+    "actor_class": "dual-expert",
+    "actor_hidden_dims": list(unified.actor.hidden_dims),
+    "critic_hidden_dims": list(unified.critic_hidden_dims),
+    "actor_obs_terms": list(unified.actor_obs_terms),
+    "actor_obs_dim": unified.actor_obs_dim,
+    "critic_obs_dim": unified.critic_obs_dim,
+    "action_dim": unified.action_dim,
+    "switch": {"obs_index": 0, "vx": 0.8},
+    "lora": {"rank": 8, "alpha": 16.0},
+    "init_from": {},
+    "deployment": {
+      **d,
+      "action_joint_names": list(unified.action_joint_names),
+      "observation_dims": list(unified.actor_obs_dims),
+      "control_dt": 0.02,
+      "physics_dt": 0.005,
+      "decimation": 4,
+      "clip_actions": None,
+    },
+  }
+  (tmp_path / "kind.json").write_text(json.dumps(v1))
+  assert PolicyContract.read(tmp_path / "kind.json") == unified
+  v1["deployment"].pop("control_dt")
+  (tmp_path / "kind.json").write_text(json.dumps(v1))
+  with pytest.raises(ValueError, match="faststair-checkpoint/1 kind that lacks 'control_dt'"):
+    PolicyContract.read(tmp_path / "kind.json")
+
+
+def test_the_stage_decides_the_actor_type(contract):
+  with pytest.raises(ValueError, match="stage 'pretrain' cannot have a dual-expert actor"):
+    dataclasses.replace(contract, actor=DualExpertActor(hidden_dims=(512, 256, 128)))
+  with pytest.raises(ValueError, match="stage 'lora' cannot have a mlp actor"):
+    dataclasses.replace(contract, stage="lora")
+  with pytest.raises(ValueError, match="unknown stage 'pretrained'"):
+    dataclasses.replace(contract, stage="pretrained")
+
+
+def test_it_builds_the_actor_it_describes(contract):
+  mlp = contract.build_actor()
+  layers = [m for m in mlp.mlp if isinstance(m, torch.nn.Linear)]
+  assert [(m.in_features, m.out_features) for m in layers] == [
+    (1023, 512), (512, 256), (256, 128), (128, 29),
+  ]  # fmt: skip
+  fused = _unified(dataclasses.replace(contract, actor=MlpActor(hidden_dims=(64, 32))))
+  fused = dataclasses.replace(fused, actor=dataclasses.replace(fused.actor, switch_vx=0.5))
+  net = fused.build_actor()
+  assert isinstance(net, DualExpertModel)
+  assert (net.switch_index, net.switch_vx, net.lora_rank, net.lora_alpha) == (0, 0.5, 8, 16.0)
+  assert net.mlp_high[0].base.in_features == 1023 and net.mlp_high[0].base.out_features == 64
+
+
+def test_the_runner_config_has_the_contracts_networks(contract):
+  cfg = _unified(contract).runner_cfg()
+  assert cfg.actor.class_name == class_path(DualExpertModel)
+  assert tuple(cfg.actor.hidden_dims) == contract.actor.hidden_dims
+  assert cfg.num_steps_per_env == 24  # the stage's PPO settings at the G1's 50 Hz
+  wide = dataclasses.replace(contract, actor=MlpActor(hidden_dims=(1024, 256, 128)))
+  assert tuple(wide.runner_cfg().actor.hidden_dims) == (1024, 256, 128)
+  assert wide.runner_cfg().actor.class_name != class_path(DualExpertModel)
+
+
+def test_onnx_metadata_carries_what_sim2sim_reads(contract, zero_policy):
+  meta = _unified(contract).onnx_metadata(zero_policy[0])
+  assert set(REQUIRED_METADATA) <= set(meta)
+  assert json.loads(meta["switch"]) == {"obs_index": 0, "vx": 0.8}
+  assert json.loads(meta["decimation"]) == 4 and meta["control_rate_hz"] == "50.0"
+  assert json.loads(meta["observation_layout"])[-1] == [contract.actor_obs_terms[-1], 925]
+  assert json.loads(contract.onnx_metadata(zero_policy[0])["switch"]) is None
+
+
+def test_weights_of_another_layout_are_named(contract, zero_policy):
+  actor, loaded = load_policy(zero_policy[0])
+  assert loaded == contract and not actor.training
+  state = {"actor_state_dict": actor.state_dict()}
+  wider = dataclasses.replace(contract, actor_obs_dims=(*contract.actor_obs_dims[:-1], 951))
+  with pytest.raises(ValueError, match=r"do not match its kind.json \(g1 / pretrain, 1049 inputs"):
+    wider.check_weights(state, zero_policy[0])
+  contract.check_weights(state, zero_policy[0])
