@@ -14,6 +14,7 @@ import tyro
 
 from faststair.utils.console import quiet_libraries
 from faststair.utils.lock import RunDirLocked
+from faststair.utils.video import RendererUnavailable
 
 COMMANDS: dict[str, str | dict[str, str]] = {
   "pipeline": "faststair.rl.pipeline:PipelineArgs",
@@ -100,9 +101,9 @@ def main(argv: list[str] | None = None) -> None:
   args = tyro.cli(command_class(entry), args=argv, prog=prog)
   try:
     args.run()
-  except (ValueError, OSError, RunDirLocked) as e:
+  except (ValueError, OSError, RunDirLocked, RendererUnavailable) as e:
     # Bad input (a wrong checkpoint, a missing or misplaced file, an unknown robot, a full
-    # disk): the message names it.
+    # disk, no OpenGL for a --video): the message names it.
     # FASTSTAIR_DEBUG=1 shows the traceback instead.
     if os.environ.get("FASTSTAIR_DEBUG"):
       raise
