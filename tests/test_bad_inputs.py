@@ -62,6 +62,8 @@ CASES = [
   (["export", "{ckpt}", "--out", "{dir}"], "--out .* is a directory"),
   (["export", "{wrong}", "--out", "{dir}/w.onnx"], "weights do not match its kind.json"),
   (["train", "pretrain", "--device", "cpu", "--run-dir", "{file}"], "afile is a file"),
+  (["plot", "episode", "--checkpoint", "{ckpt}", "--robot", "oli"], "trained for robot 'g1'"),
+  (["plot", "episode", "--checkpoint", "{wrong}"], "weights do not match its kind.json"),
 ]
 
 

@@ -134,3 +134,72 @@ def test_weights_of_another_layout_are_named(contract, zero_policy):
   with pytest.raises(ValueError, match=r"do not match its kind.json \(g1 / pretrain, 1049 inputs"):
     wider.check_weights(state, zero_policy[0])
   contract.check_weights(state, zero_policy[0])
+
+
+def test_malformed_fields_are_named(contract, tmp_path):
+  good = contract.to_json()
+  cases = [
+    (("actor", "hidden_dims"), "512", r"actor.hidden_dims must be a non-empty list"),
+    (("observations", "actor", "dims"), [3, 2.7], r"dims\[1\] must be an integer >= 1"),
+    (("observations", "actor", "terms"), "ab", r"terms must be a non-empty list of strings"),
+    (("robot",), None, r"robot must be a non-empty string, got None"),
+    (("control", "decimation"), 4.0, r"control.decimation must be an integer >= 1, got 4.0"),
+    (("critic", "hidden_dims"), [-1], r"critic.hidden_dims\[0\] must be an integer >= 1"),
+    (("actions", "joint_names"), "jj", r"joint_names must be a non-empty list of strings"),
+  ]
+  for keys, value, message in cases:
+    d = json.loads(json.dumps(good))
+    node = d
+    for k in keys[:-1]:
+      node = node[k]
+    node[keys[-1]] = value
+    (tmp_path / "kind.json").write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="kind.json: .*" + message):
+      PolicyContract.read(tmp_path / "kind.json")
+  d = dict(good)
+  del d["distribution"]
+  (tmp_path / "kind.json").write_text(json.dumps(d))
+  with pytest.raises(ValueError, match="kind.json lacks 'distribution'"):
+    PolicyContract.read(tmp_path / "kind.json")
+
+
+def test_the_renamed_ablation_of_a_version_1_run_is_migrated(contract, tmp_path):
+  wide = dataclasses.replace(contract, stage="stage1-only")
+  v1 = {
+    "format": "faststair-checkpoint/1",
+    "stage": "pretrained",
+    "robot": "g1",
+    "actor_class": "mlp",
+    "actor_hidden_dims": list(wide.actor.hidden_dims),
+    "critic_hidden_dims": list(wide.critic_hidden_dims),
+    "actor_obs_terms": list(wide.actor_obs_terms),
+    "critic_obs_dim": wide.critic_obs_dim,
+    "action_dim": wide.action_dim,
+    "deployment": {
+      **wide.deployment,
+      "action_joint_names": list(wide.action_joint_names),
+      "observation_dims": list(wide.actor_obs_dims),
+      "control_dt": 0.02,
+      "physics_dt": 0.005,
+    },
+  }
+  (tmp_path / "kind.json").write_text(json.dumps(v1))
+  assert PolicyContract.read(tmp_path / "kind.json") == wide
+
+
+def test_weights_of_other_hidden_layers_or_branches_are_named(contract, zero_policy):
+  actor, _ = load_policy(zero_policy[0])
+  state = {"actor_state_dict": actor.state_dict()}
+  narrow = dataclasses.replace(contract, actor=MlpActor(hidden_dims=(512, 128)))
+  with pytest.raises(ValueError, match=r"hidden layers \[512, 256, 128\], the contract says"):
+    narrow.check_weights(state, zero_policy[0])
+  with pytest.raises(ValueError, match=r"networks \['mlp'\], a dual-expert actor's are"):
+    _unified(contract).check_weights(state, zero_policy[0])
+
+
+def test_a_runner_config_refuses_settings_rsl_rl_would_drop(contract):
+  fused = _unified(contract)
+  assert fused.runner_cfg().clip_actions == contract.clip_actions
+  other = dataclasses.replace(fused, actor=dataclasses.replace(fused.actor, switch_vx=0.5))
+  with pytest.raises(ValueError, match="only the default switch and LoRA settings"):
+    other.runner_cfg()

@@ -18,6 +18,10 @@ from pathlib import Path
 
 from faststair.robots.spec import RobotDescription
 
+SWITCH_PROBE = 0.4
+"""Commanded v_x this far [m/s] below and above a unified policy's switch, alternately: each
+branch is timed (0.4 and 1.2 m/s at the paper's 0.8 m/s switch)."""
+
 
 @dataclass(kw_only=True)
 class BenchPolicyArgs:
@@ -78,7 +82,7 @@ def bench_policy(args: BenchPolicyArgs) -> dict:
     control_dt = meta.get("control_dt")  # None: not a FastStair export
     # A unified policy's switch: alternate both sides of it, so both branches are timed.
     switch = meta.get("switch") or None
-    sides = (switch["vx"] - 0.4, switch["vx"] + 0.4) if switch else None
+    sides = (switch["vx"] - SWITCH_PROBE, switch["vx"] + SWITCH_PROBE) if switch else None
     inp = sess.get_inputs()[0]
     obs = np.random.default_rng(0).standard_normal((1, inp.shape[1])).astype(np.float32)
     for _ in range(args.warmup):

@@ -194,7 +194,9 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   inits = seed_run_dir(args.checkpoints, run_dir, args.stage)
   resumed = newest(run_dir / args.stage)
   first, steps_before, train_s_before = _counters(resumed)
-  budget = args.iterations or PRESETS["paper"].iterations[args.stage]
+  budget = args.iterations or PRESETS["paper"].iterations.get(args.stage)
+  if budget is None:
+    raise ValueError(f"the paper preset has no budget for {args.stage!r}: give --iterations")
   if first >= budget:
     raise ValueError(
       f"{args.checkpoints / args.stage} already holds all {budget} iterations of {args.stage}: "

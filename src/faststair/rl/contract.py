@@ -36,9 +36,45 @@ CONTRACT_FILE = "kind.json"
 FORMAT = "faststair-policy/2"
 LEGACY_FORMAT = "faststair-checkpoint/1"
 
-GAUSSIAN_SCALAR_STD = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
-"""The action distribution of every FastStair actor (rsl_rl's, one learned std per action);
-version-1 contracts did not record it and were all trained with it."""
+
+class _Malformed(ValueError):
+  """A field of the wrong type or value (`from_json` names the file)."""
+
+
+def _int(value: Any, what: str, *, minimum: int = 1) -> int:
+  if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+    raise _Malformed(f"{what} must be an integer >= {minimum}, got {value!r}")
+  return value
+
+
+def _ints(value: Any, what: str) -> tuple[int, ...]:
+  if not isinstance(value, list) or not value:
+    raise _Malformed(f"{what} must be a non-empty list of integers, got {value!r}")
+  return tuple(_int(v, f"{what}[{i}]") for i, v in enumerate(value))
+
+
+def _str(value: Any, what: str) -> str:
+  if not isinstance(value, str) or not value:
+    raise _Malformed(f"{what} must be a non-empty string, got {value!r}")
+  return value
+
+
+def _strs(value: Any, what: str) -> tuple[str, ...]:
+  if not isinstance(value, list) or not value:
+    raise _Malformed(f"{what} must be a non-empty list of strings, got {value!r}")
+  return tuple(_str(v, f"{what}[{i}]") for i, v in enumerate(value))
+
+
+def _float(value: Any, what: str) -> float:
+  if isinstance(value, bool) or not isinstance(value, int | float):
+    raise _Malformed(f"{what} must be a number, got {value!r}")
+  return float(value)
+
+
+def _dict(value: Any, what: str) -> dict:
+  if not isinstance(value, dict):
+    raise _Malformed(f"{what} must be a JSON object, got {value!r}")
+  return value
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -56,7 +92,7 @@ class MlpActor:
 
   @classmethod
   def from_json(cls, d: Mapping) -> MlpActor:
-    return cls(hidden_dims=tuple(int(h) for h in d["hidden_dims"]))
+    return cls(hidden_dims=_ints(d["hidden_dims"], "actor.hidden_dims"))
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -93,11 +129,11 @@ class DualExpertActor:
   @classmethod
   def from_json(cls, d: Mapping) -> DualExpertActor:
     return cls(
-      hidden_dims=tuple(int(h) for h in d["hidden_dims"]),
-      switch_obs_index=int(d["switch"]["obs_index"]),
-      switch_vx=float(d["switch"]["vx"]),
-      lora_rank=int(d["lora"]["rank"]),
-      lora_alpha=float(d["lora"]["alpha"]),
+      hidden_dims=_ints(d["hidden_dims"], "actor.hidden_dims"),
+      switch_obs_index=_int(d["switch"]["obs_index"], "actor.switch.obs_index", minimum=0),
+      switch_vx=_float(d["switch"]["vx"], "actor.switch.vx"),
+      lora_rank=_int(d["lora"]["rank"], "actor.lora.rank"),
+      lora_alpha=_float(d["lora"]["alpha"], "actor.lora.alpha"),
     )
 
 
@@ -146,7 +182,11 @@ class PolicyContract:
   """The description directory it was trained on, for robots read from a path (Oli)."""
   actor: ActorSpec
   critic_hidden_dims: tuple[int, ...]
-  distribution: Mapping[str, Any] = field(default_factory=lambda: dict(GAUSSIAN_SCALAR_STD))
+  activation: str
+  """Hidden-layer activation of both networks (rsl_rl's name: ``elu``)."""
+  obs_normalization: bool
+  """Both networks normalise their observations (rsl_rl's running mean and variance)."""
+  distribution: Mapping[str, Any]
   """The actor's action distribution (rsl_rl ``distribution_cfg``)."""
   actor_obs_terms: tuple[str, ...]
   """The actor observation's terms, in order (names of the task's ``actor`` group)."""
@@ -197,6 +237,8 @@ class PolicyContract:
       "robot_description": self.robot_description,
       "actor": self.actor.to_json(),
       "critic": {"hidden_dims": list(self.critic_hidden_dims)},
+      "activation": self.activation,
+      "obs_normalization": self.obs_normalization,
       "distribution": dict(self.distribution),
       "observations": {
         "actor": {"terms": list(self.actor_obs_terms), "dims": list(self.actor_obs_dims)},
@@ -216,37 +258,49 @@ class PolicyContract:
     if not isinstance(d, dict):
       raise ValueError(f"{source} holds a JSON {type(d).__name__}, not a checkpoint kind")
     fmt = d.get("format")
-    if fmt == LEGACY_FORMAT:
-      d = _from_v1(d, source)
-    elif fmt != FORMAT:
+    if fmt not in (FORMAT, LEGACY_FORMAT):
       raise ValueError(
         f"{source}: unknown checkpoint format {fmt!r}, expected {FORMAT} (or {LEGACY_FORMAT})"
       )
     try:
-      actor_cls = _ACTORS.get(d["actor"]["type"])
+      if fmt == LEGACY_FORMAT:
+        d = _from_v1(d)
+      actor = _dict(d["actor"], "actor")
+      actor_cls = _ACTORS.get(actor["type"])
       if actor_cls is None:
-        raise ValueError(f"unknown actor type {d['actor']['type']!r}")
-      obs = d["observations"]
+        raise _Malformed(f"unknown actor type {actor['type']!r}, expected one of {list(_ACTORS)}")
+      obs = _dict(d["observations"], "observations")
+      control = _dict(d["control"], "control")
+      clip = d["clip_actions"]
+      description = d["robot_description"]
+      if not isinstance(d["obs_normalization"], bool):
+        raise _Malformed(f"obs_normalization must be true or false, got {d['obs_normalization']!r}")
       return cls(
-        stage=d["stage"],
-        robot=str(d["robot"]),
-        robot_description=d.get("robot_description"),
-        actor=actor_cls.from_json(d["actor"]),
-        critic_hidden_dims=tuple(int(h) for h in d["critic"]["hidden_dims"]),
-        distribution=dict(d.get("distribution") or GAUSSIAN_SCALAR_STD),
-        actor_obs_terms=tuple(obs["actor"]["terms"]),
-        actor_obs_dims=tuple(int(n) for n in obs["actor"]["dims"]),
-        critic_obs_dim=int(obs["critic_dim"]),
-        action_dim=int(d["actions"]["dim"]),
-        action_joint_names=tuple(d["actions"]["joint_names"]),
-        control=ControlRate(**d["control"]),
-        clip_actions=d.get("clip_actions"),
-        init_from=dict(d.get("init_from") or {}),
-        deployment=dict(d.get("deployment") or {}),
+        stage=_str(d["stage"], "stage"),
+        robot=_str(d["robot"], "robot"),
+        robot_description=None if description is None else _str(description, "robot_description"),
+        actor=actor_cls.from_json(actor),
+        critic_hidden_dims=_ints(_dict(d["critic"], "critic")["hidden_dims"], "critic.hidden_dims"),
+        activation=_str(d["activation"], "activation"),
+        obs_normalization=d["obs_normalization"],
+        distribution=_dict(d["distribution"], "distribution"),
+        actor_obs_terms=_strs(_dict(obs["actor"], "observations.actor")["terms"], "terms"),
+        actor_obs_dims=_ints(obs["actor"]["dims"], "observations.actor.dims"),
+        critic_obs_dim=_int(obs["critic_dim"], "observations.critic_dim"),
+        action_dim=_int(_dict(d["actions"], "actions")["dim"], "actions.dim"),
+        action_joint_names=_strs(d["actions"]["joint_names"], "actions.joint_names"),
+        control=ControlRate(
+          control_dt=_float(control["control_dt"], "control.control_dt"),
+          physics_dt=_float(control["physics_dt"], "control.physics_dt"),
+          decimation=_int(control["decimation"], "control.decimation"),
+        ),
+        clip_actions=None if clip is None else _float(clip, "clip_actions"),
+        init_from={str(k): str(v) for k, v in _dict(d["init_from"], "init_from").items()},
+        deployment=_dict(d["deployment"], "deployment"),
       )
-    except (KeyError, TypeError) as e:
-      raise ValueError(f"{source} lacks or mis-types {e}: not a complete checkpoint kind") from None
-    except ValueError as e:
+    except KeyError as e:
+      raise ValueError(f"{source} lacks {e}: not a complete checkpoint kind") from None
+    except ValueError as e:  # _Malformed, and the dataclasses' own checks
       raise ValueError(f"{source}: {e}") from None
 
   def write(self, stage_dir: Path) -> Path:
@@ -311,13 +365,17 @@ class PolicyContract:
 
   def check_weights(self, state: Mapping, source: Path | str) -> None:
     """The checkpoint's weights have this contract's shapes: inputs (normaliser and first
-    layer) of actor_obs_dim / critic_obs_dim, outputs of action_dim / 1. A kind copied from
-    another stage or robot is named here, before its labels go into an export or a run."""
+    layer) of actor_obs_dim / critic_obs_dim, outputs of action_dim / 1, the hidden layers
+    and branches of its networks (one MLP, or the low and high experts). A kind copied from
+    another stage or robot, or edited by hand, is named here, before its labels go into an
+    export or a run (rather than as a size mismatch from inside torch)."""
+    fused = isinstance(self.actor, DualExpertActor)
+    branches = {"mlp", "mlp_high"} if fused else {"mlp"}
     want = {
-      "actor_state_dict": (self.actor_obs_dim, self.action_dim),
-      "critic_state_dict": (self.critic_obs_dim, 1),
+      "actor_state_dict": (self.actor_obs_dim, self.actor.hidden_dims, self.action_dim),
+      "critic_state_dict": (self.critic_obs_dim, self.critic_hidden_dims, 1),
     }
-    for key, (n_in, n_out) in want.items():
+    for key, (n_in, hidden, n_out) in want.items():
       weights = state.get(key) or {}
       if key == "critic_state_dict" and not weights:
         continue  # an actor-only file (an exported policy's weights)
@@ -332,6 +390,13 @@ class PolicyContract:
         if layers[0][1][1] != n_in or layers[-1][1][0] != n_out:
           got = f"{key} {net}: {layers[0][1][1]} inputs, {layers[-1][1][0]} outputs"
           raise ValueError(self._mismatch(source, got, n_in, n_out))
+        widths = [shape[0] for _, shape in layers[:-1]]
+        if tuple(widths) != tuple(hidden):
+          got = f"{key} {net}: hidden layers {widths}, the contract says {list(hidden)}"
+          raise ValueError(self._mismatch(source, got, n_in, n_out))
+      if set(nets) != branches:
+        got = f"{key} holds the networks {sorted(nets)}, a {self.actor.TAG} actor's are "
+        raise ValueError(self._mismatch(source, got + f"{sorted(branches)}", n_in, n_out))
 
   def _mismatch(self, source, got: str, n_in: int, n_out: int | None = None) -> str:
     want = f"{n_in} inputs" + (f", {n_out} outputs" if n_out is not None else "")
@@ -359,8 +424,8 @@ class PolicyContract:
       "actor",
       self.action_dim,
       self.actor.hidden_dims,
-      "elu",
-      True,
+      self.activation,
+      self.obs_normalization,
       copy.deepcopy(dict(self.distribution)),
       **self.actor.model_kwargs(),
     )
@@ -369,10 +434,24 @@ class PolicyContract:
     """The stage's PPO settings at this policy's rate, with this contract's networks."""
     from faststair.rl.ppo_cfg import stairs_ppo_cfg
 
+    if isinstance(self.actor, DualExpertActor) and self.actor != DualExpertActor(
+      hidden_dims=self.actor.hidden_dims
+    ):
+      # rsl_rl builds the runner's models from class name, hidden sizes, activation,
+      # normalisation and distribution only: the switch and LoRA settings are the model's
+      # defaults there. Refused rather than silently trained or played with other ones.
+      raise ValueError(
+        f"a runner config carries only the default switch and LoRA settings "
+        f"({DualExpertActor(hidden_dims=self.actor.hidden_dims)}), this contract has "
+        f"{self.actor}"
+      )
     cfg = stairs_ppo_cfg(self.stage, self.robot, self.control.control_dt)
-    cfg.actor.hidden_dims = tuple(self.actor.hidden_dims)
+    for net, hidden in ((cfg.actor, self.actor.hidden_dims), (cfg.critic, self.critic_hidden_dims)):
+      net.hidden_dims = tuple(hidden)
+      net.activation = self.activation
+      net.obs_normalization = self.obs_normalization
     cfg.actor.distribution_cfg = dict(self.distribution)
-    cfg.critic.hidden_dims = tuple(self.critic_hidden_dims)
+    cfg.clip_actions = self.clip_actions
     return cfg
 
   def onnx_metadata(self, checkpoint: Path) -> dict[str, str]:
@@ -441,7 +520,9 @@ class PolicyContract:
       robot_description=str(robot.description) if robot.description else None,
       actor=actor,
       critic_hidden_dims=tuple(agent_cfg.critic.hidden_dims),
-      distribution=dict(agent_cfg.actor.distribution_cfg or GAUSSIAN_SCALAR_STD),
+      activation=agent_cfg.actor.activation,
+      obs_normalization=bool(agent_cfg.actor.obs_normalization),
+      distribution=dict(agent_cfg.actor.distribution_cfg),
       actor_obs_terms=tuple(om.active_terms["actor"]),
       actor_obs_dims=tuple(int(d[0]) for d in om.group_obs_term_dim["actor"]),
       critic_obs_dim=int(om.group_obs_dim["critic"][0]),
@@ -468,26 +549,34 @@ class PolicyContract:
 _LAYER = re.compile(r"^(mlp\w*)\.(\d+)\.(?:base\.)?weight$")
 
 
-def _from_v1(d: dict, source: Path | str) -> dict:
+def _from_v1(d: dict) -> dict:
   """A ``faststair-checkpoint/1`` kind in this version's layout (the same facts: version 1
-  kept the actor type in ``actor_class``, the rate and action joints in ``deployment``)."""
+  kept the actor type in ``actor_class``, the rate and action joints in ``deployment``, and
+  called the stage-1-only ablation ``pretrained``; it did not record the networks'
+  activation, normalisation and distribution, which were FastStair's only ones)."""
+  from faststair.rl.ppo_cfg import ACTION_DISTRIBUTION, ACTIVATION
+  from faststair.tasks.stages import canonical_stage
+
   try:
-    dep = dict(d["deployment"])
+    dep = dict(_dict(d["deployment"], "deployment"))
     actor = {"type": d["actor_class"], "hidden_dims": d["actor_hidden_dims"]}
     if d["actor_class"] == DualExpertActor.TAG:
       actor.update(switch=d["switch"], lora=d["lora"])
-    control_dt = float(dep.pop("control_dt"))
-    physics_dt = float(dep.pop("physics_dt"))
-    decimation = int(dep.pop("decimation", round(control_dt / physics_dt)))
+    control_dt = _float(dep.pop("control_dt"), "deployment.control_dt")
+    physics_dt = _float(dep.pop("physics_dt"), "deployment.physics_dt")
+    decimation = dep.pop("decimation", round(control_dt / physics_dt))
     terms = d.get("actor_obs_terms") or dep.get("observation_names")
     dims = dep.pop("observation_dims")
     return {
       "format": FORMAT,
-      "stage": d["stage"],
+      "stage": canonical_stage(d["stage"]),
       "robot": d["robot"],
       "robot_description": d.get("robot_description"),
       "actor": actor,
       "critic": {"hidden_dims": d["critic_hidden_dims"]},
+      "activation": ACTIVATION,
+      "obs_normalization": True,
+      "distribution": dict(ACTION_DISTRIBUTION),
       "observations": {"actor": {"terms": terms, "dims": dims}, "critic_dim": d["critic_obs_dim"]},
       "actions": {"dim": d["action_dim"], "joint_names": dep.pop("action_joint_names")},
       "control": {"control_dt": control_dt, "physics_dt": physics_dt, "decimation": decimation},
@@ -495,10 +584,8 @@ def _from_v1(d: dict, source: Path | str) -> dict:
       "init_from": d.get("init_from") or {},
       "deployment": dep,
     }
-  except (KeyError, TypeError) as e:
-    raise ValueError(
-      f"{source}: a {LEGACY_FORMAT} kind that lacks {e}, so it cannot be migrated"
-    ) from None
+  except KeyError as e:
+    raise _Malformed(f"a {LEGACY_FORMAT} kind that lacks {e}, so it cannot be migrated") from None
 
 
 def load_policy(checkpoint: Path, map_location: str = "cpu"):

@@ -87,7 +87,8 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
       verbose=args.verbose,
     )
     finals[stage] = train_stage(stage, train_args, {s: finals[s] for s in spec.init_from})
-  policy = export_policy(finals["lora"], args.run_dir / "policy.onnx")
+  # The last stage is the one deployed: the unified policy (stage 3).
+  policy = export_policy(finals[STAGES[-1]], args.run_dir / "policy.onnx")
   summary = {
     "preset": args.preset,
     "budgets": budgets,

@@ -13,6 +13,13 @@ DOUBLE_HIDDEN = (1024, 256, 128)
 observation (the first layer dominates the count; see tests/rl/test_ppo_cfg.py)."""
 
 
+ACTION_DISTRIBUTION = {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"}
+"""Every FastStair actor's action distribution: rsl_rl's Gaussian, one learned std per action
+(recorded in each checkpoint's contract; version-1 contracts did not record it)."""
+ACTIVATION = "elu"
+"""Hidden-layer activation of every actor and critic (mjlab's G1 velocity networks')."""
+
+
 REFERENCE_CONTROL_DT = 0.02
 """The policy period [s] the PPO settings below were tuned at (mjlab's G1, 50 Hz)."""
 
@@ -35,15 +42,11 @@ def stairs_ppo_cfg(
   cfg = RslRlOnPolicyRunnerCfg(
     actor=RslRlModelCfg(
       hidden_dims=hidden,
-      activation="elu",
+      activation=ACTIVATION,
       obs_normalization=True,
-      distribution_cfg={
-        "class_name": "GaussianDistribution",
-        "init_std": 1.0,
-        "std_type": "scalar",
-      },
+      distribution_cfg=dict(ACTION_DISTRIBUTION),
     ),
-    critic=RslRlModelCfg(hidden_dims=EXPERT_HIDDEN, activation="elu", obs_normalization=True),
+    critic=RslRlModelCfg(hidden_dims=EXPERT_HIDDEN, activation=ACTIVATION, obs_normalization=True),
     algorithm=RslRlPpoAlgorithmCfg(
       value_loss_coef=1.0,
       use_clipped_value_loss=True,
@@ -66,7 +69,7 @@ def stairs_ppo_cfg(
     num_steps_per_env=round(24 / ratio),
     max_iterations=20_000,
   )
-  if stage == "lora":
+  if spec.fuses_experts:
     # The dual-expert models' defaults are the paper's: LoRA alpha 16, rank 8, switch on the
     # first observation column (the commanded v_x) at 0.8 m/s.
     from faststair.rl.lora import DualExpertCritic, DualExpertModel, class_path

@@ -337,7 +337,8 @@ class Sim2Sim:
 
 def build_model(robot: RobotSpec, scene: str) -> tuple[mujoco.MjModel, StairsLayout | TowerLayout]:
   """The robot (mjlab's entity description, compiled by plain MuJoCo) in the scene, with the
-  training task's solver options (timestep, integrator, cone, iterations, ...)."""
+  robot's solver options (`RobotSpec.mujoco_options`: timestep, integrator, cone, iterations,
+  ...), which the stair task keeps (tests/tasks/test_solver_options.py)."""
   from mjlab.scene import Scene, SceneCfg
 
   builders = {"stairs15": add_stairs, "tower": add_tower}

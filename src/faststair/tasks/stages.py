@@ -108,8 +108,19 @@ LORA_RANK, LORA_ALPHA = 8, 16.0
 """The paper's LoRA hyper-parameters of stage 3 (Sec. IV-B: alpha = 16, rank 8)."""
 
 
+LEGACY_STAGES: dict[str, Stage] = {"pretrained": "stage1-only"}
+"""Stage names of earlier versions -> today's (the ablation was renamed: ``pretrained`` and
+stage 1 ``pretrain`` differed by one letter)."""
+
+
+def canonical_stage(stage: str) -> str:
+  """`stage`, or today's name of a renamed one (`LEGACY_STAGES`)."""
+  return LEGACY_STAGES.get(stage, stage)
+
+
 def stage_spec(stage: str) -> StageSpec:
   """The spec of `stage`, or a ValueError that lists the stages."""
   if stage not in STAGE_SPECS:
-    raise ValueError(f"unknown stage {stage!r}; the stages are {list(STAGES + BASELINES)}")
+    renamed = f" (renamed {LEGACY_STAGES[stage]!r})" if stage in LEGACY_STAGES else ""
+    raise ValueError(f"unknown stage {stage!r}{renamed}; the stages are {list(STAGES + BASELINES)}")
   return STAGE_SPECS[stage]  # type: ignore[index]

@@ -48,14 +48,39 @@ def quiet_warp() -> None:
     warp.config.quiet = True
 
 
+KEPT_PREFIXES = ("[WARN", "[ERROR")
+"""Lines that `quiet_stdout` still prints: mjlab's warnings (e.g. ``[WARNING] CUDA Graphs
+disabled``, what a GPU user must see) and errors."""
+
+
+class _WarningsOnly(io.TextIOBase):
+  """A stdout that forwards only whole lines starting with `KEPT_PREFIXES`."""
+
+  def __init__(self, out):
+    self._out, self._line = out, ""
+
+  def write(self, text: str) -> int:
+    self._line += text
+    *lines, self._line = self._line.split("\n")
+    for line in lines:
+      if line.lstrip().startswith(KEPT_PREFIXES):
+        self._out.write(line + "\n")
+    return len(text)
+
+  def flush(self) -> None:
+    self._out.flush()
+
+
 @contextlib.contextmanager
 def quiet_stdout(quiet: bool = True) -> Iterator[None]:
-  """Drop what is printed to stdout inside the block (when `quiet`); stderr, warnings and
-  exceptions still come through."""
+  """Drop what is printed to stdout inside the block (when `quiet`), except warning and error
+  lines (`KEPT_PREFIXES`); stderr, Python warnings and exceptions still come through."""
   if not quiet:
     yield
     return
-  with contextlib.redirect_stdout(io.StringIO()):
+  import sys
+
+  with contextlib.redirect_stdout(_WarningsOnly(sys.stdout)):
     yield
 
 

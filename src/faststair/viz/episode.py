@@ -11,7 +11,7 @@ planner's targets move.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -53,6 +53,10 @@ def episode_env_cfg(args: PlotEpisodeArgs, contract: PolicyContract | None = Non
   )
   from faststair.terrain.generators import STEP_HEIGHT_RANGE
 
+  if contract is not None and contract.robot != args.robot:
+    raise ValueError(
+      f"{args.checkpoint} was trained for robot {contract.robot!r}, --robot is {args.robot!r}"
+    )
   recorded = contract.robot_description if contract is not None else None
   robot = robot_spec(args.robot, args.robot_description or recorded)
   if contract is not None:
@@ -71,27 +75,25 @@ def episode_env_cfg(args: PlotEpisodeArgs, contract: PolicyContract | None = Non
 def rollout(args: PlotEpisodeArgs) -> dict:
   import torch
   from mjlab.rl import RslRlVecEnvWrapper
+  from tensordict import TensorDict
 
   from faststair.eval.mjlab_eval import latch_swing_targets, touchdowns, update_touchdowns
-  from faststair.rl.checkpoints import load_checkpoint
-  from faststair.rl.contract import PolicyContract
+  from faststair.rl.contract import load_policy
   from faststair.tasks.env import make_env
 
-  contract = None
+  contract = actor = None
   if args.checkpoint is not None:
-    contract = PolicyContract.of_checkpoint(args.checkpoint)
-    contract.check_weights(load_checkpoint(args.checkpoint), args.checkpoint)
+    # Any kind (stage 1, an expert, the unified LoRA policy, a baseline): the actor its
+    # contract describes, in the play task of its own stage.
+    actor, contract = load_policy(args.checkpoint, args.device)
   cfg, robot = episode_env_cfg(args, contract)
   env = make_env(cfg, args.device)
   vec = RslRlVecEnvWrapper(env)
-  if contract is not None:
-    from faststair.rl.runner import FastStairRunner
+  if actor is not None:
+    actor.to(args.device)
 
-    # Any kind (stage 1, an expert, the unified LoRA policy, a baseline): the runner of the
-    # checkpoint's own networks, as mjlab's play builds it.
-    runner = FastStairRunner(vec, asdict(contract.runner_cfg()), None, args.device)
-    runner.load(str(args.checkpoint), load_cfg={"actor": True})
-    policy = runner.get_inference_policy(args.device)
+    def policy(obs):
+      return actor(TensorDict({"actor": obs["actor"]}, batch_size=[obs.batch_size[0]]))
   else:
     zeros = torch.zeros(1, env.action_manager.total_action_dim, device=args.device)
 
