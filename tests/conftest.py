@@ -423,3 +423,79 @@ def figure():
   """`check(path, size=None, colours=(), min_share=1e-4) -> FigurePixels`: see `check_figure`
   (and `FigurePixels` for the statistics)."""
   return check_figure
+
+
+def _recording_visualizer_cls():
+  from mjlab.viewer.debug_visualizer import DebugVisualizer
+
+  class RecordingVisualizer(DebugVisualizer):
+    """An mjlab `DebugVisualizer` that draws nothing and records every ``add_*`` call in
+    `calls` as ``(kind, label, args)``: kind "sphere", "cylinder", "arrow", "box", "frame",
+    "ellipsoid" or "ghost_mesh"; args the call's arguments by name, arrays as float64 numpy."""
+
+    def __init__(self, env_idx: int = 0, show_all_envs: bool = False, meansize: float = 0.1):
+      self.env_idx, self.show_all_envs, self._meansize = env_idx, show_all_envs, meansize
+      self.calls: list[tuple[str, str | None, dict]] = []
+
+    @property
+    def meansize(self) -> float:
+      return self._meansize
+
+    def _record(self, kind: str, label: str | None, **args) -> None:
+      def value(x):
+        return np.asarray(x, dtype=np.float64) if isinstance(x, np.ndarray | torch.Tensor) else x
+
+      self.calls.append((kind, label, {k: value(v) for k, v in args.items()}))
+
+    def labelled(self, prefix: str) -> dict[str, tuple[str, dict]]:
+      """{label: (kind, args)} of the calls whose label starts with `prefix`."""
+      return {lab: (kind, a) for kind, lab, a in self.calls if lab and lab.startswith(prefix)}
+
+    def find(self, label: str) -> tuple[str, dict]:
+      """(kind, args) of the one call labelled `label` (asserts there is exactly one)."""
+      found = [(kind, a) for kind, lab, a in self.calls if lab == label]
+      assert len(found) == 1, f"{len(found)} calls labelled {label!r}"
+      return found[0]
+
+    def add_arrow(self, start, end, color, width=0.015, label=None):
+      self._record("arrow", label, start=start, end=end, color=color, width=width)
+
+    def add_ghost_mesh(self, qpos, model, mocap_pos=None, mocap_quat=None, alpha=0.5, label=None):
+      self._record("ghost_mesh", label, qpos=qpos, alpha=alpha)
+
+    def add_frame(
+      self,
+      position,
+      rotation_matrix,
+      scale=0.3,
+      label=None,
+      axis_radius=0.01,
+      alpha=1.0,
+      axis_colors=None,
+    ):
+      self._record("frame", label, position=position, rotation_matrix=rotation_matrix, scale=scale)
+
+    def add_sphere(self, center, radius, color, label=None):
+      self._record("sphere", label, center=center, radius=radius, color=color)
+
+    def add_cylinder(self, start, end, radius, color, label=None):
+      self._record("cylinder", label, start=start, end=end, radius=radius, color=color)
+
+    def add_ellipsoid(self, center, size, mat, color, label=None):
+      self._record("ellipsoid", label, center=center, size=size, mat=mat, color=color)
+
+    def add_box(self, center, size, mat, color, label=None):
+      self._record("box", label, center=center, size=size, mat=mat, color=color)
+
+    def clear(self):
+      self.calls.clear()
+
+  return RecordingVisualizer
+
+
+@pytest.fixture(scope="session")
+def recording_visualizer():
+  """`make(env_idx=0, show_all_envs=False, meansize=0.1) -> RecordingVisualizer`: an mjlab
+  debug visualiser recording its calls (`.calls`, `.labelled(prefix)`, `.find(label)`), built
+  here so that importing conftest does not import mjlab."""
+  return _recording_visualizer_cls()

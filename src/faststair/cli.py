@@ -38,6 +38,7 @@ COMMANDS: dict[str, str | dict[str, str]] = {
     "foothold": "faststair.eval.mjlab_eval:EvalFootholdArgs",
   },
   "report": "faststair.eval.report:ReportArgs",
+  "play": "faststair.viz.play:PlayArgs",
   "bench": {
     "planner": "faststair.bench.planner:BenchPlannerArgs",
     "env": "faststair.bench.env:BenchEnvArgs",

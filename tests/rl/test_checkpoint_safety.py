@@ -86,7 +86,7 @@ def test_damaged_inputs_are_named(zero_policy, tmp_path):
   with pytest.raises(ValueError, match=r"kind.json: a faststair-checkpoint/1 kind that lacks"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
   (stage / "kind.json").write_text('{"format": "faststair-policy/2", "stage": "pretrain"}')
-  with pytest.raises(ValueError, match=r"kind.json lacks or mis-types 'actor'"):
+  with pytest.raises(ValueError, match=r"kind.json lacks 'actor': not a complete checkpoint kind"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
   (stage / "kind.json").write_text('{"format": "faststair-policy/9"}')
   with pytest.raises(ValueError, match=r"unknown checkpoint format 'faststair-policy/9'"):

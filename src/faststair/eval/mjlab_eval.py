@@ -14,11 +14,16 @@ is any FastStair checkpoint; several (``--policy name=CKPT``) are compared side 
 - foothold: at v in {0.4, 0.6, 0.8, 1.0} m/s, the mean planar distance between the planner's
   target for a swing and the sole's position when that foot touches down, late landings (after
   the clock has switched feet) included (`update_touchdowns`).
+
+``--video`` adds a clip per policy and condition, ``OUT/videos/<policy>_<condition>.mp4``: the
+first ``--video-seconds`` of the rollout, robot 0 seen by mjlab's offscreen renderer from a
+camera that follows it, with the command terms' debug visuals (`rollout`'s `video`).
 """
 
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -79,6 +84,15 @@ class EvalArgs:
   """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
   robot_description: RobotDescription = None
   seed: int = 0
+  video: bool = False
+  """Also write OUT/videos/<policy>_<condition>.mp4 per policy and condition: the first
+  --video-seconds of robot 0, offscreen (EGL or OSMesa; see the README)."""
+  video_seconds: float = 5.0
+  """Length of each --video clip [s] (at most --duration)."""
+  video_width: int = 640
+  """Width of --video's frames [pixels, a multiple of 16]."""
+  video_height: int = 480
+  """Height of --video's frames [pixels, a multiple of 16]."""
 
 
 @dataclass(kw_only=True)
@@ -160,6 +174,34 @@ def eval_env_cfg(
   return cfg, edge
 
 
+def record_video_cfg(cfg, width: int, height: int) -> None:
+  """mjlab's offscreen camera (``cfg.viewer``) for an eval clip, in place: `width` x `height`,
+  following robot 0 (its task's tracked body, else its root) from 4 m away and 55 deg above
+  the horizon (a lower camera stands inside the flights around an inverted pyramid's pit),
+  robot 0 alone, without shadows, reflections or multisampling. On Mesa's software
+  rasteriser (a machine without a GPU) mjlab's defaults take 3.6 s a frame at 640 x 480
+  (shadows 4x, reflections 1.7x, 4x MSAA 2.3x, each neighbour robot's 390k mesh faces once
+  more); these about 0.14 s."""
+  from mjlab.viewer import ViewerConfig
+
+  viewer = cfg.viewer
+  viewer.width, viewer.height = width, height
+  viewer.env_idx, viewer.max_extra_envs = 0, 0
+  if viewer.origin_type in (ViewerConfig.OriginType.AUTO, ViewerConfig.OriginType.WORLD):
+    viewer.origin_type = ViewerConfig.OriginType.ASSET_ROOT
+  viewer.entity_name = "robot"
+  viewer.distance, viewer.elevation = 4.0, -55.0
+  viewer.enable_shadows = viewer.enable_reflections = False
+  robot_spec_fn = cfg.scene.spec_fn
+
+  def spec_fn(spec) -> None:
+    if robot_spec_fn is not None:
+      robot_spec_fn(spec)
+    spec.visual.quality.offsamples = 0
+
+  cfg.scene.spec_fn = spec_fn
+
+
 def rollout(
   args: EvalArgs,
   checkpoint: Path,
@@ -169,17 +211,18 @@ def rollout(
   resample_s: float = 1e9,
   camera: bool = False,
   act: Callable[[ManagerBasedRlEnv, dict], torch.Tensor] | None = None,
+  video: Path | None = None,
 ) -> dict[str, np.ndarray]:
   """Run one condition; per robot: outcome, velocity MAE, foothold errors.
 
   `act(env, obs) -> actions`, if given, replaces the checkpoint's actor (whose stage and robot
   still build the task): called once per control step before ``env.step``, it may also write
   the simulation's state (a scripted robot, for tests). None: the actor acts.
-  """
-  import numpy as np
-  import torch
-  from tensordict import TensorDict
 
+  `video`: an MP4 of the first ``args.video_seconds`` (`record_video_cfg`); only then is the
+  env built with mjlab's offscreen renderer. Its frames are rendered before the steps that
+  start a frame period, at the nearest whole division of the control rate to 30 fps.
+  """
   from faststair.rl.contract import load_policy
   from faststair.rl.launch import resolve_device
   from faststair.tasks.env import make_env
@@ -188,7 +231,24 @@ def rollout(
   actor, contract = load_policy(checkpoint)
   actor.to(device)
   cfg, edge = eval_env_cfg(args, contract, up=up, vx=vx, resample_s=resample_s, camera=camera)
-  env = make_env(cfg, device)
+  if video is not None:
+    record_video_cfg(cfg, args.video_width, args.video_height)
+  env = make_env(cfg, device, render_mode=None if video is None else "rgb_array")
+  try:
+    return _rollout(env, device, args, actor, act, edge, video)
+  finally:
+    env.close()
+
+
+def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray]:
+  """`rollout`'s loop on its built env."""
+  import numpy as np
+  import torch
+  from tensordict import TensorDict
+
+  from faststair.utils.video import Mp4Writer
+  from faststair.utils.video_options import frame_stride
+
   obs, _ = env.reset()
   robot = env.scene["robot"]
   twist = env.command_manager.get_term("twist")
@@ -206,43 +266,59 @@ def rollout(
   late = torch.zeros((), dtype=torch.long, device=device)
   planned = torch.full((n, 2, 2), torch.nan, device=device)
   steps = int(round(args.duration / env.step_dt))
-  with torch.inference_mode():
-    for _ in range(steps):
-      # The swing in effect during this step: its foot and its (re-planned) target.
-      target, swing_left = foothold.target_w[:, :2].clone(), foothold.swing_left.clone()
-      if act is None:
-        actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
-      else:
-        actions = act(env, obs)
-      obs, _, terminated, truncated, _ = env.step(actions)
-      # Forward velocity error while the first episode runs (yaw frame ~ base frame here).
-      err = (twist.command[:, 0] - robot.data.root_link_lin_vel_b[:, 0]).abs()
-      abs_err += torch.where(alive, err, torch.zeros_like(err))
-      count += alive.float()
-      # Touchdowns of either foot against the target of that foot's own swing. A robot that
-      # ended its episode in this step is already reset: its feet are the new episode's.
-      down = contact.data.found.bool()
-      planned, td_err, td_late = update_touchdowns(
-        planned,
-        target,
-        swing_left,
-        was_down,
-        down,
-        foothold.feet_w()[:, :, :2],
-        alive & ~(terminated | truncated),
-      )
-      foot_err.append(td_err[~td_err.isnan()])
-      late += td_late.sum()
-      was_down = down.clone()
-      reached = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values >= edge
-      alive, success, fell = update_outcome(alive, success, fell, reached, terminated, truncated)
-  env.close()
+  stride = frame_stride(env.step_dt)
+  video_steps = min(steps, int(round(args.video_seconds / env.step_dt)))
+  writer = None if video is None else Mp4Writer(video, 1.0 / (stride * env.step_dt))
+  # An error or an interrupt leaves no clip, not half of one.
+  try:
+    with torch.inference_mode():
+      for step in range(steps):
+        if writer is not None and step == video_steps:
+          writer.close()
+          writer = None
+        if writer is not None and step % stride == 0:
+          writer.append(env.render())
+        # The swing in effect during this step: its foot and its (re-planned) target.
+        target, swing_left = foothold.target_w[:, :2].clone(), foothold.swing_left.clone()
+        if act is None:
+          actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
+        else:
+          actions = act(env, obs)
+        obs, _, terminated, truncated, _ = env.step(actions)
+        # Forward velocity error while the first episode runs (yaw frame ~ base frame here).
+        err = (twist.command[:, 0] - robot.data.root_link_lin_vel_b[:, 0]).abs()
+        abs_err += torch.where(alive, err, torch.zeros_like(err))
+        count += alive.float()
+        # Touchdowns of either foot against the target of that foot's own swing. A robot that
+        # ended its episode in this step is already reset: its feet are the new episode's.
+        down = contact.data.found.bool()
+        planned, td_err, td_late = update_touchdowns(
+          planned,
+          target,
+          swing_left,
+          was_down,
+          down,
+          foothold.feet_w()[:, :, :2],
+          alive & ~(terminated | truncated),
+        )
+        foot_err.append(td_err[~td_err.isnan()])
+        late += td_late.sum()
+        was_down = down.clone()
+        reached = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values >= edge
+        alive, success, fell = update_outcome(alive, success, fell, reached, terminated, truncated)
+    if writer is not None:  # the clip spans the whole rollout
+      writer.close()
+  except BaseException:
+    if writer is not None:
+      writer.abort()
+    raise
   return {
     "success": success.cpu().numpy(),
     "fell": fell.cpu().numpy(),
     "velocity_mae": (abs_err / count.clamp_min(1)).cpu().numpy(),
     "foothold_error": torch.cat(foot_err).cpu().numpy() if foot_err else np.zeros(0),
     "late_touchdowns": int(late),
+    "video": None if video is None else str(video),
   }
 
 
@@ -343,6 +419,8 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   for v in speeds:
     require_range(option, v, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
   output_dir("--out", args.out)
+  if args.video:
+    _check_video_args(args, policies)
   for name, ckpt in policies.items():
     contract = PolicyContract.of_checkpoint(ckpt)
     contract.check_weights(load_checkpoint(ckpt), ckpt)
@@ -351,9 +429,47 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
       raise ValueError(
         f"--duration {args.duration} is shorter than {name}'s control step ({control_dt} s)"
       )
+    if args.video and args.video_seconds < control_dt:  # a clip without a frame
+      raise ValueError(
+        f"--video-seconds {args.video_seconds} is shorter than {name}'s control step "
+        f"({control_dt} s)"
+      )
     band = stage_spec(contract.stage).lin_vel_x
     for v in speeds:
       warn_outside(option, v, band, f"{name}'s ({contract.stage}) trained v_x band")
+
+
+def _check_video_args(args: EvalArgs, policies: dict[str, Path]) -> None:
+  """--video's options, its clips' names, and the machine's renderer (a missing OpenGL is
+  refused here, before the first rollout)."""
+  from faststair.utils.checks import output_dir, require_range
+  from faststair.utils.video_options import check_frame_size, probe_renderer
+
+  require_range("--video-seconds", args.video_seconds, 0.0, 3600.0, lo_open=True, unit="s")
+  check_frame_size(args.video_width, args.video_height)
+  output_dir("--out", args.out / "videos")
+  names = [n for p in policies for n in (p, f"{p} (camera)")]
+  stems = {}
+  for name in names:
+    other = stems.setdefault(clip_stem(name), name)
+    if other != name:
+      raise ValueError(
+        f"--policy names {other!r} and {name!r} give the same --video file name "
+        f"{clip_stem(name)!r}: rename one"
+      )
+  probe_renderer()
+
+
+def clip_stem(name: str) -> str:
+  """A policy's name as a file name: runs of anything but letters, digits, '.', '-' -> '_'."""
+  return re.sub(r"[^A-Za-z0-9.-]+", "_", name).strip("_") or "policy"
+
+
+def video_path(args: EvalArgs, policy: str, condition: str) -> Path | None:
+  """``OUT/videos/<policy>_<condition>.mp4`` with --video, else None."""
+  if not args.video:
+    return None
+  return args.out / "videos" / f"{clip_stem(policy)}_{condition}.mp4"
 
 
 def run_eval(which: str, args: EvalArgs) -> dict:
@@ -376,27 +492,38 @@ def run_eval(which: str, args: EvalArgs) -> dict:
     res: dict = {"checkpoint": str(ckpt), "perception": "camera" if camera else "ground-truth"}
     if which == "success":
       for v in args.speeds:
-        r = rollout(args, ckpt, up=args.direction == "up", vx=(v, v), camera=camera)
+        clip = video_path(args, name, f"{v:g}mps")
+        r = rollout(args, ckpt, up=args.direction == "up", vx=(v, v), camera=camera, video=clip)
         res[f"{v:g}"] = {
           "success_ratio": float(r["success"].mean()),
           "fall_ratio": float(r["fell"].mean()),
+          **_video_entry(r),
         }
         pct = 100 * res[f"{v:g}"]["success_ratio"]
         print(f"[eval success] {name} at {v:g} m/s: {pct:.1f} % of {args.num_robots}")
     elif which == "velocity":
-      r = rollout(args, ckpt, vx=tuple(args.vx_range), resample_s=args.resample_s, camera=camera)
+      r = rollout(
+        args,
+        ckpt,
+        vx=tuple(args.vx_range),
+        resample_s=args.resample_s,
+        camera=camera,
+        video=video_path(args, name, "velocity"),
+      )
       res["mae"] = r["velocity_mae"].tolist()
       res["median_mae"] = float(np.median(r["velocity_mae"]))
+      res.update(_video_entry(r))
       mae = res["median_mae"]
       print(f"[eval velocity] {name}: median MAE {mae:.3f} m/s over {args.num_robots} trials")
     else:
       for v in args.speeds:
-        r = rollout(args, ckpt, vx=(v, v), camera=camera)
+        r = rollout(args, ckpt, vx=(v, v), camera=camera, video=video_path(args, name, f"{v:g}mps"))
         e = r["foothold_error"]
         res[f"{v:g}"] = {
           "mean_m": float(e.mean()) if e.size else float("nan"),
           "touchdowns": int(e.size),
           "late_touchdowns": r["late_touchdowns"],
+          **_video_entry(r),
         }
         mean = res[f"{v:g}"]["mean_m"]
         print(
@@ -410,6 +537,11 @@ def run_eval(which: str, args: EvalArgs) -> dict:
   figure(results, args.out / f"{which}.png")
   print(f"wrote {args.out / 'results.json'} and {args.out / f'{which}.png'}")
   return results
+
+
+def _video_entry(r: dict) -> dict:
+  """``{"video": path}`` for a condition recorded with --video, else nothing."""
+  return {} if r["video"] is None else {"video": r["video"]}
 
 
 def _jsonable(args) -> dict:

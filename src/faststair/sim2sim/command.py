@@ -7,6 +7,7 @@ Kept apart from the simulator, which imports MuJoCo, numpy and torch at its top,
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import time
@@ -15,6 +16,7 @@ from pathlib import Path
 from typing import Literal
 
 from faststair.robots.spec import RobotDescription
+from faststair.utils.video_options import VIDEO_FPS
 
 
 @dataclass(kw_only=True)
@@ -38,6 +40,16 @@ class Sim2SimArgs:
   robot: str | None = None
   """The robot the policy must be for (g1, oli); default: whichever its metadata names."""
   robot_description: RobotDescription = None
+  video: Path | None = None
+  """Also render the run into this MP4: a camera that follows the robot from the side (on the
+  tower from outside the ring), offscreen (EGL or OSMesa; see the README)."""
+  video_width: int = 640
+  """Width of --video's frames [pixels, a multiple of 16]."""
+  video_height: int = 480
+  """Height of --video's frames [pixels, a multiple of 16]."""
+  video_fps: float = VIDEO_FPS
+  """--video's frame rate, rounded to a whole number of control steps per frame so the clip
+  plays in real time (30 -> 25 fps at the G1's 50 Hz)."""
 
   def run(self) -> dict:
     return run_sim2sim(self)
@@ -47,10 +59,10 @@ def _warn_untrained(args: Sim2SimArgs, meta: dict) -> None:
   """One line for a legal command outside what the policy was trained on (its stage's
   forward-speed band, the task's gait-frequency range)."""
   from faststair.tasks.mdp.foothold_command import FootholdCommandCfg
-  from faststair.tasks.stages import stage_spec
+  from faststair.tasks.stages import canonical_stage, stage_spec
   from faststair.utils.checks import warn_outside
 
-  stage = meta.get("faststair_stage")
+  stage = canonical_stage(meta.get("faststair_stage") or "")  # an older export's name too
   if stage:
     band = stage_spec(stage).lin_vel_x
     warn_outside("--max-speed", args.max_speed, band, f"the {stage} policy's trained v_x band")
@@ -62,7 +74,7 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
   """The run `args` asks for: SCENE.json, SCENE.csv and SCENE.png in ``--out``."""
   import numpy as np
 
-  from faststair.sim2sim.runner import Sim2Sim, stairs_profile, tower_command
+  from faststair.sim2sim.runner import Sim2Sim
   from faststair.sim2sim.scenes import TowerLayout
   from faststair.utils.checks import output_dir, require_range
 
@@ -76,30 +88,41 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
   if args.duration is not None and args.duration < control_dt:
     raise ValueError(f"--duration {args.duration} is shorter than one control step ({control_dt})")
   output_dir("--out", args.out)
+  if args.video is not None:
+    from faststair.utils.video_options import (
+      check_frame_size,
+      check_video_path,
+      frame_stride,
+      probe_renderer,
+    )
+
+    check_video_path(args.video)
+    check_frame_size(args.video_width, args.video_height)
+    frame_stride(control_dt, args.video_fps)
+    probe_renderer()  # no OpenGL: said now, before the simulator is built
   sim = Sim2Sim(
     args.policy, args.scene, args.gait_freq, args.perception, args.robot_description, args.robot
   )
   _warn_untrained(args, sim.meta)
   duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
   steps = int(round(duration / sim.control_dt))
-  rows, computes, fell_at, top_at = [], [], None, None
-  wall_start = time.perf_counter()
-  for _ in range(steps):
-    t = sim.time
-    if args.scene == "stairs15":
-      command = np.array([stairs_profile(t, args.max_speed), 0.0, 0.0])
-    else:
-      command = tower_command(sim, min(args.max_speed, args.max_speed * t / 3.0))
-    computes.append(sim.step(command))
-    x, y, z = sim.data.qpos[0:3]
-    rows.append((round(sim.time, 4), command[0], sim.forward_speed(), x, y, z))
-    if isinstance(sim.layout, TowerLayout) and top_at is None:
-      if sim.lowest_sole() >= sim.layout.top_height - 0.03:
-        top_at = sim.time
-    if sim.fallen():
-      fell_at = sim.time
-      break
-  wall = time.perf_counter() - wall_start
+  with contextlib.ExitStack() as stack:
+    video = None
+    if args.video is not None:
+      from faststair.sim2sim.recording import SimVideo
+
+      # Before the first step: a machine that cannot render says so now, not after the run.
+      video = stack.enter_context(
+        SimVideo(
+          sim,
+          args.scene,
+          args.video,
+          width=args.video_width,
+          height=args.video_height,
+          fps=args.video_fps,
+        )
+      )
+    rows, computes, fell_at, top_at, wall = _rollout(args, sim, steps, video)
   computes_ms = 1e3 * np.array(computes)
   from faststair.utils.provenance import command_line
 
@@ -118,6 +141,13 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
     "fell": fell_at is not None,
     "perception": args.perception,
   }
+  if video is not None:
+    result.update(
+      video=str(args.video),
+      video_fps=video.fps,
+      video_frames=video.frames,
+      render_ms_mean=1e3 * video.render_s / max(video.frames, 1),
+    )
   if isinstance(sim.layout, TowerLayout):
     result.update(
       steps=sim.layout.steps,
@@ -148,6 +178,39 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
   _plot(args, rows, result)
   print(json.dumps(result, indent=2))
   return result
+
+
+def _rollout(args: Sim2SimArgs, sim, steps: int, video) -> tuple:
+  """`steps` control steps of the scene's command profile, until a fall: (rows of
+  (t, commanded v_x, measured v_x, x, y, z), compute times [s], fall time or None, time the
+  tower's top was reached or None, wall time [s] without the video's rendering)."""
+  import numpy as np
+
+  from faststair.sim2sim.runner import stairs_profile, tower_command
+  from faststair.sim2sim.scenes import TowerLayout
+
+  rows, computes, fell_at, top_at = [], [], None, None
+  wall_start = time.perf_counter()
+  for step in range(steps):
+    if video is not None:
+      video.frame(step)
+    t = sim.time
+    if args.scene == "stairs15":
+      command = np.array([stairs_profile(t, args.max_speed), 0.0, 0.0])
+    else:
+      command = tower_command(sim, min(args.max_speed, args.max_speed * t / 3.0))
+    computes.append(sim.step(command))
+    x, y, z = sim.data.qpos[0:3]
+    rows.append((round(sim.time, 4), command[0], sim.forward_speed(), x, y, z))
+    if isinstance(sim.layout, TowerLayout) and top_at is None:
+      if sim.lowest_sole() >= sim.layout.top_height - 0.03:
+        top_at = sim.time
+    if sim.fallen():
+      fell_at = sim.time
+      break
+  # The real-time factor is the simulator's and the policy's: rendering is not part of it.
+  wall = time.perf_counter() - wall_start - (video.render_s if video is not None else 0.0)
+  return rows, computes, fell_at, top_at, wall
 
 
 def _plot(args: Sim2SimArgs, rows: list, result: dict) -> None:

@@ -115,12 +115,49 @@ class TowerLayout:
 
 
 def _floor(spec: mujoco.MjSpec) -> None:
+  """The ground plane, and what a ``--video`` needs to show the scene: a sky, a sun and a
+  checkered floor (a uniform one would hide the robot's motion under a camera that follows
+  it). Textures and lights are render-only: physics and ray casts are unchanged."""
+  spec.add_texture(
+    name="sky",
+    type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+    builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+    rgb1=[0.55, 0.7, 0.85],
+    rgb2=[0.1, 0.12, 0.15],
+    width=64,
+    height=384,
+  )
+  spec.add_texture(
+    name="floor",
+    type=mujoco.mjtTexture.mjTEXTURE_2D,
+    builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+    rgb1=[0.42, 0.46, 0.5],
+    rgb2=[0.55, 0.6, 0.64],
+    width=64,
+    height=64,
+  )
+  floor = spec.add_material(name="floor", texrepeat=[1, 1], texuniform=True)
+  floor.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor"
+  # From above, behind (-x) and the left (+y) of a robot climbing along +x: treads bright,
+  # risers half lit, and the flight's side that faces the side-on camera (-y) lit only by the
+  # dimmed headlight, so the step profile stands out. No shadows: they triple the time per
+  # frame on a software rasteriser.
+  spec.worldbody.add_light(
+    name="sun",
+    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    dir=[0.4, -0.3, -1.0],
+    diffuse=[0.6, 0.6, 0.6],
+    ambient=[0.15, 0.15, 0.15],
+    castshadow=False,
+  )
+  spec.visual.headlight.diffuse = [0.25, 0.25, 0.25]
+  spec.visual.headlight.ambient = [0.1, 0.1, 0.1]
   spec.worldbody.add_geom(
     name="terrain_floor",
     type=mujoco.mjtGeom.mjGEOM_PLANE,
     size=[50, 50, 0.1],
     group=TERRAIN_GROUP,
-    rgba=[0.5, 0.55, 0.6, 1],
+    material="floor",
   )
 
 

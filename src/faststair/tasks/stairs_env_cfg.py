@@ -77,7 +77,8 @@ STAIRS_MIN_NCONMAX = 96
 def stairs_env_cfg(
   robot: RobotSpec, stage: Stage = "pretrain", play: bool = False
 ) -> ManagerBasedRlEnvCfg:
-  """The stair task for `robot` at training `stage` (`play`: no noise, pushes or curriculum)."""
+  """The stair task for `robot` at training `stage` (`play`: no noise, pushes or curriculum;
+  the foothold command's debug visuals on)."""
   spec = stage_spec(stage)
   cfg = robot.velocity_env_cfg(play)
   planner = robot.planner
@@ -133,6 +134,9 @@ def stairs_env_cfg(
     sensor_name=MAP_SCAN,
     swing_clearance=robot.swing_clearance,
     resampling_time_range=(COMMAND_RESAMPLE_S, COMMAND_RESAMPLE_S),
+    # The method's debug visuals (targets, swing reference, window, map, DCM) in play only:
+    # mjlab draws them from its viewers and `render()`; training keeps no target history.
+    debug_vis=play,
   )
   cfg.curriculum.pop("command_vel", None)  # the stage fixes the band
 

@@ -50,7 +50,27 @@ def open_renderer(make: Callable[[], R]) -> R:
     ) from None
 
 
-class Mp4Writer:
+class CloseOrAbort:
+  """A recording as a context manager: `close()` (keep it) when the block ends cleanly,
+  `abort()` (drop it) when it raises."""
+
+  def close(self):
+    raise NotImplementedError
+
+  def abort(self) -> None:
+    raise NotImplementedError
+
+  def __enter__(self):
+    return self
+
+  def __exit__(self, exc_type, exc, tb) -> None:
+    if exc_type is None:
+      self.close()
+    else:
+      self.abort()
+
+
+class Mp4Writer(CloseOrAbort):
   """Frames ``[H, W, 3]`` uint8 appended one at a time to an MP4 at `fps`; written to a
   temporary beside `path` and renamed into place on a clean close (a run cut short leaves no
   half file under the name)."""
@@ -90,15 +110,6 @@ class Mp4Writer:
   def abort(self) -> None:
     self._writer.close()
     self._tmp.unlink(missing_ok=True)
-
-  def __enter__(self) -> Mp4Writer:
-    return self
-
-  def __exit__(self, exc_type, exc, tb) -> None:
-    if exc_type is None:
-      self.close()
-    else:
-      self.abort()
 
 
 def write_mp4(frames: Iterable[np.ndarray], path: Path, fps: float) -> Path:

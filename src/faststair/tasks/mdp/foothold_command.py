@@ -19,6 +19,11 @@ after each sense (the observations), never on the previous step's rays. Both res
 (`env.reset()` and the auto-reset inside `step()`) call `reset(env_ids)` and then `compute`;
 `reset` marks the envs and `compute` re-initialises the marked ones from their post-reset
 state (clock at phi = 0, lift-off at the swing sole) instead of advancing them.
+
+Debug visuals (`_debug_vis_impl`, on with `cfg.debug_vis`, which the play configs set): mjlab
+calls them only from its viewers and from `env.render()`, never from `env.step`, and they draw
+what the step computed. The one piece of state they add, the last targets of each foot, is
+updated only with `cfg.debug_vis` and cleared on both reset paths with the clock.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
+import numpy as np
 import torch
 
 from faststair.planner import (
@@ -45,14 +51,63 @@ from faststair.utils.frames import world_to_yaw_xy, yaw_to_world_xy
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
+  from mjlab.viewer.debug_visualizer import DebugVisualizer
 
 from mjlab.managers.command_manager import CommandTerm, CommandTermCfg
+
+# Debug visuals (`FootholdCommand._debug_vis_impl`): colours are RGBA in [0, 1], sizes in m.
+
+FOOT_RGB = ((0.95, 0.3, 0.25), (0.15, 0.85, 0.9))
+"""(left, right) foot colour: red-ish left, cyan-ish right; the swing target and the past
+targets take the colour of their foot."""
+TARGET_RADIUS = 0.035
+"""Sphere at the swing foot's planned target `target_w` [u_T, h_z] (its foot's colour, opaque)."""
+HISTORY_LEN = 4
+"""Past targets kept per foot (the target each swing ended with, taken at the next lift-off)."""
+HISTORY_ALPHA = (0.8, 0.6, 0.4, 0.2)
+"""Opacity of the past targets, newest first: they fade with age (one per `HISTORY_LEN`)."""
+HISTORY_RADIUS = 0.025
+"""Sphere of a past target (its foot's colour at `HISTORY_ALPHA`)."""
+SWING_REF_COLOR = (1.0, 0.8, 0.1, 0.9)
+"""Yellow: the Bezier swing reference from lift-off to the target, and p_f^d of the next step."""
+SWING_REF_SAMPLES = 10
+"""Points at which the swing reference is sampled, s = 0 (lift-off) to 1 (target); joined by
+`SWING_REF_SAMPLES - 1` cylinders."""
+SWING_REF_RADIUS = 0.006
+"""Cylinders of the swing-reference curve."""
+DESIRED_RADIUS = 0.015
+"""Sphere at p_f^d (`desired_w`), where the swing foot should be next step."""
+WINDOW_COLOR = (1.0, 1.0, 1.0, 0.8)
+"""White: the search window's outline (`PlannerCfg.window`, around the nominal target, in the
+yaw frame), at the map height of the nominal target."""
+WINDOW_RADIUS = 0.006
+"""Cylinders of the window outline."""
+MAP_LOW_RGB = (0.2, 0.3, 0.95)
+"""Colour of the lowest elevation-map point of an env's map (blue)..."""
+MAP_HIGH_RGB = (0.95, 0.4, 0.05)
+"""...and of its highest (orange); linear in height in between."""
+MAP_ALPHA = 0.7
+"""Opacity of the elevation-map points."""
+MAP_STRIDE = 2
+"""Every `MAP_STRIDE`-th cell along x and y is drawn (19 x 13 of the 37 x 25 map)."""
+MAP_RADIUS = 0.012
+"""Sphere of an elevation-map point (the map-scan sensor's hit; missed rays are not drawn)."""
+DCM_COLOR = (0.65, 0.2, 0.95, 1.0)
+"""Purple: the DCM xi (planar), drawn at the stance sole's height."""
+STANCE_COLOR = (0.2, 0.85, 0.3, 1.0)
+"""Green: the stance sole."""
+POINT_RADIUS = 0.03
+"""Spheres of the DCM and the stance sole."""
+PIN_HEIGHT = 0.3
+"""Vertical cylinder rising from the DCM and stance spheres (their colours, `WINDOW_RADIUS`
+thick), so that they show past the feet and legs that hide the spheres from above."""
 
 
 @dataclass(kw_only=True)
 class FootholdCommandCfg(CommandTermCfg):
   """Gait clock + planner command term; its `gait_clock` (mjlab's `command`) is
-  [sin 2 pi phi, cos 2 pi phi]."""
+  [sin 2 pi phi, cos 2 pi phi]. mjlab's `debug_vis` turns on the method's debug visuals
+  (`FootholdCommand._debug_vis_impl`) and the target history they show."""
 
   planner: PlannerCfg
   """Planner parameters (robot-specific: z0, step width, foot size)."""
@@ -109,6 +164,18 @@ class FootholdCommand(CommandTerm):
     self._planned_at = -1
     """`sense_count` of the map the current plan was made from (-1: none yet)."""
     self._dt: torch.Tensor | float = env.step_dt
+    self.target_history_w = torch.full((n, 2, HISTORY_LEN, 3), torch.nan, device=dev)
+    """Targets of the (left, right) foot's last swings, newest first, world
+    ``[B, 2, HISTORY_LEN, 3]`` (NaN: none yet this episode). Kept only with `cfg.debug_vis`."""
+    self._nominal_yaw = torch.zeros(n, 2, device=dev)
+    """Nominal target stance + [L_nom, W_nom] of the last plan, map frame ``[B, 2]``."""
+    self._xi_w = torch.zeros(n, 2, device=dev)
+    """DCM xi of the last plan, world ``[B, 2]``."""
+    self._stance_w = torch.zeros(n, 3, device=dev)
+    """Stance sole of the last plan, world ``[B, 3]``."""
+    self._base_w = torch.zeros(n, 3, device=dev)
+    self._yaw = torch.zeros(n, device=dev)
+    """Base position ``[B, 3]`` and heading ``[B]`` of the last plan: its map frame."""
     self.planner_ms = 0.0
     """Host wall time of the last planner call [ms]: exact on a CPU; on CUDA the launches only
     unless `cfg.sync_planner_timing` (no sync by default, so as not to stall the step)."""
@@ -226,6 +293,9 @@ class FootholdCommand(CommandTerm):
       self.phase = torch.where(fresh, self.phase, phase)
       swing_left = self.phase < 0.5
       lifted = (swing_left != self.swing_left) & ~fresh
+      if self.cfg.debug_vis:
+        # The foot that swung until now lands: its last target joins its history.
+        self._push_target_history(lifted, landed_left=self.swing_left)
       self.swing_left = swing_left
       self.lift_off_w = torch.where(lifted[:, None], self.swing_foot_w(), self.lift_off_w)
     # Re-initialise the reset envs from their post-reset state (this runs after `forward()`,
@@ -237,8 +307,20 @@ class FootholdCommand(CommandTerm):
     self.lift_off_w = torch.where(fresh[:, None], left, self.lift_off_w)
     self._target_w = torch.where(fresh[:, None], left, self._target_w)
     self._desired_w = torch.where(fresh[:, None], left, self._desired_w)
+    if self.cfg.debug_vis:
+      self.target_history_w = torch.where(
+        fresh[:, None, None, None], torch.nan, self.target_history_w
+      )
     self._fresh &= ~fresh
     self._planned_at = -1  # the clock moved: plan again once this step's map is cast
+
+  def _push_target_history(self, lifted: torch.Tensor, landed_left: torch.Tensor) -> None:
+    """Shift `target_history_w` of the landing foot by one and put its last target first,
+    where `lifted` ``[B]`` (masked, no host sync); `landed_left` ``[B]``: the left foot lands."""
+    hist = self.target_history_w
+    shifted = torch.cat((self._target_w[:, None, None].expand(-1, 2, 1, 3), hist[:, :, :-1]), 2)
+    push = lifted[:, None] & torch.stack((landed_left, ~landed_left), -1)  # [B, 2]
+    self.target_history_w = torch.where(push[..., None, None], shifted, hist)
 
   def ensure_planned(self) -> None:
     """Run steps 2-6 if the plan is older than the sensor's last cast.
@@ -293,6 +375,9 @@ class FootholdCommand(CommandTerm):
     if sync:
       torch.cuda.synchronize(self._heights_w.device)
     self.planner_ms = 1e3 * (time.perf_counter() - start)
+    # Kept for the debug visuals: references to tensors computed anyway, no copies.
+    self._nominal_yaw, self._xi_w, self._stance_w = nominal, xi_w, stance_w
+    self._base_w, self._yaw = base, yaw
     target_xy = base[:, :2] + yaw_to_world_xy(out.xy, yaw)
     target_z = torch.where(out.valid, out.z, stance_w[:, 2])
     self._target_w = torch.cat((target_xy, target_z[:, None]), -1)
@@ -310,6 +395,113 @@ class FootholdCommand(CommandTerm):
     z = torch.where(data.distances >= 0, data.hit_pos_w[..., 2], torch.nan)
     # mjlab's grid pattern orders rays y-major (meshgrid "xy"): [W, H] -> [H, W].
     return z.view(-1, w, h).transpose(1, 2).contiguous()
+
+  # Debug visuals.
+
+  def _debug_vis_impl(self, visualizer: DebugVisualizer) -> None:
+    """Draw the method for the visualiser's envs (sizes and colours: the module's constants).
+
+    The swing target and the past targets of both feet (`FOOT_RGB`), the Bezier swing
+    reference from lift-off to the target and p_f^d (`SWING_REF_COLOR`), the search window
+    around the nominal target (`WINDOW_COLOR`), the elevation-map points coloured by height
+    (`MAP_LOW_RGB` to `MAP_HIGH_RGB`), the DCM (`DCM_COLOR`) and the stance sole
+    (`STANCE_COLOR`). Drawn from the plan of the sensor's last cast; between a physics step
+    and the next cast (where no viewer draws) there is no such plan and nothing is drawn.
+    """
+    envs = list(visualizer.get_env_indices(self.num_envs))
+    if not envs:
+      return
+    if self.sensor.current:
+      self.ensure_planned()
+    if self._planned_at != self.sensor.sense_count:
+      return
+    cfg = self.planner_cfg
+    ids = torch.tensor(envs, device=self.device)
+
+    # The swing reference of the current swing at s = 0 .. 1: B(0) = lift-off, B(1) = target.
+    n = SWING_REF_SAMPLES
+    s = torch.linspace(0.0, 1.0, n, device=self.device).repeat(len(envs))
+    lift_off = self.lift_off_w[ids].repeat_interleave(n, 0)
+    target = self._target_w[ids].repeat_interleave(n, 0)
+    curve = bezier_swing(lift_off, target, s, self.cfg.swing_clearance).view(len(envs), n, 3)
+
+    # Window corners: nominal target +- window / 2 in the yaw frame, turned into the world,
+    # at the map height of the nominal target (the stance sole's where it is unobserved).
+    nominal = self._nominal_yaw[ids]
+    hx, hy = (0.5 * w for w in cfg.window)
+    half = torch.tensor([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy]], device=self.device)
+    corners_yaw = nominal[:, None] + half  # [E, 4, 2], a closed loop in this order
+    base, yaw = self._base_w[ids], self._yaw[ids]
+    corners_xy = base[:, None, :2] + yaw_to_world_xy(corners_yaw, yaw[:, None])
+    stance = self._stance_w[ids]
+    z_nom = height_at(cfg, self._heights_w[ids], nominal)
+    z_nom = torch.where(torch.isfinite(z_nom), z_nom, stance[:, 2])
+    corners = torch.cat((corners_xy, z_nom[:, None, None].expand(-1, 4, 1)), -1)
+
+    # Map points: the sensor's hits in the planner's [H, W] layout, every MAP_STRIDE-th cell.
+    h, w = cfg.map_shape
+    hits = self.sensor.data.hit_pos_w[ids].view(-1, w, h, 3).transpose(1, 2)
+    hits = hits[:, ::MAP_STRIDE, ::MAP_STRIDE]  # [E, H', W', 3]
+    hit = torch.isfinite(self._heights_w[ids, ::MAP_STRIDE, ::MAP_STRIDE])  # [E, H', W']
+
+    cpu = {
+      name: x.detach().cpu().numpy()
+      for name, x in dict(
+        target=self._target_w[ids],
+        desired=self._desired_w[ids],
+        swing_left=self.swing_left[ids],
+        history=self.target_history_w[ids],
+        curve=curve,
+        corners=corners,
+        hits=hits,
+        hit=hit,
+        xi=self._xi_w[ids],
+        stance=stance,
+      ).items()
+    }
+    for k, env in enumerate(envs):
+      self._draw_env(visualizer, env, {name: x[k] for name, x in cpu.items()})
+
+  @staticmethod
+  def _draw_env(visualizer: DebugVisualizer, env: int, d: dict[str, np.ndarray]) -> None:
+    """One env's visuals from its numpy values `d` (the keys `_debug_vis_impl` gathers)."""
+    tag = f"foothold/{env}"
+    swing = 0 if d["swing_left"] else 1
+    visualizer.add_sphere(d["target"], TARGET_RADIUS, (*FOOT_RGB[swing], 1.0), f"{tag}/target")
+    for foot, side in enumerate(("left", "right")):
+      for age, (p, alpha) in enumerate(zip(d["history"][foot], HISTORY_ALPHA, strict=True)):
+        if np.isfinite(p).all():
+          color = (*FOOT_RGB[foot], alpha)
+          visualizer.add_sphere(p, HISTORY_RADIUS, color, f"{tag}/history/{side}/{age}")
+    curve = d["curve"]
+    for i in range(len(curve) - 1):
+      visualizer.add_cylinder(
+        curve[i], curve[i + 1], SWING_REF_RADIUS, SWING_REF_COLOR, f"{tag}/swing_ref/{i}"
+      )
+    visualizer.add_sphere(d["desired"], DESIRED_RADIUS, SWING_REF_COLOR, f"{tag}/desired")
+    corners = d["corners"]
+    for i in range(4):
+      visualizer.add_cylinder(
+        corners[i], corners[(i + 1) % 4], WINDOW_RADIUS, WINDOW_COLOR, f"{tag}/window/{i}"
+      )
+    # Map points, labelled by their map cell (i, j); height in [0, 1] over this map's range
+    # (a flat map reads 0: all low).
+    ii, jj = np.nonzero(d["hit"])
+    if len(ii):
+      hits = d["hits"][ii, jj]
+      z = hits[:, 2]
+      frac = (z - z.min()) / max(float(z.max() - z.min()), 1e-6)
+      low, high = np.array(MAP_LOW_RGB), np.array(MAP_HIGH_RGB)
+      for i, j, p, f in zip(ii, jj, hits, frac, strict=True):
+        rgb = ((1.0 - f) * low + f * high).tolist()
+        label = f"{tag}/map/{MAP_STRIDE * i},{MAP_STRIDE * j}"
+        visualizer.add_sphere(p, MAP_RADIUS, (*rgb, MAP_ALPHA), label)
+    stance = d["stance"]
+    xi = np.array([*d["xi"], stance[2]])
+    up = np.array([0.0, 0.0, PIN_HEIGHT])
+    for name, p, color in (("dcm", xi, DCM_COLOR), ("stance", stance, STANCE_COLOR)):
+      visualizer.add_sphere(p, POINT_RADIUS, color, f"{tag}/{name}")
+      visualizer.add_cylinder(p, p + up, WINDOW_RADIUS, color, f"{tag}/{name}_pin")
 
 
 def whole_body_com_w(robot) -> tuple[torch.Tensor, torch.Tensor]:
