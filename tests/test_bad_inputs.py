@@ -77,6 +77,8 @@ CASES = [
   (["play", "{ckpt}", "--video", "{dir}/v.avi"], "the video is an MP4, name it"),
   (["play", "{ckpt}", "--video", "{dir}/v.mp4", "--video-width", "300"], "--video-width 300 is"),
   (["plot", "episode", "--checkpoint", "{ckpt}", "--robot", "oli"], "trained for robot 'g1'"),
+  (["play", "{ckpt}", "--steps", "10"], "--steps given without --video"),
+  (["eval", "success", "--policy", "{ckpt}", "--video-seconds", "2"], "--video-seconds given"),
   (["plot", "episode", "--checkpoint", "{wrong}"], "weights do not match its kind.json"),
 ]
 

@@ -101,12 +101,20 @@ def _state(env) -> dict[str, torch.Tensor]:
   v_cmd = env.command_manager.get_command("twist")[:, :2]
   step = nominal_step(v_cmd, cmd.swing_time, planner.step_width, cmd.swing_left)
   nominal = stance[:, :2] + yaw_to_world_xy(step, yaw)
-  hx, hy = (0.5 * w for w in planner.window)
+  # The planner's window: its candidate cells around the cell nearest the nominal target
+  # (`plan_footholds`), the outermost candidates' centres at +- half cells.
+  nominal_yaw = world_to_yaw_xy(nominal - base[:, :2], yaw)
+  res = planner.resolution
+  h, w = planner.map_shape
+  ci = torch.round(nominal_yaw[:, 0] / res + (h - 1) / 2)
+  cj = torch.round(nominal_yaw[:, 1] / res + (w - 1) / 2)
+  centre_yaw = torch.stack(((ci - (h - 1) / 2) * res, (cj - (w - 1) / 2) * res), -1)
+  hx, hy = (n * res for n in planner.window_half_cells)
+  assert (hx, hy) == pytest.approx((0.3, 0.3))  # the paper's 0.6 m x 0.6 m
   half = torch.tensor([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy]])
-  corners_xy = nominal[:, None] + yaw_to_world_xy(half, yaw[:, None])
+  corners_xy = base[:, None, :2] + yaw_to_world_xy(centre_yaw[:, None] + half, yaw[:, None])
   z_nom = height_at(planner, cmd.heights_w, world_to_yaw_xy(nominal - base[:, :2], yaw))
   z_nom = torch.where(torch.isfinite(z_nom), z_nom, stance[:, 2])
-  h, w = planner.map_shape
   sensor = env.scene["map_scan"].data
   hits = sensor.hit_pos_w.view(-1, w, h, 3).transpose(1, 2)
   hit = (sensor.distances >= 0).view(-1, w, h).transpose(1, 2)
@@ -164,10 +172,13 @@ def test_history_spheres_are_each_foots_last_targets_newest_first(played):
       for age, target in enumerate(expected[foot]):
         kind, a = drawn[f"foothold/{b}/history/{side}/{age}"]
         assert kind == "sphere" and _close(a["center"], target), (b, side, age)
-        assert a["color"] == (*fc.FOOT_RGB[foot], fc.HISTORY_ALPHA[age])
+        # Faded towards white with age, opaque (the viser viewer has one opacity per batch).
+        fade = fc.HISTORY_FADE[age]
+        want = (*(c + fade * (1 - c) for c in fc.FOOT_RGB[foot]), 1.0)
+        assert a["color"] == pytest.approx(want)
         assert _close(s["history"][b, foot, age], target)
-    alphas = [a["color"][3] for _, a in drawn.values()]
-    assert max(alphas) <= 1.0 and len(set(alphas)) > 1  # they fade with age
+    whiteness = {sum(a["color"][:3]) for _, a in drawn.values()}
+    assert len(whiteness) > 1  # they fade with age
 
 
 def test_swing_reference_runs_from_lift_off_to_the_target(played):

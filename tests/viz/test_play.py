@@ -168,6 +168,16 @@ def test_the_viewer_serves_the_robot_and_the_markers(viewer):
   markers = _markers(nodes)
   for name, what in MARKERS.items():
     assert markers.get(name, 0) >= 1, f"no {what} ({name}) in the scene: {markers}"
+  # The planner's own markers, told apart from the foot-height scan's spheres: a swing target
+  # in a foot's colour, its map points (hundreds), its swing curve and window (cylinders).
+  from faststair.tasks.mdp import foothold_command as fc
+
+  spheres = nodes["/debug/env_0/spheres"]
+  colors = np.asarray(spheres.batched_colors, dtype=float) / 255.0
+  feet = np.asarray(fc.FOOT_RGB)
+  assert (np.abs(colors[:, None] - feet[None]).max(-1) < 0.01).any(), "no swing target sphere"
+  assert markers["spheres"] >= 100, f"too few spheres for the planner's map points: {markers}"
+  assert markers["cylinders"] >= fc.SWING_REF_SAMPLES - 1 + 4, markers
   assert viewer.get_status().step_count > 0 and viewer.get_status().last_error is None
 
 

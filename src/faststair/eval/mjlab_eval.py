@@ -419,6 +419,9 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   for v in speeds:
     require_range(option, v, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
   output_dir("--out", args.out)
+  from faststair.utils.video_options import refuse_unused
+
+  refuse_unused(args, ("video_seconds", "video_width", "video_height"), args.video)
   if args.video:
     _check_video_args(args, policies)
   for name, ckpt in policies.items():

@@ -53,3 +53,17 @@ def probe_renderer() -> None:
 
   model = mujoco.MjModel.from_xml_string("<mujoco/>")
   open_renderer(lambda: mujoco.Renderer(model, 16, 16)).close()
+
+
+def refuse_unused(args, options: tuple[str, ...], used: bool) -> None:
+  """Options of a recording given without ``--video`` (changed from their defaults): an error
+  naming them, not settings silently ignored."""
+  import dataclasses
+
+  if used:
+    return
+  defaults = {f.name: f.default for f in dataclasses.fields(args)}
+  changed = [name for name in options if getattr(args, name) != defaults[name]]
+  if changed:
+    flags = ", ".join("--" + name.replace("_", "-") for name in changed)
+    raise ValueError(f"{flags} given without --video: they set the recording only")

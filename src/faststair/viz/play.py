@@ -94,6 +94,9 @@ def check_args(args: PlayArgs) -> None:
   require_range("--rise", args.rise, 0.0, MAX_RISE_M, lo_open=True, unit="m")
   if args.speed is not None:
     require_range("--speed", args.speed, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
+  from faststair.utils.video_options import refuse_unused
+
+  refuse_unused(args, ("steps", "video_width", "video_height"), args.video is not None)
   if args.video is not None:
     from faststair.utils.video_options import check_frame_size, check_video_path, probe_renderer
 

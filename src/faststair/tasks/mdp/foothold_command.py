@@ -48,6 +48,7 @@ from faststair.planner import (
 from faststair.planner.dcm import nominal_step
 from faststair.tasks.mdp.sensors import MapScanSensor
 from faststair.utils.frames import world_to_yaw_xy, yaw_to_world_xy
+from faststair.utils.grid import cell_coords, cell_index
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
@@ -64,10 +65,12 @@ TARGET_RADIUS = 0.035
 """Sphere at the swing foot's planned target `target_w` [u_T, h_z] (its foot's colour, opaque)."""
 HISTORY_LEN = 4
 """Past targets kept per foot (the target each swing ended with, taken at the next lift-off)."""
-HISTORY_ALPHA = (0.8, 0.6, 0.4, 0.2)
-"""Opacity of the past targets, newest first: they fade with age (one per `HISTORY_LEN`)."""
+HISTORY_FADE = (0.2, 0.4, 0.6, 0.8)
+"""How far each past target's colour is blended towards white, newest first: they fade with
+age (one per `HISTORY_LEN`). By colour, not opacity: mjlab's viser viewer draws all spheres of
+a frame as one batch with one opacity."""
 HISTORY_RADIUS = 0.025
-"""Sphere of a past target (its foot's colour at `HISTORY_ALPHA`)."""
+"""Sphere of a past target (its foot's colour faded by `HISTORY_FADE`, opaque)."""
 SWING_REF_COLOR = (1.0, 0.8, 0.1, 0.9)
 """Yellow: the Bezier swing reference from lift-off to the target, and p_f^d of the next step."""
 SWING_REF_SAMPLES = 10
@@ -411,8 +414,9 @@ class FootholdCommand(CommandTerm):
     envs = list(visualizer.get_env_indices(self.num_envs))
     if not envs:
       return
-    if self.sensor.current:
-      self.ensure_planned()
+    if not self.sensor.current:
+      return  # the robot has moved since the last cast: that plan no longer belongs to it
+    self.ensure_planned()
     if self._planned_at != self.sensor.sense_count:
       return
     cfg = self.planner_cfg
@@ -425,12 +429,15 @@ class FootholdCommand(CommandTerm):
     target = self._target_w[ids].repeat_interleave(n, 0)
     curve = bezier_swing(lift_off, target, s, self.cfg.swing_clearance).view(len(envs), n, 3)
 
-    # Window corners: nominal target +- window / 2 in the yaw frame, turned into the world,
-    # at the map height of the nominal target (the stance sole's where it is unobserved).
+    # Window corners: the planner's candidate window (`plan_footholds`), the cells +- the
+    # window's half cells around the cell nearest the nominal target (through the centres of
+    # its outermost candidates), in the yaw frame, turned into the world, at the map height of
+    # the nominal target (the stance sole's where it is unobserved).
     nominal = self._nominal_yaw[ids]
-    hx, hy = (0.5 * w for w in cfg.window)
+    centre = torch.stack(cell_coords(cfg, *cell_index(cfg, nominal, clamp=False)), -1)
+    hx, hy = (n * cfg.resolution for n in cfg.window_half_cells)
     half = torch.tensor([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy]], device=self.device)
-    corners_yaw = nominal[:, None] + half  # [E, 4, 2], a closed loop in this order
+    corners_yaw = centre[:, None] + half  # [E, 4, 2], a closed loop in this order
     base, yaw = self._base_w[ids], self._yaw[ids]
     corners_xy = base[:, None, :2] + yaw_to_world_xy(corners_yaw, yaw[:, None])
     stance = self._stance_w[ids]
@@ -469,9 +476,9 @@ class FootholdCommand(CommandTerm):
     swing = 0 if d["swing_left"] else 1
     visualizer.add_sphere(d["target"], TARGET_RADIUS, (*FOOT_RGB[swing], 1.0), f"{tag}/target")
     for foot, side in enumerate(("left", "right")):
-      for age, (p, alpha) in enumerate(zip(d["history"][foot], HISTORY_ALPHA, strict=True)):
+      for age, (p, fade) in enumerate(zip(d["history"][foot], HISTORY_FADE, strict=True)):
         if np.isfinite(p).all():
-          color = (*FOOT_RGB[foot], alpha)
+          color = (*(c + fade * (1.0 - c) for c in FOOT_RGB[foot]), 1.0)
           visualizer.add_sphere(p, HISTORY_RADIUS, color, f"{tag}/history/{side}/{age}")
     curve = d["curve"]
     for i in range(len(curve) - 1):
