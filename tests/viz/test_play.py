@@ -42,10 +42,12 @@ def video(zero_policy, tmp_path_factory) -> Path:
   return out
 
 
-def test_the_video_has_a_frame_per_step(video):
+def test_the_video_plays_in_real_time(video):
   frames, fps = read_mp4(video)
-  assert frames.shape == (STEPS, HEIGHT, WIDTH, 3)
-  assert fps == pytest.approx(50.0)  # the G1's 20 ms control step
+  # A frame every 2nd of the G1's 20 ms steps (the whole division of 50 Hz nearest 30 fps),
+  # from the reset state on: 15 frames of 40 ms for 30 steps.
+  assert frames.shape == (STEPS // 2, HEIGHT, WIDTH, 3)
+  assert fps == pytest.approx(25.0)
   assert not list(video.parent.glob(".*partial*"))  # the temporary was renamed into place
 
 
@@ -102,11 +104,13 @@ def test_an_oli_checkpoint_builds_the_oli_task(oli_zero_policy):
 
 
 def test_an_oli_video(oli_zero_policy, tmp_path):
-  """The whole --video path for Oli (its own description, 100 Hz control: 100 fps)."""
+  """The whole --video path for Oli (its own description, 100 Hz control: 33.3 fps)."""
   out = tmp_path / "oli.mp4"
   main(["play", str(oli_zero_policy[0]), "--video", str(out), "--steps", "10"])
   frames, fps = read_mp4(out)
-  assert frames.shape == (10, 480, 640, 3) and fps == pytest.approx(100.0)
+  # Every 3rd of Oli's 10 ms steps (100 Hz / 3 nearest 30 fps): steps 0, 3, 6, 9; the
+  # container stores the rate rounded.
+  assert frames.shape == (4, 480, 640, 3) and fps == pytest.approx(100.0 / 3, rel=1e-3)
   assert frames[-1].std() > 20
 
 

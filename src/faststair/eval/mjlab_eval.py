@@ -174,34 +174,6 @@ def eval_env_cfg(
   return cfg, edge
 
 
-def record_video_cfg(cfg, width: int, height: int) -> None:
-  """mjlab's offscreen camera (``cfg.viewer``) for an eval clip, in place: `width` x `height`,
-  following robot 0 (its task's tracked body, else its root) from 4 m away and 55 deg above
-  the horizon (a lower camera stands inside the flights around an inverted pyramid's pit),
-  robot 0 alone, without shadows, reflections or multisampling. On Mesa's software
-  rasteriser (a machine without a GPU) mjlab's defaults take 3.6 s a frame at 640 x 480
-  (shadows 4x, reflections 1.7x, 4x MSAA 2.3x, each neighbour robot's 390k mesh faces once
-  more); these about 0.14 s."""
-  from mjlab.viewer import ViewerConfig
-
-  viewer = cfg.viewer
-  viewer.width, viewer.height = width, height
-  viewer.env_idx, viewer.max_extra_envs = 0, 0
-  if viewer.origin_type in (ViewerConfig.OriginType.AUTO, ViewerConfig.OriginType.WORLD):
-    viewer.origin_type = ViewerConfig.OriginType.ASSET_ROOT
-  viewer.entity_name = "robot"
-  viewer.distance, viewer.elevation = 4.0, -55.0
-  viewer.enable_shadows = viewer.enable_reflections = False
-  robot_spec_fn = cfg.scene.spec_fn
-
-  def spec_fn(spec) -> None:
-    if robot_spec_fn is not None:
-      robot_spec_fn(spec)
-    spec.visual.quality.offsamples = 0
-
-  cfg.scene.spec_fn = spec_fn
-
-
 def rollout(
   args: EvalArgs,
   checkpoint: Path,
@@ -219,20 +191,21 @@ def rollout(
   still build the task): called once per control step before ``env.step``, it may also write
   the simulation's state (a scripted robot, for tests). None: the actor acts.
 
-  `video`: an MP4 of the first ``args.video_seconds`` (`record_video_cfg`); only then is the
-  env built with mjlab's offscreen renderer. Its frames are rendered before the steps that
-  start a frame period, at the nearest whole division of the control rate to 30 fps.
+  `video`: an MP4 of the first ``args.video_seconds`` (camera:
+  `faststair.tasks.env.offscreen_video_cfg`); only then is the env built with mjlab's
+  offscreen renderer. Its frames are rendered before the steps that start a frame period, at
+  the nearest whole division of the control rate to 30 fps.
   """
   from faststair.rl.contract import load_policy
   from faststair.rl.launch import resolve_device
-  from faststair.tasks.env import make_env
+  from faststair.tasks.env import make_env, offscreen_video_cfg
 
   device = resolve_device(args.device)
   actor, contract = load_policy(checkpoint)
   actor.to(device)
   cfg, edge = eval_env_cfg(args, contract, up=up, vx=vx, resample_s=resample_s, camera=camera)
   if video is not None:
-    record_video_cfg(cfg, args.video_width, args.video_height)
+    offscreen_video_cfg(cfg, args.video_width, args.video_height)
   env = make_env(cfg, device, render_mode=None if video is None else "rgb_array")
   try:
     return _rollout(env, device, args, actor, act, edge, video)
@@ -446,7 +419,8 @@ def _check_video_args(args: EvalArgs, policies: dict[str, Path]) -> None:
   """--video's options, its clips' names, and the machine's renderer (a missing OpenGL is
   refused here, before the first rollout)."""
   from faststair.utils.checks import output_dir, require_range
-  from faststair.utils.video_options import check_frame_size, probe_renderer
+  from faststair.utils.video import probe_renderer
+  from faststair.utils.video_options import check_frame_size
 
   require_range("--video-seconds", args.video_seconds, 0.0, 3600.0, lo_open=True, unit="s")
   check_frame_size(args.video_width, args.video_height)

@@ -129,7 +129,7 @@ class TrainStage1OnlyArgs(TrainArgs):
     return train_stage("stage1-only", self)
 
 
-def _checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
+def checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
   """(iteration, ``model_<iter>.pt``) of `stage_dir`, newest first."""
   paths = Path(stage_dir).glob("model_*.pt")
   return sorted(((int(m[1]), p) for p in paths if (m := CHECKPOINT.match(p.name))), reverse=True)
@@ -137,7 +137,7 @@ def _checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
 
 def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   """The newest ``model_<iter>.pt`` in `stage_dir` and its iteration, or None."""
-  found = _checkpoints(stage_dir)
+  found = checkpoints(stage_dir)
   return (found[0][1], found[0][0]) if found else None
 
 
@@ -146,7 +146,7 @@ def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
   ``*.damaged`` and the one before it used; two damaged in a row is an error: nothing more is
   skipped silently."""
-  found = _checkpoints(stage_dir)
+  found = checkpoints(stage_dir)
   damaged = []
   for it, path in found[:2]:
     try:

@@ -89,12 +89,8 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
     raise ValueError(f"--duration {args.duration} is shorter than one control step ({control_dt})")
   output_dir("--out", args.out)
   if args.video is not None:
-    from faststair.utils.video_options import (
-      check_frame_size,
-      check_video_path,
-      frame_stride,
-      probe_renderer,
-    )
+    from faststair.utils.video import probe_renderer
+    from faststair.utils.video_options import check_frame_size, check_video_path, frame_stride
 
     check_video_path(args.video)
     check_frame_size(args.video_width, args.video_height)

@@ -50,6 +50,16 @@ def open_renderer(make: Callable[[], R]) -> R:
     ) from None
 
 
+def probe_renderer() -> None:
+  """Open and close a tiny offscreen renderer: a machine that cannot render is a
+  `RendererUnavailable` naming what to install, raised before a run
+  rather than after it."""
+  import mujoco
+
+  model = mujoco.MjModel.from_xml_string("<mujoco/>")
+  open_renderer(lambda: mujoco.Renderer(model, 16, 16)).close()
+
+
 class CloseOrAbort:
   """A recording as a context manager: `close()` (keep it) when the block ends cleanly,
   `abort()` (drop it) when it raises."""
@@ -78,12 +88,9 @@ class Mp4Writer(CloseOrAbort):
   def __init__(self, path: Path, fps: float):
     import imageio.v2 as imageio
 
-    from faststair.utils.checks import output_file
+    from faststair.utils.video_options import check_video_path
 
-    self.path = Path(path)
-    output_file("--video", self.path)
-    if self.path.suffix.lower() != ".mp4":
-      raise ValueError(f"--video {self.path}: the video is an MP4, name it *.mp4")
+    self.path = check_video_path(path)
     if not fps > 0:
       raise ValueError(f"video fps must be > 0, got {fps}")
     self.path.parent.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """What `faststair sim2sim --video` and `faststair eval --video` share: their options' checks,
-made before anything is simulated, the frame rate of a clip that plays in real time, and a
-probe of the machine's offscreen renderer."""
+made before anything is simulated, and the frame rate of a clip that plays in real time (the
+renderer's probe is `faststair.utils.video.probe_renderer`)."""
 
 from __future__ import annotations
 
@@ -41,18 +41,6 @@ def frame_stride(control_dt: float, fps: float = VIDEO_FPS) -> int:
 
   require_range("--video-fps", fps, 0.0, 240.0, lo_open=True, unit="fps")
   return max(1, round(1.0 / (fps * control_dt)))
-
-
-def probe_renderer() -> None:
-  """Open and close a tiny offscreen renderer: a machine that cannot render is a
-  `faststair.utils.video.RendererUnavailable` naming what to install, raised before a run
-  rather than after it."""
-  import mujoco
-
-  from faststair.utils.video import open_renderer
-
-  model = mujoco.MjModel.from_xml_string("<mujoco/>")
-  open_renderer(lambda: mujoco.Renderer(model, 16, 16)).close()
 
 
 def refuse_unused(args, options: tuple[str, ...], used: bool) -> None:

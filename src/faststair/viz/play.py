@@ -10,12 +10,11 @@ Twist > Enable), the command terms' debug visuals (velocity arrows, the planner'
 the reward plots and the stage directory's other checkpoints. With ``--video`` it records
 ``--steps`` control steps headless instead, a frame after each through mjlab's offscreen
 renderer with the debug visuals, robot 0 seen as `faststair eval --video` sees it
-(`faststair.eval.mjlab_eval.record_video_cfg`), to an MP4.
+(`faststair.tasks.env.offscreen_video_cfg`), to an MP4.
 """
 
 from __future__ import annotations
 
-import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +35,6 @@ MAX_PATCHES = 8
 """Staircases side by side at most: one per robot up to this many, then robots share them."""
 VIEW_DISTANCE_M, VIEW_ELEVATION_DEG = 4.0, 20.0
 """The browser viewer's camera: distance from the tracked torso [m], angle above level [deg]."""
-CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
 """A stage directory's checkpoint names (what `faststair train` writes)."""
 
 
@@ -98,7 +96,8 @@ def check_args(args: PlayArgs) -> None:
 
   refuse_unused(args, ("steps", "video_width", "video_height"), args.video is not None)
   if args.video is not None:
-    from faststair.utils.video_options import check_frame_size, check_video_path, probe_renderer
+    from faststair.utils.video import probe_renderer
+    from faststair.utils.video_options import check_frame_size, check_video_path
 
     if args.steps < 1:
       raise ValueError(f"--steps {args.steps}: record at least 1 step")
@@ -137,9 +136,9 @@ def play_env_cfg(args: PlayArgs, contract: PolicyContract) -> ManagerBasedRlEnvC
   # The viewer's reward bars: every term (mjlab shows 20 and warns about the rest).
   cfg.viewer.reward_bar_max_terms = max(cfg.viewer.reward_bar_max_terms, len(cfg.rewards))
   if args.video is not None:
-    from faststair.eval.mjlab_eval import record_video_cfg
+    from faststair.tasks.env import offscreen_video_cfg
 
-    record_video_cfg(cfg, args.video_width, args.video_height)
+    offscreen_video_cfg(cfg, args.video_width, args.video_height)
   else:
     # Above the flights around the robot's pit, looking down on it: mjlab's G1 view (3 m away,
     # 5 deg from level) stands inside the stairs. mjviser counts the elevation up from level,
@@ -172,13 +171,13 @@ def _checkpoint_manager(checkpoint: Path, device: str):
   iteration order, any of which can replace the running policy (same kind.json)."""
   from mjlab.viewer.viser.viewer import CheckpointManager, format_time_ago
 
+  from faststair.rl.train import checkpoints
+
   stage_dir = Path(checkpoint).parent
 
   def available() -> list[tuple[str, str]]:
     now = time.time()
-    found = sorted(
-      (int(m[1]), p) for p in stage_dir.glob("model_*.pt") if (m := CHECKPOINT.match(p.name))
-    )
+    found = reversed(checkpoints(stage_dir))  # oldest first
     return [(p.name, format_time_ago(int(now - p.stat().st_mtime))) for _, p in found]
 
   return CheckpointManager(
@@ -230,30 +229,36 @@ def open_viewer(args: PlayArgs) -> PlayViewer:
 
 
 def record_video(args: PlayArgs) -> dict:
-  """``args.steps`` control steps of the play task, one offscreen frame after each (the
-  command terms' debug visuals drawn), into the MP4 ``args.video``."""
+  """``args.steps`` control steps of the play task into the MP4 ``args.video``: an offscreen
+  frame (the command terms' debug visuals drawn) before each step that starts a frame period,
+  at the nearest whole division of the control rate to 30 fps, as eval's and sim2sim's clips
+  (`frame_stride`): real time."""
   import torch
 
   from faststair.utils.video import Mp4Writer
+  from faststair.utils.video_options import frame_stride
 
   actor, contract, cfg, device = _prepare(args)
   t0 = time.perf_counter()
-  with Mp4Writer(args.video, fps=contract.control.hz) as writer:
+  stride = frame_stride(contract.control.control_dt)
+  fps = contract.control.hz / stride
+  with Mp4Writer(args.video, fps=fps) as writer:
     vec = _vec_env(cfg, contract, args.checkpoint, device, render_mode="rgb_array")
     env = vec.unwrapped
     try:
       built = time.perf_counter()
       obs = vec.get_observations()
       with torch.inference_mode():
-        for _ in range(args.steps):
+        for step in range(args.steps):
+          if step % stride == 0:
+            writer.append(env.render())
           obs, *_ = vec.step(actor(obs))
-          writer.append(env.render())
     finally:
       env.close()
   done = time.perf_counter()
   print(
     f"wrote {args.video} ({writer.frames} frames, {args.video_width} x {args.video_height}, "
-    f"{contract.control.hz:g} fps; {done - built:.1f} s for the steps)"
+    f"{fps:.3g} fps; {done - built:.1f} s for {args.steps} steps)"
   )
   return {
     "video": str(args.video),
