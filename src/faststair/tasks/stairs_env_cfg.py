@@ -159,7 +159,10 @@ def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None
     "joint_pos": old["joint_pos"],
     "joint_vel": old["joint_vel"],
     "actions": old["actions"],
-    "gait_clock": ObservationTermCfg(func=mdp.gait_clock),
+    # mjlab's command observation: the foothold command's `command` is its gait clock.
+    "gait_clock": ObservationTermCfg(
+      func=envs_mdp.generated_commands, params={"command_name": "foothold"}
+    ),
     "elevation_map": ObservationTermCfg(
       func=mdp.elevation_map,
       params={"drop_prob": 0.0 if play else 0.05},

@@ -5,7 +5,6 @@ from faststair.tasks.mdp.observations import (
   base_height,
   elevation_map,
   foothold_target_b,
-  gait_clock,
   joint_acc,
   joint_torques,
 )
@@ -29,7 +28,6 @@ __all__ = [
   "feet_stumble",
   "foothold_target_b",
   "foothold_tracking_exp",
-  "gait_clock",
   "joint_acc",
   "joint_power_l1",
   "joint_torques",

@@ -19,12 +19,6 @@ if TYPE_CHECKING:
 _ROBOT = SceneEntityCfg("robot")
 
 
-def gait_clock(env: ManagerBasedRlEnv, command_name: str = "foothold") -> torch.Tensor:
-  """The foothold command's gait clock [sin 2 pi phi, cos 2 pi phi] ``[B, 2]``."""
-  cmd: FootholdCommand = env.command_manager.get_term(command_name)
-  return cmd.gait_clock
-
-
 def elevation_map(
   env: ManagerBasedRlEnv,
   command_name: str = "foothold",
