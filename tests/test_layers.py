@@ -1,6 +1,6 @@
 """The import graph points down the layers and has no cycle (house style, rule 8).
 
-utils -> terrain -> planner -> perception -> robots -> tasks -> rl -> eval, sim2sim -> bench,
+utils -> terrain -> planner -> perception -> robots -> tasks -> engines -> rl -> eval, sim2sim -> bench,
 viz -> cli. Benchmarks and figures measure and show the layers below them, evaluation and
 sim-to-sim included; eval and sim2sim do not import each other. Every import counts: module
 level, inside functions and under ``TYPE_CHECKING``.
@@ -21,12 +21,13 @@ LAYERS = {
   "perception": 3,
   "robots": 4,
   "tasks": 5,
-  "rl": 6,
-  "eval": 7,
-  "sim2sim": 7,
-  "bench": 8,
-  "viz": 8,
-  "cli": 9,
+  "engines": 6,
+  "rl": 7,
+  "eval": 8,
+  "sim2sim": 8,
+  "bench": 9,
+  "viz": 9,
+  "cli": 10,
 }
 
 

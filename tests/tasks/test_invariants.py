@@ -1,4 +1,5 @@
-"""Invariants of the stair task under mjlab's step order, stepping the real env (CPU).
+"""Invariants of the stair task under mjlab's step order, stepping the real env (CPU), on both
+engines (mjlab's MuJoCo Warp and the MuJoCo C engine).
 
 mjlab's `ManagerBasedRlEnv.step`: physics, terminations, rewards, auto-reset (`reset(env_ids)`
 of every manager), `forward()`, `command_manager.compute` (dt = 0 for the reset envs),
@@ -13,6 +14,7 @@ import math
 import pytest
 import torch
 
+from faststair.engines import make_env
 from faststair.perception.map_obs import relative_map
 from faststair.robots import robot_spec
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
@@ -22,20 +24,19 @@ from faststair.utils.frames import yaw_to_world_xy
 NUM_ENVS = 4
 RESET = torch.tensor([0, 2])
 KEPT = torch.tensor([1, 3])
+ENGINES = ("mjlab", "mujoco")
 
 
-@pytest.fixture(scope="module")
-def env(one_staircase_cfg):
+@pytest.fixture(scope="module", params=ENGINES)
+def env(one_staircase_cfg, request):
   """The training config (stage 1) on 17 x 30 cm stairs, actor noise and dropout off so its
-  map can be compared with a fresh cast, no pushes."""
-  from mjlab.envs import ManagerBasedRlEnv
-
+  map can be compared with a fresh cast, no pushes; on each engine."""
   cfg = one_staircase_cfg(0.17, play=False, num_envs=NUM_ENVS, tread=0.30, num_cols=2)
   cfg.observations["actor"].enable_corruption = False
   cfg.observations["actor"].terms["elevation_map"].params["drop_prob"] = 0.0
   for name in ("push_robot", "force_impulse"):
     cfg.events.pop(name, None)
-  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  env = make_env(cfg, "cpu", engine=request.param)
   env.reset()
   yield env
   env.close()
@@ -277,11 +278,10 @@ def test_dcm_uses_the_whole_body_com(env, monkeypatch):
   assert len(calls) == 3  # one plan per step, from the whole-body CoM
 
 
-@pytest.fixture(scope="module")
-def all_terrains_env():
+@pytest.fixture(scope="module", params=ENGINES)
+def all_terrains_env(request):
   """Every training terrain type, one column each, three difficulty rows up to 25 cm stairs;
-  zero actions, no pushes: what a freshly spawned robot meets."""
-  from mjlab.envs import ManagerBasedRlEnv
+  zero actions, no pushes: what a freshly spawned robot meets; on each engine."""
   from mjlab.sensor import ContactMatch, ContactSensorCfg
 
   cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
@@ -308,7 +308,7 @@ def all_terrains_env():
       num_slots=1,
     ),
   )
-  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
+  env = make_env(cfg, "cpu", engine=request.param)
   env.reset()
   yield env
   env.close()

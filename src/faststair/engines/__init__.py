@@ -1,0 +1,81 @@
+"""The engines that run the one stair task: mjlab (MuJoCo Warp; GPUs, and the reference) and
+``mujoco`` (MuJoCo C in threads; CPUs). Both build mjlab's `ManagerBasedRlEnv` from the same task
+config, so every term, command, event and the planner call is the same code on both."""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Literal
+
+from faststair.utils.console import quiet_stdout, quiet_warp
+
+if TYPE_CHECKING:
+  from mjlab.envs import ManagerBasedRlEnv, ManagerBasedRlEnvCfg
+
+Engine = Literal["auto", "mjlab", "mujoco"]
+"""``auto``: mujoco on a CPU device, mjlab on CUDA."""
+ENGINES = ("auto", "mjlab", "mujoco")
+
+
+def resolve_engine(engine: str, device: str) -> Literal["mjlab", "mujoco"]:
+  """The engine `engine` names on the resolved `device`; a combination that cannot run is a
+  `ValueError` naming it."""
+  if engine not in ENGINES:
+    raise ValueError(f"--engine must be one of {', '.join(ENGINES)}; got {engine!r}")
+  cuda = str(device).startswith("cuda")
+  if engine == "auto":
+    return "mjlab" if cuda else "mujoco"
+  if engine == "mujoco" and cuda:
+    raise ValueError(f"--engine mujoco runs on the CPU; got --device {device} (use --engine mjlab)")
+  return engine
+
+
+def default_threads() -> int:
+  """The CPU engine's default thread count: the cores this process may use."""
+  return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def check_threads(threads: int | None) -> int:
+  """`threads` (None: every core), or a `ValueError` naming it when out of [1, cores]."""
+  cores = default_threads()
+  if threads is None:
+    return cores
+  if not 1 <= threads <= cores:
+    raise ValueError(f"--threads must be in [1, {cores}] (the cores here), got {threads}")
+  return threads
+
+
+def make_env(
+  cfg: ManagerBasedRlEnvCfg,
+  device: str,
+  *,
+  engine: str = "mjlab",
+  threads: int | None = None,
+  verbose: bool = False,
+  render_mode: str | None = None,
+) -> ManagerBasedRlEnv:
+  """mjlab's ``ManagerBasedRlEnv(cfg, device, render_mode)`` on `engine` (``mjlab``, ``mujoco``
+  or ``auto``; `threads` for mujoco, default every core). Quiet unless `verbose`: mjlab prints
+  a table of every manager's terms at each build and Warp a line per kernel module it loads
+  (`faststair.utils.console`). ``render_mode="rgb_array"``: ``env.render()`` returns a frame of
+  mjlab's offscreen renderer; a machine that cannot render is a `RendererUnavailable`."""
+  from mjlab.envs import ManagerBasedRlEnv
+
+  from faststair.utils.video import open_renderer
+
+  engine = resolve_engine(engine, device)
+  threads = check_threads(threads)
+  if engine == "mujoco":
+    from faststair.engines.mujoco_c import MujocoCRlEnv
+
+    def build():
+      return MujocoCRlEnv(cfg, device, threads=threads, render_mode=render_mode)
+  else:
+
+    def build():
+      return ManagerBasedRlEnv(cfg=cfg, device=device, render_mode=render_mode)
+
+  if not verbose:
+    quiet_warp()
+  with quiet_stdout(not verbose):
+    return build() if render_mode is None else open_renderer(build)

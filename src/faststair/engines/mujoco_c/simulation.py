@@ -1,0 +1,285 @@
+"""mjlab's `Simulation` with its physics on MuJoCo C: N `MjData` stepped in threads.
+
+mjlab's managers, entities, sensors and every FastStair term reach physics only through
+``sim.data`` and ``sim.model``: bridges that expose MuJoCo Warp's arrays as float32 torch views
+(``[num_envs, ...]``), written only by ``field[idx] = value``. This simulation keeps those arrays
+exactly as mjlab builds them on the CPU (they are the views every consumer already holds) and
+moves the physics under them:
+
+- ``step()`` / ``forward()``: the rows the managers wrote since the last sync (compared against a
+  snapshot, so any in-place write counts) are copied into the envs' `MjData`; `mj_step` /
+  `mj_forward` run over the envs in `threads` threads (the bindings release the GIL); then
+  `sensordata` is copied back at once (mjlab's sensors keep views of it, taken at start-up, and
+  the contact sensors read them every substep) and every other mirrored field when it is next
+  read (``sim.data.<field>``), so a field no term reads is never copied.
+- per-env model fields (domain randomisation): mjlab expands them to ``[num_envs, ...]`` and its
+  events write rows; each thread owns one working `MjModel` and patches an env's rows into it
+  before stepping that env (`recompute_constants` runs mjlab's own `set_const` on those rows).
+- ``reset(env_ids)``: mjlab's `reset_data` on the arrays (it leaves derived quantities such as
+  ``cvel`` as they were, which FastStair's terms rely on) and `mj_resetData` on the C side.
+- ``sense()``: the map scan's vertical rays against the static terrain
+  (`StaticTerrainCaster`), written into the sensor's buffers between mjlab's ``prepare()`` and
+  ``finalize()``.
+
+State in C stays float64: an env's row is written back to C only when a term changed it.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import mujoco
+import numpy as np
+import torch
+import warp as wp
+from mjlab.sensor.raycast_sensor import RayCastSensor
+from mjlab.sim.sim import Simulation
+from mjlab.sim.sim_data import WarpBridge
+
+from faststair.engines.mujoco_c.terrain_rays import StaticTerrainCaster
+
+INPUT_FIELDS = (
+  "qpos",
+  "qvel",
+  "act",
+  "ctrl",
+  "qfrc_applied",
+  "xfrc_applied",
+  "mocap_pos",
+  "mocap_quat",
+)
+"""Data fields the managers write and MuJoCo reads: copied into C where a row changed."""
+STATE_FIELDS = ("qpos", "qvel", "act", "qacc_warmstart")
+"""Input fields that physics also advances (so they are stale after a step until read)."""
+DERIVED_FIELDS = (
+  "qacc",
+  "qacc_warmstart",
+  "xpos",
+  "xquat",
+  "xmat",
+  "xipos",
+  "ximat",
+  "cvel",
+  "cacc",
+  "cfrc_int",
+  "cfrc_ext",
+  "subtree_com",
+  "subtree_linvel",
+  "subtree_angmom",
+  "site_xpos",
+  "site_xmat",
+  "geom_xpos",
+  "geom_xmat",
+  "ten_length",
+  "ten_velocity",
+  "actuator_length",
+  "actuator_velocity",
+  "actuator_force",
+  "qfrc_actuator",
+  "qfrc_smooth",
+  "qfrc_passive",
+  "qfrc_bias",
+  "qfrc_constraint",
+  "sensordata",
+)
+"""Fields MuJoCo computes, copied out of C when read after a step or forward."""
+MIRRORED = frozenset(INPUT_FIELDS + DERIVED_FIELDS + ("time",))
+
+
+class MirrorUnavailable(AttributeError):
+  """A term read a physics field the MuJoCo C engine does not mirror."""
+
+
+class _DataBridge(WarpBridge):
+  """mjlab's data bridge, refreshing a field from C on its first read after a step."""
+
+  def __init__(self, struct, sim: MujocoCSimulation) -> None:
+    super().__init__(struct)
+    object.__setattr__(self, "_sim", sim)
+
+  def __getattr__(self, name: str):
+    sim = object.__getattribute__(self, "_sim")
+    if name in sim._stale:
+      sim._pull(name)
+    elif name not in MIRRORED and name in sim._arrays_not_mirrored:
+      raise MirrorUnavailable(
+        f"sim.data.{name} is not computed by the MuJoCo C engine (mirrored fields: "
+        f"{', '.join(sorted(MIRRORED))}); run this task on --engine mjlab"
+      )
+    return super().__getattr__(name)
+
+
+class MujocoCSimulation(Simulation):
+  """The stepping, forward, reset and sensing of a built mjlab `Simulation`, on MuJoCo C.
+
+  `base` is the simulation mjlab built for the env (its MuJoCo Warp arrays on the CPU are the
+  bridges' storage); its state is adopted, not rebuilt. `threads` worker threads step the envs
+  in contiguous slices.
+  """
+
+  def __init__(self, base: Simulation, threads: int) -> None:
+    if not str(base.device).startswith("cpu"):
+      raise ValueError(f"the MuJoCo C engine runs on the CPU; got device {base.device!r}")
+    if threads < 1 or threads > (os.cpu_count() or 1):
+      raise ValueError(f"--threads must be in [1, {os.cpu_count()}], got {threads}")
+    self.__dict__.update(vars(base))
+    self.threads = threads
+    n = self.num_envs
+    self._datas = [mujoco.MjData(self._mj_model) for _ in range(n)]
+    bounds = np.linspace(0, n, min(threads, n) + 1).round().astype(int)
+    self._slices = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    self._models = [copy.copy(self._mj_model) for _ in self._slices]
+    self._pool = ThreadPoolExecutor(len(self._slices)) if len(self._slices) > 1 else None
+    self._arrays_not_mirrored = {
+      name
+      for name in dir(self._wp_data)
+      if name not in MIRRORED and isinstance(getattr(self._wp_data, name, None), wp.array)
+    }
+    self._data_bridge = _DataBridge(self._wp_data, self)
+    self._np = {f: self._wp_data.__getattribute__(f).numpy().reshape(n, -1) for f in MIRRORED}
+    for f in MIRRORED - {"time"}:
+      size = getattr(self._datas[0], f).size
+      if self._np[f].shape[1] != size:
+        raise RuntimeError(
+          f"sim.data.{f}: MuJoCo Warp holds {self._np[f].shape[1]} per env, C {size}"
+        )
+    self._snapshot = {f: self._np[f].copy() for f in INPUT_FIELDS}
+    self._stale: set[str] = set()
+    self._casters: list[tuple[object, StaticTerrainCaster]] = []
+    self._model_rows: list[tuple[str, np.ndarray]] = []
+    self._must_push = np.ones(n, dtype=bool)
+    self._push()
+
+  # Sync between the torch mirrors and C.
+
+  def _pull(self, name: str) -> None:
+    """Copy field `name` of every env from C into its mirror."""
+    out = self._np[name]
+    if name == "time":
+      out[:, 0] = [d.time for d in self._datas]
+    else:
+      for i, d in enumerate(self._datas):
+        out[i] = getattr(d, name).ravel()
+    if name in self._snapshot:
+      self._snapshot[name][:] = out
+    self._stale.discard(name)
+
+  def _pull_all(self) -> None:
+    for name in list(self._stale):
+      self._pull(name)
+
+  def _push(self) -> None:
+    """Copy into C every input row a term wrote since the last sync."""
+    for f in INPUT_FIELDS:
+      if f in self._stale or self._np[f].shape[1] == 0:
+        continue  # a stale field was not read, hence not written
+      mirror, snap = self._np[f], self._snapshot[f]
+      rows = np.flatnonzero((mirror != snap).any(axis=1) | self._must_push)
+      for i in rows:
+        getattr(self._datas[i], f)[:] = mirror[i].reshape(getattr(self._datas[i], f).shape)
+      snap[rows] = mirror[rows]
+    self._must_push[:] = False
+
+  def _refresh_model_rows(self) -> None:
+    """The per-env model fields, as (field, mirror ``[num_envs, ...]``) pairs."""
+    self._model_rows = [
+      (f, getattr(self._wp_model, f).numpy().reshape(self.num_envs, -1))
+      for f in sorted(self._expanded_fields)
+    ]
+
+  def _run(self, fn) -> None:
+    """`fn(model, data)` for every env, one slice of envs per thread."""
+    rows = self._model_rows
+
+    def work(k: int) -> None:
+      m = self._models[k]
+      for i in self._slices[k]:
+        for f, mirror in rows:
+          getattr(m, f).ravel()[:] = mirror[i]
+        fn(m, self._datas[i])
+
+    if self._pool is None:
+      work(0)
+    else:
+      for future in [self._pool.submit(work, k) for k in range(len(self._slices))]:
+        future.result()
+
+  # mjlab's Simulation interface.
+
+  def create_graph(self) -> None:
+    """No CUDA graphs on the CPU."""
+
+  def expand_model_fields(self, fields: tuple[str, ...]) -> None:
+    super().expand_model_fields(fields)
+    self._refresh_model_rows()
+
+  def recompute_constants(self, level) -> None:
+    """mjlab's `set_const` on the per-env rows; it runs kinematics on the mirrors at qpos0, so
+    the mirrors are synced first and every env is written back to C after."""
+    self._pull_all()
+    super().recompute_constants(level)
+    self._must_push[:] = True
+
+  def forward(self) -> None:
+    self._push()
+    self._run(mujoco.mj_forward)
+    self._stale.update(DERIVED_FIELDS + STATE_FIELDS + ("time",))
+    self._pull("sensordata")
+
+  def step(self) -> None:
+    self._push()
+    self._run(mujoco.mj_step)
+    self._stale.update(DERIVED_FIELDS + STATE_FIELDS + ("time",))
+    self._pull("sensordata")
+
+  def reset(self, env_ids: torch.Tensor | None = None) -> None:
+    """mjlab's reset of the mirrors (state to the model's defaults; derived fields kept, as
+    MuJoCo Warp keeps them) and `mj_resetData` of the envs' C data."""
+    self._pull_all()
+    super().reset(env_ids)
+    ids = range(self.num_envs) if env_ids is None else env_ids.cpu().numpy().ravel()
+    for i in ids:
+      mujoco.mj_resetData(self._mj_model, self._datas[int(i)])
+    self._must_push[np.asarray(ids)] = True
+
+  def set_sensor_context(self, ctx) -> None:
+    if ctx.has_cameras:
+      raise ValueError("camera sensors run on the mjlab engine only (--engine mjlab)")
+    mujoco.mj_forward(self._mj_model, self._mj_data)
+    casters = []
+    for sensor in ctx.raycast_sensors:
+      if not _casts_straight_down(sensor):
+        raise ValueError(
+          f"ray-cast sensor {sensor.cfg.name!r}: the MuJoCo C engine casts vertical rays onto "
+          "static terrain only (the camera-perception variant runs on --engine mjlab)"
+        )
+      groups = sensor.cfg.include_geom_groups or tuple(range(6))
+      casters.append((sensor, StaticTerrainCaster(self._mj_model, self._mj_data, groups)))
+    self._sensor_context = ctx
+    self._casters = casters
+
+  def sense(self) -> None:
+    """mjlab's ``prepare()`` (world rays from this step's frame poses), the static-terrain cast
+    into each sensor's hit buffers (where MuJoCo Warp's ray kernel writes them), ``finalize()``."""
+    if self._sensor_context is None:
+      return
+    ctx = self._sensor_context
+    ctx.prepare()
+    for sensor, caster in self._casters:
+      dist, geom, normal = caster.cast_down(sensor._cached_world_origins, sensor.cfg.max_distance)
+      wp.to_torch(sensor._ray_dist).copy_(dist)
+      wp.to_torch(sensor._ray_geomid).copy_(geom)
+      wp.to_torch(sensor._ray_normal).view(normal.shape).copy_(normal)
+    ctx.finalize()
+
+  def close(self) -> None:
+    if self._pool is not None:
+      self._pool.shutdown()
+
+
+def _casts_straight_down(sensor: RayCastSensor) -> bool:
+  """Every ray of `sensor` points along world -z (a downward pattern, yaw- or world-aligned)."""
+  down = sensor._local_directions[:, 2] < -1.0 + 1e-6
+  return bool(down.all()) and sensor.cfg.ray_alignment in ("yaw", "world")

@@ -1,0 +1,192 @@
+"""Vertical ray casts against the static terrain, exactly and in batch, without a BVH.
+
+The map scan (`faststair.tasks.mdp.sensors.MapScanSensor`) casts 37 x 25 vertical rays per env
+down onto the terrain (geom group 0). mjlab casts them through MuJoCo Warp's BVH; on a CPU that
+is one thread for every ray of every env (0.4 ms per env), and `mj_ray` from Python is 925 calls
+per env. The terrain is static, so a vertical ray's hit is a function of (x, y) alone:
+
+- an axis-aligned box is hit on its top face, z = z_c + h_z, wherever |x - x_c| <= h_x and
+  |y - y_c| <= h_y;
+- a height field (size (r_x, r_y, e_z, b), data d in [0, 1] on an nrow x ncol grid) is hit on
+  MuJoCo's triangulation: cell (r, c) is split along its (c, r)-(c+1, r+1) diagonal, so at
+  fractional cell coordinates (u, v), z = z_c + e_z * (d00 + u (d10 - d00) + v (d11 - d10))
+  for u >= v and z_c + e_z * (d00 + v (d01 - d00) + u (d11 - d01)) otherwise (the two triangles
+  of `mujoco_warp`'s `ray_hfield`, and of MuJoCo's `mj_rayHfield`);
+- the first hit from above is the highest surface over (x, y).
+
+The box tops are rasterised once onto the grid of their own edges (every distinct x and y edge
+coordinate), which is exact: inside one cell of that grid every box either covers all of it or
+none of it. A query is two `searchsorted` and a gather; points over a height field add its
+triangle height. The origin is assumed above the terrain (the map scan casts from 1 m above the
+base); a ray starting inside a box is not modelled.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import torch
+
+_BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
+_HFIELD = int(mujoco.mjtGeom.mjGEOM_HFIELD)
+
+
+class StaticTerrainCaster:
+  """Exact vertical ray casts onto the static geoms of `groups` in a compiled model.
+
+  Built once from `model` and a `data` after `mj_forward` (for the geoms' world poses). Every
+  geom of those groups must sit on a static body (welded to the world), be a box or a height
+  field, and be axis-aligned (boxes may turn by a multiple of 90 deg); anything else is a
+  `ValueError` naming the geom, since a vertical-ray table would then be wrong.
+  """
+
+  def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, groups: tuple[int, ...]):
+    geoms = np.flatnonzero(np.isin(model.geom_group, groups))
+    if len(geoms) == 0:
+      raise ValueError(f"no geom in groups {groups} to cast rays onto")
+    moving = geoms[model.body_weldid[model.geom_bodyid[geoms]] != 0]
+    if len(moving):
+      raise ValueError(
+        f"the MuJoCo C engine casts vertical rays onto static terrain only; geom "
+        f"{model.geom(int(moving[0])).name!r} of groups {groups} is on a moving body"
+      )
+    boxes, hfields = [], []
+    for g in geoms:
+      kind, name = int(model.geom_type[g]), model.geom(int(g)).name or f"#{g}"
+      rot = data.geom_xmat[g].reshape(3, 3)
+      tilted = abs(rot[2, 2] - 1.0) > 1e-9
+      turned = abs(rot[0, 0] * rot[0, 1]) > 1e-9 if kind == _BOX else abs(rot[0, 0] - 1.0) > 1e-9
+      if kind not in (_BOX, _HFIELD) or tilted or turned:
+        raise ValueError(
+          f"the MuJoCo C engine's terrain rays need axis-aligned boxes and height fields; "
+          f"geom {name!r} is a {mujoco.mjtGeom(kind).name} with rotation {rot.round(3).tolist()}"
+        )
+      half = np.abs(rot) @ model.geom_size[g] if kind == _BOX else None
+      (boxes if kind == _BOX else hfields).append((g, half))
+    self._build_hfields(model, data, [g for g, _ in hfields])
+    self._build_raster(model, data, boxes)
+
+  def _build_raster(self, model, data, boxes) -> None:
+    """The box tops (and which height field covers a cell) on the grid of every box and height
+    field edge: ``top``, ``bottom``, ``top_geom``, ``hf_index`` ``[len(xs) - 1, len(ys) - 1]``."""
+    ids = np.array([g for g, _ in boxes], dtype=int)
+    half = np.stack([h for _, h in boxes]) if boxes else np.zeros((0, 3))  # world half extents
+    pos = data.geom_xpos[ids]
+    lo, hi = pos - half, pos + half
+    hf_pos, hf_half = self.hf_pos.numpy(), self.hf_half.numpy()
+    hf_lo, hf_hi = hf_pos[:, :2] - hf_half, hf_pos[:, :2] + hf_half
+    xs = np.unique(np.r_[lo[:, 0], hi[:, 0], hf_lo[:, 0], hf_hi[:, 0]])
+    ys = np.unique(np.r_[lo[:, 1], hi[:, 1], hf_lo[:, 1], hf_hi[:, 1]])
+    top = np.full((len(xs) - 1, len(ys) - 1), -np.inf)
+    bottom = np.full(top.shape, -np.inf)
+    top_geom = np.full(top.shape, -1, dtype=np.int32)
+    for k in np.argsort(hi[:, 2]):  # ascending tops: the highest box covering a cell wins
+      i0, i1 = np.searchsorted(xs, [lo[k, 0], hi[k, 0]])
+      j0, j1 = np.searchsorted(ys, [lo[k, 1], hi[k, 1]])
+      top[i0:i1, j0:j1], bottom[i0:i1, j0:j1] = hi[k, 2], lo[k, 2]
+      top_geom[i0:i1, j0:j1] = ids[k]
+    hf_index = np.full(top.shape, -1, dtype=np.int64)
+    for f in range(len(hf_lo)):
+      i0, i1 = np.searchsorted(xs, [hf_lo[f, 0], hf_hi[f, 0]])
+      j0, j1 = np.searchsorted(ys, [hf_lo[f, 1], hf_hi[f, 1]])
+      hf_index[i0:i1, j0:j1] = f
+    self.hf_index = torch.from_numpy(hf_index)
+    self.xs, self.ys = torch.from_numpy(xs), torch.from_numpy(ys)
+    self.top, self.top_geom = torch.from_numpy(top), torch.from_numpy(top_geom)
+    self.bottom = torch.from_numpy(bottom)
+
+  def _build_hfields(self, model, data, ids: list[int]) -> None:
+    """Height fields as one stack ``[F, nrow, ncol]`` (elevation times e_z) with their centres
+    and half sizes; they must share one grid shape (mjlab's rough tiles do)."""
+    self.hfield_geoms = torch.tensor(ids, dtype=torch.int32)
+    self.hf_pos = torch.zeros(0, 3, dtype=torch.float64)
+    self.hf_half = torch.zeros(0, 2, dtype=torch.float64)
+    if not ids:
+      return
+    hids = [int(model.geom_dataid[g]) for g in ids]
+    shapes = {(int(model.hfield_nrow[h]), int(model.hfield_ncol[h])) for h in hids}
+    if len(shapes) > 1:
+      raise ValueError(f"the terrain's height fields differ in grid shape: {sorted(shapes)}")
+    nrow, ncol = shapes.pop()
+    grids = [
+      model.hfield_data[model.hfield_adr[h] : model.hfield_adr[h] + nrow * ncol].reshape(nrow, ncol)
+      * model.hfield_size[h, 2]
+      for h in hids
+    ]
+    self.hf_grid = torch.from_numpy(np.stack(grids).astype(np.float64))  # [F, row=y, col=x]
+    self.hf_pos = torch.from_numpy(data.geom_xpos[ids].copy())  # [F, 3]
+    self.hf_half = torch.from_numpy(model.hfield_size[hids, :2].copy())  # [F, 2]
+
+  def heights(
+    self, xy_w: torch.Tensor
+  ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Surface seen from above at world points `xy_w` ``[..., 2]``: (top z ``[...]``, -inf where
+    no geom is under the point; the bottom z of the box that surface belongs to, -inf on a
+    height field; its geom id ``[...]``, -1 where none; its unit normal ``[..., 3]``)."""
+    shape = xy_w.shape[:-1]
+    xy = xy_w.reshape(-1, 2).to(torch.float64)
+    z = torch.full((len(xy),), -torch.inf, dtype=torch.float64)
+    floor = torch.full((len(xy),), -torch.inf, dtype=torch.float64)
+    geom = torch.full((len(xy),), -1, dtype=torch.int32)
+    normal = torch.zeros(len(xy), 3, dtype=torch.float64)
+    normal[:, 2] = 1.0
+    i = torch.searchsorted(self.xs, xy[:, 0].contiguous(), right=True) - 1
+    j = torch.searchsorted(self.ys, xy[:, 1].contiguous(), right=True) - 1
+    inside = (i >= 0) & (i < self.top.shape[0]) & (j >= 0) & (j < self.top.shape[1])
+    point = torch.nonzero(inside).squeeze(1)
+    ii, jj = i[point], j[point]
+    z[point], floor[point] = self.top[ii, jj], self.bottom[ii, jj]
+    geom[point] = self.top_geom[ii, jj]
+    field = self.hf_index[ii, jj]
+    on = field >= 0
+    if bool(on.any()):
+      self._hfields(xy, z, floor, geom, normal, point[on], field[on])
+    return z.reshape(shape), floor.reshape(shape), geom.reshape(shape), normal.reshape(*shape, 3)
+
+  def _hfields(self, xy, z, floor, geom, normal, point, field) -> None:
+    """Raise `z` at points `point` over height fields `field` to the field's triangle surface
+    where it is higher (in place)."""
+    nrow, ncol = self.hf_grid.shape[1:]
+    half = self.hf_half[field]
+    dx, dy = 2 * half[:, 0] / (ncol - 1), 2 * half[:, 1] / (nrow - 1)
+    lxy = xy[point] - self.hf_pos[field, :2]
+    sx, sy = (lxy[:, 0] + half[:, 0]) / dx, (lxy[:, 1] + half[:, 1]) / dy
+    c = sx.floor().clamp(0, ncol - 2).long()
+    r = sy.floor().clamp(0, nrow - 2).long()
+    u, v = sx - c, sy - r
+    grid = self.hf_grid
+    d00, d10 = grid[field, r, c], grid[field, r, c + 1]
+    d01, d11 = grid[field, r + 1, c], grid[field, r + 1, c + 1]
+    lower = u >= v  # triangle (c, r), (c+1, r), (c+1, r+1); else (c, r), (c+1, r+1), (c, r+1)
+    h = torch.where(
+      lower, d00 + u * (d10 - d00) + v * (d11 - d10), d00 + v * (d01 - d00) + u * (d11 - d01)
+    )
+    h = h + self.hf_pos[field, 2]
+    # The triangle's normal, ~ (-dz/dx, -dz/dy, 1).
+    gx = torch.where(lower, (d10 - d00) / dx, (d11 - d01) / dx)
+    gy = torch.where(lower, (d11 - d10) / dy, (d01 - d00) / dy)
+    n = torch.stack((-gx, -gy, torch.ones_like(gx)), -1)
+    n = n / torch.linalg.vector_norm(n, dim=-1, keepdim=True)
+    higher = h > z[point]
+    sel = point[higher]
+    z[sel], floor[sel] = h[higher], -torch.inf
+    geom[sel], normal[sel] = self.hfield_geoms[field[higher]], n[higher]
+
+  def cast_down(
+    self, pnt_w: torch.Tensor, max_distance: float
+  ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Rays from `pnt_w` ``[..., 3]`` straight down: (distance ``[...]``, -1 for a miss or a hit
+    beyond `max_distance`; geom id ``[...]``, -1 for a miss; hit normal ``[..., 3]``, zero for a
+    miss). A ray starting inside the terrain leaves it through the underside, as MuJoCo's ray
+    does from inside a box: the box's bottom face, normal -z (0 away and -z on a height field),
+    which mjlab's `TerrainHeightSensor` reads as zero clearance."""
+    top, bottom, geom, normal = self.heights(pnt_w[..., :2])
+    z0 = pnt_w[..., 2].to(torch.float64)
+    inside = z0 < top
+    dist = torch.where(inside, (z0 - bottom).clamp(min=0.0).nan_to_num(posinf=0.0), z0 - top)
+    normal = torch.where(inside.unsqueeze(-1), normal.new_tensor((0.0, 0.0, -1.0)), normal)
+    miss = ~torch.isfinite(dist) | (dist > max_distance)
+    dist = dist.masked_fill(miss, -1.0)
+    geom = geom.masked_fill(miss, -1)
+    normal = normal.masked_fill(miss.unsqueeze(-1), 0.0)
+    return dist, geom, normal

@@ -1,0 +1,114 @@
+"""The MuJoCo C engine against mjlab (MuJoCo Warp, CPU) on the same task, seed and state.
+
+Both envs are built from one config and seed, so mjlab's managers draw the same terrain, the same
+randomised models and the same reset states on both; what differs is the physics and the rays
+underneath. From that state: the observations (map within 1 cm), every reward term, the
+terminations; then one control step of physics from the same actions.
+"""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from faststair.engines import make_env
+from faststair.robots import robot_spec
+from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+NUM_ENVS = 6
+
+
+def _cfg():
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg.scene.num_envs = NUM_ENVS
+  cfg.seed = 7
+  gen = cfg.scene.terrain.terrain_generator
+  gen.seed = 7
+  gen.num_rows, gen.num_cols = 3, 4  # every terrain type, stairs up to 25 cm
+  cfg.scene.terrain.max_init_terrain_level = 2
+  cfg.observations["actor"].enable_corruption = False
+  cfg.observations["actor"].terms["elevation_map"].params["drop_prob"] = 0.0
+  return cfg
+
+
+@pytest.fixture(scope="module")
+def envs():
+  pair = {engine: make_env(_cfg(), "cpu", engine=engine) for engine in ("mjlab", "mujoco")}
+  yield pair
+  for env in pair.values():
+    env.close()
+
+
+def _reset(pair) -> dict:
+  return {name: env.reset(seed=11)[0] for name, env in pair.items()}
+
+
+def _split(env, obs: dict, group: str) -> dict[str, torch.Tensor]:
+  om = env.observation_manager
+  names, dims = om.active_terms[group], [d[0] for d in om.group_obs_term_dim[group]]
+  return dict(zip(names, torch.split(obs[group], dims, dim=1), strict=True))
+
+
+def test_same_reset_state_on_both(envs):
+  _reset(envs)
+  a, b = (env.scene["robot"].data for env in envs.values())
+  torch.testing.assert_close(a.joint_pos, b.joint_pos)
+  torch.testing.assert_close(a.root_link_pose_w, b.root_link_pose_w, atol=1e-5, rtol=0)
+  fa, fb = (env.sim.model.geom_friction[:] for env in envs.values())
+  torch.testing.assert_close(fa, fb)  # the same randomised models
+  assert not torch.equal(fa[0], fa[1])  # ... which are randomised per env
+
+
+def test_observations_agree_from_the_same_state(envs):
+  obs = _reset(envs)
+  for group in ("actor", "critic"):
+    a, b = (_split(env, obs[name], group) for name, env in envs.items())
+    for term in a:
+      tol = 0.01 if term == "elevation_map" else 1e-4
+      diff = float((a[term] - b[term]).abs().max())
+      assert diff <= tol, (group, term, diff)
+
+
+def test_map_scan_agrees_with_mujoco_warp_rays_within_1cm(envs):
+  _reset(envs)
+  hits = {name: env.scene["map_scan"].data.hit_pos_w for name, env in envs.items()}
+  dz = (hits["mjlab"][..., 2] - hits["mujoco"][..., 2]).abs()
+  assert float(dz.max()) <= 0.01
+  # The scan sees terrain features (not a flat floor everywhere), so the check has teeth.
+  assert float(hits["mujoco"][..., 2].std()) > 0.01
+
+
+def _step_both(pair) -> dict:
+  g = torch.Generator().manual_seed(0)
+  dim = pair["mjlab"].action_manager.total_action_dim
+  actions = 0.3 * torch.randn(NUM_ENVS, dim, generator=g)
+  return {name: env.step(actions) for name, env in pair.items()}
+
+
+def test_one_control_step_of_physics_agrees(envs):
+  _reset(envs)
+  _step_both(envs)
+  a, b = (env.scene["robot"].data for env in envs.values())
+  assert float((a.joint_pos - b.joint_pos).abs().max()) < 1e-4
+  assert float((a.root_link_pos_w - b.root_link_pos_w).abs().max()) < 1e-4
+  assert float((a.joint_vel - b.joint_vel).abs().max()) < 1e-2
+  assert float((a.root_link_lin_vel_w - b.root_link_lin_vel_w).abs().max()) < 1e-3
+
+
+def test_rewards_terminations_and_observations_agree_after_a_step(envs):
+  _reset(envs)
+  out = _step_both(envs)
+  ra, rb = (env.reward_manager._step_reward for env in envs.values())
+  names = envs["mjlab"].reward_manager.active_terms
+  # Relative to each term's size over the envs (terms that are 0 everywhere must stay 0).
+  scale = ra.abs().amax(0).clamp(min=1e-6)
+  rel = ((ra - rb).abs().amax(0) / scale).tolist()
+  assert max(rel) <= 1e-3, dict(zip(names, rel, strict=True))
+  assert (ra != 0).any(0).sum() >= 10  # most terms are live after a step: the check has teeth
+  (_, _, term_a, out_a, _), (_, _, term_b, out_b, _) = out.values()
+  assert torch.equal(term_a, term_b) and torch.equal(out_a, out_b)
+  for group in ("actor", "critic"):
+    a, b = (_split(env, out[name][0], group) for name, env in envs.items())
+    for term in a:
+      tol = 0.01 if term == "elevation_map" else 1e-3
+      assert float((a[term] - b[term]).abs().max()) <= tol, (group, term)
