@@ -1,7 +1,7 @@
 """The import graph points down the layers and has no cycle (house style, rule 8).
 
-utils -> terrain -> planner -> perception -> robots -> tasks -> engines -> rl -> eval, sim2sim -> bench,
-viz -> cli. Benchmarks and figures measure and show the layers below them, evaluation and
+utils -> terrain -> planner -> perception -> robots -> tasks -> engines -> rl -> eval, sim2sim
+-> bench, viz -> cli. Benchmarks and figures measure and show the layers below them, evaluation and
 sim-to-sim included; eval and sim2sim do not import each other. Every import counts: module
 level, inside functions and under ``TYPE_CHECKING``.
 """
