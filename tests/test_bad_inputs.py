@@ -80,6 +80,16 @@ CASES = [
   (["play", "{ckpt}", "--steps", "10"], "--steps given without --video"),
   (["eval", "success", "--policy", "{ckpt}", "--video-seconds", "2"], "--video-seconds given"),
   (["plot", "episode", "--checkpoint", "{wrong}"], "weights do not match its kind.json"),
+  (["train", "pretrain", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
+  (["train", "pretrain", "--device", "cpu", "--threads", "999"], r"--threads must be in \[1, "),
+  (["pipeline", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
+  (["bench", "env", "--device", "cpu", "--threads", "999"], r"--threads must be in \[1, "),
+  (["bench", "learning", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
+  (["eval", "success", "--policy", "{ckpt}", "--threads", "0"], r"--threads must be in \[1, "),
+  (
+    ["eval", "success", "--policy", "{ckpt}", "--engine", "mujoco", "--perception", "camera"],
+    "--perception camera: the camera's depth rays run on --engine mjlab only",
+  ),
 ]
 
 

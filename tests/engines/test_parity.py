@@ -112,3 +112,21 @@ def test_rewards_terminations_and_observations_agree_after_a_step(envs):
     for term in a:
       tol = 0.01 if term == "elevation_map" else 1e-3
       assert float((a[term] - b[term]).abs().max()) <= tol, (group, term)
+
+
+def test_engine_choice_and_threads_are_checked_before_any_build():
+  from faststair.engines import check_threads, default_threads, resolve_engine
+
+  assert resolve_engine("auto", "cpu") == "mujoco"
+  assert resolve_engine("auto", "cuda:0") == "mjlab"
+  assert resolve_engine("mjlab", "cpu") == "mjlab"
+  with pytest.raises(ValueError, match="--engine mujoco runs on the CPU; got --device cuda:0"):
+    resolve_engine("mujoco", "cuda:0")
+  with pytest.raises(ValueError, match="--engine must be one of auto, mjlab, mujoco; got 'warp'"):
+    resolve_engine("warp", "cpu")
+  assert check_threads(None) == default_threads()
+  for bad in (0, -1, default_threads() + 1):
+    with pytest.raises(
+      ValueError, match=f"--threads must be in \\[1, {default_threads()}\\].*{bad}"
+    ):
+      check_threads(bad)

@@ -47,11 +47,11 @@ def test_a_renderer_only_with_video(zero_policy, tmp_path, monkeypatch):
   ckpt, _ = zero_policy
   modes = []
 
-  def make_env(cfg, device, *, render_mode=None):
+  def make_env(cfg, device, *, render_mode=None, **_):
     modes.append((render_mode, cfg.viewer.width, cfg.viewer.height, cfg.viewer.max_extra_envs))
     raise _Built
 
-  monkeypatch.setattr("faststair.tasks.env.make_env", make_env)
+  monkeypatch.setattr("faststair.engines.make_env", make_env)
   args = EvalFootholdArgs(policy=[f"hold={ckpt}"], num_robots=2, device="cpu", out=tmp_path)
   for video in (None, tmp_path / "v.mp4"):
     with pytest.raises(_Built):

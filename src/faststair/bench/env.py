@@ -1,8 +1,13 @@
-"""`faststair bench env`: env-steps/s of the stair task beside mjlab's own rough velocity task.
+"""`faststair bench env`: env-steps/s of the stair task beside mjlab's own rough velocity task,
+and of the stair task on the MuJoCo C engine beside the same task on mjlab.
 
-Both tasks are built for the same robot, number of environments and device, and stepped with
-the same (zero, i.e. default-pose) actions, so the ratio isolates what FastStair adds per step:
-the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms.
+Every task is built for the same robot, number of environments and device, and stepped with
+the same (zero, i.e. default-pose) actions, so the first ratio isolates what FastStair adds per
+step (the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms)
+and the second what the engine changes. On the MuJoCo C engine the step is split into phases:
+physics (`mj_step`/`mj_forward` in the threads), sync (rows written into C and fields copied
+out), rays (the terrain casts) and the rest (mjlab's managers: actions, observations, rewards,
+terminations, events, commands, the planner among them).
 The planner's ms/step is timed after the throughput, in steps CUDA-synchronised around the
 planner call alone (so the stalls do not bias the throughput). For
 a robot other than the G1 the G1's two tasks are timed too and reported beside it.
@@ -15,6 +20,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
 
 
@@ -26,6 +32,8 @@ class BenchEnvArgs:
   """Parallel environments."""
   device: str = "auto"
   """cpu, cuda, cuda:N or auto."""
+  engine: EngineOption = "auto"
+  threads: ThreadsOption = None
   robot: str = "g1"
   """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
   robot_description: RobotDescription = None
@@ -41,24 +49,35 @@ class BenchEnvArgs:
     return bench_env(self)
 
 
-def _throughput(cfg, device: str, steps: int, warmup: int) -> dict:
+def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads) -> dict:
   import torch
 
-  from faststair.tasks.env import make_env
+  from faststair.engines import make_env
 
-  env = make_env(cfg, device)
+  env = make_env(cfg, device, engine=engine, threads=threads)
   env.reset()
   actions = torch.zeros(env.num_envs, env.action_manager.total_action_dim, device=device)
   sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
   for _ in range(warmup):
     env.step(actions)
   sync()
+  phases = getattr(env.sim, "phase_s", None)
+  if phases is not None:
+    phases.clear()
   start = time.perf_counter()
   for _ in range(steps):
     env.step(actions)
   sync()
   elapsed = time.perf_counter() - start
-  out = {"env_steps_per_s": env.num_envs * steps / elapsed, "ms_per_step": 1e3 * elapsed / steps}
+  out = {
+    "engine": engine,
+    "env_steps_per_s": env.num_envs * steps / elapsed,
+    "ms_per_step": 1e3 * elapsed / steps,
+  }
+  if phases is not None:
+    ms = {k: 1e3 * v / steps for k, v in phases.items()}
+    ms["managers"] = out["ms_per_step"] - sum(ms.values())
+    out["phase_ms_per_step"] = ms
   if "foothold" in env.command_manager.active_terms:
     command = env.command_manager.get_term("foothold")
     command.cfg.sync_planner_timing = True
@@ -71,42 +90,58 @@ def _throughput(cfg, device: str, steps: int, warmup: int) -> dict:
   return out
 
 
-def _bench_robot(robot, args: BenchEnvArgs, device: str) -> dict:
-  """Both tasks of one robot: {"tasks": {task id: throughput}, "ratio": FastStair / velocity}."""
+def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> dict:
+  """The tasks of one robot: {"tasks": {task id: throughput}, "ratio": FastStair / velocity on
+  mjlab, and with the mujoco engine "engine_ratio": FastStair on mujoco / on mjlab}."""
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
+  ours = f"FastStair-Pretrain-{robot.name.upper()}"
+  runs = [
+    (robot.velocity_task_id, lambda: robot.velocity_env_cfg(False), "mjlab"),
+    (ours, lambda: stairs_env_cfg(robot, "pretrain"), "mjlab"),
+  ]
+  if engine == "mujoco":
+    runs.append((f"{ours} (mujoco)", lambda: stairs_env_cfg(robot, "pretrain"), "mujoco"))
   results = {}
-  for name, make in (
-    (robot.velocity_task_id, lambda: robot.velocity_env_cfg(False)),
-    (f"FastStair-Pretrain-{robot.name.upper()}", lambda: stairs_env_cfg(robot, "pretrain")),
-  ):
+  for name, make, on in runs:
     cfg = make()
     cfg.scene.num_envs = args.num_envs
     print(f"[bench env] {name}: building {args.num_envs} envs on {device} ...", flush=True)
-    results[name] = _throughput(cfg, device, args.steps, args.warmup)
-    r = results[name]
+    results[name] = r = _throughput(cfg, device, args.steps, args.warmup, on, args.threads)
     extra = f", planner {r['planner_ms_per_step']:.2f} ms" if "planner_ms_per_step" in r else ""
+    if "phase_ms_per_step" in r:
+      extra += "; ms per step: " + ", ".join(
+        f"{k} {v:.1f}" for k, v in r["phase_ms_per_step"].items()
+      )
     print(
       f"[bench env] {name}: {r['env_steps_per_s']:.0f} env-steps/s "
       f"({r['ms_per_step']:.2f} ms per step{extra})",
       flush=True,
     )
-  base, ours = (results[k]["env_steps_per_s"] for k in results)
-  return {"tasks": results, "ratio": ours / base}
+  rate = {k: v["env_steps_per_s"] for k, v in results.items()}
+  out = {"tasks": results, "ratio": rate[ours] / rate[robot.velocity_task_id]}
+  if engine == "mujoco":
+    out["engine_ratio"] = rate[f"{ours} (mujoco)"] / rate[ours]
+  return out
 
 
 def bench_env(args: BenchEnvArgs) -> dict:
+  from faststair.engines import check_threads, resolve_engine
   from faststair.rl.launch import resolve_device
   from faststair.robots import robot_spec
 
   if args.num_envs < 1 or args.steps < 1:
     raise ValueError(f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}")
   device = resolve_device(args.device)
+  engine = resolve_engine(args.engine, device)
+  threads = check_threads(args.threads)
   robot = robot_spec(args.robot, args.robot_description)
-  summary = {"device": device, "num_envs": args.num_envs, "robot": robot.name}
-  summary.update(_bench_robot(robot, args, device))
+  summary = {"device": device, "num_envs": args.num_envs, "robot": robot.name, "engine": engine}
+  if engine == "mujoco":
+    summary["threads"] = threads
+  summary.update(_bench_robot(robot, args, device, engine))
   if robot.name != "g1" and args.beside_g1:
-    g1 = _bench_robot(robot_spec("g1"), args, device)
+    g1 = _bench_robot(robot_spec("g1"), args, device, engine)
     ours, ref = (
       r["tasks"][f"FastStair-Pretrain-{n.upper()}"]["env_steps_per_s"]
       for r, n in ((summary, robot.name), (g1, "g1"))
@@ -123,4 +158,9 @@ def bench_env(args: BenchEnvArgs) -> dict:
     f"ratio FastStair/{robot.velocity_task_id} env-steps/s at N={args.num_envs}: "
     f"{summary['ratio']:.3f}"
   )
+  if "engine_ratio" in summary:
+    print(
+      f"ratio FastStair on mujoco ({threads} threads) / on mjlab, env-steps/s at "
+      f"N={args.num_envs}: {summary['engine_ratio']:.2f}"
+    )
   return summary

@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
+from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
 
 if TYPE_CHECKING:  # torch is imported where it runs: `--help` must not wait for it
@@ -46,6 +47,8 @@ class BenchLearningArgs:
   seeds: tuple[int, ...] = (0, 1)
   device: str = "auto"
   """cpu, cuda, cuda:N or auto."""
+  engine: EngineOption = "auto"
+  threads: ThreadsOption = None
   robot: str = "g1"
   robot_description: RobotDescription = None
   clip_reward_at_zero: bool | None = None
@@ -166,13 +169,13 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
   import torch
   from mjlab.rl import MjlabOnPolicyRunner, RslRlVecEnvWrapper
 
-  from faststair.tasks.env import make_env
+  from faststair.engines import make_env
 
   env_cfg, agent_cfg = wiring_preset(robot, preset)
   env_cfg.scene.num_envs = args.num_envs
   env_cfg.seed = agent_cfg.seed = seed
   agent_cfg.logger = "tensorboard"
-  env = make_env(env_cfg, device)
+  env = make_env(env_cfg, device, engine=args.engine, threads=args.threads)
   if preset.clip_reward_at_zero:
     compute = env.reward_manager.compute
     env.reward_manager.compute = lambda dt: compute(dt).clamp_(min=0.0)
@@ -320,6 +323,7 @@ def separation(runs: dict, key: str) -> dict:
 
 
 def bench_learning(args: BenchLearningArgs) -> dict:
+  from faststair.engines import check_threads, resolve_engine
   from faststair.rl.launch import resolve_device
   from faststair.robots import robot_spec
 
@@ -330,8 +334,10 @@ def bench_learning(args: BenchLearningArgs) -> dict:
     )
   if args.out.exists() and not args.out.is_dir():
     raise NotADirectoryError(f"--out {args.out} exists and is not a directory")
-  args.out.mkdir(parents=True, exist_ok=True)
   device = resolve_device(args.device)
+  resolve_engine(args.engine, device)
+  check_threads(args.threads)
+  args.out.mkdir(parents=True, exist_ok=True)
   robot = robot_spec(args.robot, args.robot_description)
   preset = PRESET_DEFAULTS[args.preset]
   overrides = {

@@ -5,7 +5,9 @@ config, so every term, command, event and the planner call is the same code on b
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
+
+import tyro
 
 from faststair.utils.console import quiet_stdout, quiet_warp
 
@@ -15,6 +17,20 @@ if TYPE_CHECKING:
 Engine = Literal["auto", "mjlab", "mujoco"]
 """``auto``: mujoco on a CPU device, mjlab on CUDA."""
 ENGINES = ("auto", "mjlab", "mujoco")
+
+EngineOption = Annotated[
+  Engine,
+  tyro.conf.arg(
+    help="Physics engine: mujoco (MuJoCo C, N envs stepped in threads: CPUs), mjlab (MuJoCo "
+    "Warp: GPUs, and the reference), or auto (mujoco on a CPU device, mjlab on CUDA)."
+  ),
+]
+"""The ``--engine`` option of every command that builds the task's envs."""
+ThreadsOption = Annotated[
+  int | None,
+  tyro.conf.arg(help="Threads of the mujoco engine (default: every core of this machine)."),
+]
+"""The ``--threads`` option beside ``--engine``."""
 
 
 def resolve_engine(engine: str, device: str) -> Literal["mjlab", "mujoco"]:

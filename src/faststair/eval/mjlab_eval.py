@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
+from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
 
 if TYPE_CHECKING:  # numpy and torch are imported where they run: `--help` must not wait for them
@@ -80,6 +81,8 @@ class EvalArgs:
   """The actor's map: the ray-cast truth, the simulated head camera (D435i model + fusion),
   or both side by side (camera runs are named "<policy> (camera)")."""
   device: str = "auto"
+  engine: EngineOption = "auto"
+  threads: ThreadsOption = None
   robot: str = "g1"
   """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
   robot_description: RobotDescription = None
@@ -196,9 +199,10 @@ def rollout(
   offscreen renderer. Its frames are rendered before the steps that start a frame period, at
   the nearest whole division of the control rate to 30 fps.
   """
+  from faststair.engines import make_env
   from faststair.rl.contract import load_policy
   from faststair.rl.launch import resolve_device
-  from faststair.tasks.env import make_env, offscreen_video_cfg
+  from faststair.tasks.env import offscreen_video_cfg
 
   device = resolve_device(args.device)
   actor, contract = load_policy(checkpoint)
@@ -206,7 +210,15 @@ def rollout(
   cfg, edge = eval_env_cfg(args, contract, up=up, vx=vx, resample_s=resample_s, camera=camera)
   if video is not None:
     offscreen_video_cfg(cfg, args.video_width, args.video_height)
-  env = make_env(cfg, device, render_mode=None if video is None else "rgb_array")
+  # The camera-perception variant casts its depth rays on MuJoCo Warp (mjlab) only.
+  engine = "mjlab" if camera and args.engine == "auto" else args.engine
+  env = make_env(
+    cfg,
+    device,
+    engine=engine,
+    threads=args.threads,
+    render_mode=None if video is None else "rgb_array",
+  )
   try:
     return _rollout(env, device, args, actor, act, edge, video)
   finally:
@@ -369,13 +381,21 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   """Everything checked before the first rollout: values (an error naming the option), the
   output directory, each policy's loadability and kind; one warning line per speed outside a
   policy's trained command band (the paper's 2.0 m/s is, for every stage)."""
+  from faststair.engines import check_threads, resolve_engine
   from faststair.rl.checkpoints import load_checkpoint
   from faststair.rl.contract import PolicyContract
+  from faststair.rl.launch import resolve_device
   from faststair.tasks.stages import stage_spec
   from faststair.utils.checks import output_dir, require_range, warn_outside
 
   if args.num_robots < 1:
     raise ValueError(f"--num-robots must be >= 1, got {args.num_robots}")
+  check_threads(args.threads)
+  resolve_engine(args.engine, resolve_device(args.device))
+  if args.engine == "mujoco" and args.perception != "ground-truth":
+    raise ValueError(
+      f"--perception {args.perception}: the camera's depth rays run on --engine mjlab only"
+    )
   require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
   require_range("--step-height", args.step_height, 0.0, MAX_RISE_M, lo_open=True, unit="m")
   require_range("--tread", args.tread, 0.1, 2.0, unit="m")

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import tyro
 
+from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import CONTRACT_FILE, PolicyContract
 from faststair.rl.progress import PROGRESS_FILE, read_progress
@@ -111,6 +112,8 @@ class ChunkRunArgs:
   robot: str = "g1"
   num_envs: int = 4096
   device: str = "auto"
+  engine: EngineOption = "auto"
+  threads: ThreadsOption = None
   iterations: int | None = None
   """The stage's total iterations; None: the paper preset's budget."""
   bench: Path | None = None
@@ -178,6 +181,7 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
 
 
 def run_chunk(args: ChunkRunArgs) -> ChunkReport:
+  from faststair.engines import check_threads, resolve_engine
   from faststair.rl.launch import resolve_device
   from faststair.rl.pipeline import PRESETS
   from faststair.rl.train import TrainArgs, train_stage
@@ -190,6 +194,8 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     # committed-file limit: refused before the device time is spent, not at commit.
     raise ValueError("the lora stage cannot be trained in chunks yet: its checkpoint is over 10 MB")
   device = resolve_device(args.device)
+  resolve_engine(args.engine, device)
+  check_threads(args.threads)
   run_dir = args.work_dir / "run"
   inits = seed_run_dir(args.checkpoints, run_dir, args.stage)
   resumed = newest(run_dir / args.stage)
@@ -213,6 +219,8 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     num_envs=args.num_envs,
     iterations=budget,
     device=device,
+    engine=args.engine,
+    threads=args.threads,
     run_dir=run_dir,
     resume=True,
     robot=args.robot,

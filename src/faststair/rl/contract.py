@@ -605,8 +605,8 @@ def contract_for_task(robot: RobotSpec, stage: Stage) -> PolicyContract:
   """The contract `faststair train` would write for `stage` on `robot`, from a one-robot
   build of the task (seconds on a CPU): the real observation and action layout, without a
   training run (`faststair bench policy`, tests)."""
+  from faststair.engines import make_env
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
-  from faststair.tasks.env import make_env
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   cfg = stairs_env_cfg(robot, stage, play=True)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
 from faststair.tasks.stages import STAGES, stage_spec
 from faststair.utils.io import write_json_atomic
@@ -48,6 +49,8 @@ class PipelineArgs:
   run_dir: Path = Path("runs/faststair")
   device: str = "auto"
   """cpu, cuda, cuda:N, or auto (cuda when available)."""
+  engine: EngineOption = "auto"
+  threads: ThreadsOption = None
   robot: str = "g1"
   """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
   robot_description: RobotDescription = None
@@ -78,6 +81,8 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
       num_envs=preset.num_envs,
       iterations=budgets[stage],
       device=args.device,
+      engine=args.engine,
+      threads=args.threads,
       run_dir=args.run_dir,
       resume=True,
       robot=args.robot,

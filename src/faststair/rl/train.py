@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from faststair.engines import EngineOption, ThreadsOption, check_threads, make_env, resolve_engine
 from faststair.rl.checkpoints import load_checkpoint
 from faststair.rl.contract import CONTRACT_FILE, PolicyContract
 from faststair.rl.launch import (
@@ -49,6 +50,8 @@ class TrainArgs:
   """Total PPO iterations of this stage (24 env steps each); with --resume, the total."""
   device: str = "auto"
   """cpu, cuda, cuda:N, or auto (cuda when available)."""
+  engine: EngineOption = "auto"
+  threads: ThreadsOption = None
   run_dir: Path = Path("runs/faststair")
   """Run directory; this stage writes RUN_DIR/<stage>/."""
   resume: bool = False
@@ -190,6 +193,10 @@ def train_stage(
   _, _, world = worker_rank()
   inits = dict(inits or {})
   plan = launch_plan(args.gpu_ids, args.device) if world == 1 else None
+  # The engine and its threads are checked for the device the plan chose (a torchrunx worker's
+  # is a GPU): before the stage directory is touched.
+  resolve_engine(args.engine, plan.device if plan is not None else "cuda")
+  check_threads(args.threads)
   stage_dir = (args.run_dir / stage).resolve()
   checked = _check_inputs(stage, args, inits, stage_dir)
   # One writer per stage directory, taken by the launching process (held over a torchrunx
@@ -245,6 +252,7 @@ def _train_stage(
   rank, local_rank, _ = worker_rank()
   spec, robot, init_contracts = checked
   device = plan.device if plan is not None else f"cuda:{local_rank}"
+  engine = resolve_engine(args.engine, device)
   if rank == 0:
     _remove_orphans(stage_dir)
   previous = resumable_checkpoint(stage_dir) if args.resume else latest_checkpoint(stage_dir)
@@ -274,7 +282,6 @@ def _train_stage(
 
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.rl.runner import FastStairRunner
-  from faststair.tasks.env import make_env
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   env_cfg = stairs_env_cfg(robot, stage)
@@ -297,8 +304,11 @@ def _train_stage(
   agent_cfg.save_interval = args.save_interval
 
   if rank == 0:
-    print(f"[faststair] {stage}: building {args.num_envs} envs on {device} ...", flush=True)
-  env = make_env(env_cfg, device, verbose=args.verbose)
+    print(
+      f"[faststair] {stage}: building {args.num_envs} envs on {device} ({engine} engine) ...",
+      flush=True,
+    )
+  env = make_env(env_cfg, device, engine=engine, threads=args.threads, verbose=args.verbose)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   stage_dir.mkdir(parents=True, exist_ok=True)
   if rank == 0:

@@ -77,9 +77,9 @@ def rollout(args: PlotEpisodeArgs) -> dict:
   from mjlab.rl import RslRlVecEnvWrapper
   from tensordict import TensorDict
 
+  from faststair.engines import make_env
   from faststair.eval.mjlab_eval import latch_swing_targets, touchdowns, update_touchdowns
   from faststair.rl.contract import load_policy
-  from faststair.tasks.env import make_env
 
   contract = actor = None
   if args.checkpoint is not None:

@@ -201,9 +201,9 @@ def _vec_env(cfg, contract: PolicyContract, checkpoint: Path, device: str, rende
   """The env as rsl_rl sees it (mjlab's wrapper: the policy's action clip, reset once)."""
   from mjlab.rl import RslRlVecEnvWrapper
 
-  from faststair.tasks.env import make_env
+  from faststair.engines import make_env
 
-  env = make_env(cfg, device, render_mode=render_mode)
+  env = make_env(cfg, device, engine="mjlab", render_mode=render_mode)
   try:
     _check_layout(env, contract, checkpoint)
     return RslRlVecEnvWrapper(env, clip_actions=contract.clip_actions)

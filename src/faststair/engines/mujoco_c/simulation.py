@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import copy
 import os
+import time
+from collections import defaultdict
 from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
@@ -150,12 +152,15 @@ class MujocoCSimulation(Simulation):
     self._casters: list[tuple[object, StaticTerrainCaster]] = []
     self._model_rows: list[tuple[str, np.ndarray]] = []
     self._must_push = np.ones(n, dtype=bool)
+    self.phase_s: defaultdict[str, float] = defaultdict(float)
+    """Seconds spent so far in "physics" (the threads), "sync" (torch <-> C) and "rays"."""
     self._push()
 
   # Sync between the torch mirrors and C.
 
   def _pull(self, name: str) -> None:
     """Copy field `name` of every env from C into its mirror."""
+    t0 = time.perf_counter()
     out = self._np[name]
     if name == "time":
       out[:, 0] = [d.time for d in self._datas]
@@ -165,6 +170,7 @@ class MujocoCSimulation(Simulation):
     if name in self._snapshot:
       self._snapshot[name][:] = out
     self._stale.discard(name)
+    self.phase_s["sync"] += time.perf_counter() - t0
 
   def _pull_all(self) -> None:
     for name in list(self._stale):
@@ -172,6 +178,7 @@ class MujocoCSimulation(Simulation):
 
   def _push(self) -> None:
     """Copy into C every input row a term wrote since the last sync."""
+    t0 = time.perf_counter()
     for f in INPUT_FIELDS:
       if f in self._stale or self._np[f].shape[1] == 0:
         continue  # a stale field was not read, hence not written
@@ -181,6 +188,7 @@ class MujocoCSimulation(Simulation):
         getattr(self._datas[i], f)[:] = mirror[i].reshape(getattr(self._datas[i], f).shape)
       snap[rows] = mirror[rows]
     self._must_push[:] = False
+    self.phase_s["sync"] += time.perf_counter() - t0
 
   def _refresh_model_rows(self) -> None:
     """The per-env model fields, as (field, mirror ``[num_envs, ...]``) pairs."""
@@ -191,6 +199,7 @@ class MujocoCSimulation(Simulation):
 
   def _run(self, fn) -> None:
     """`fn(model, data)` for every env, one slice of envs per thread."""
+    t0 = time.perf_counter()
     rows = self._model_rows
 
     def work(k: int) -> None:
@@ -205,6 +214,7 @@ class MujocoCSimulation(Simulation):
     else:
       for future in [self._pool.submit(work, k) for k in range(len(self._slices))]:
         future.result()
+    self.phase_s["physics"] += time.perf_counter() - t0
 
   # mjlab's Simulation interface.
 
@@ -267,11 +277,13 @@ class MujocoCSimulation(Simulation):
       return
     ctx = self._sensor_context
     ctx.prepare()
+    t0 = time.perf_counter()
     for sensor, caster in self._casters:
       dist, geom, normal = caster.cast_down(sensor._cached_world_origins, sensor.cfg.max_distance)
       wp.to_torch(sensor._ray_dist).copy_(dist)
       wp.to_torch(sensor._ray_geomid).copy_(geom)
       wp.to_torch(sensor._ray_normal).view(normal.shape).copy_(normal)
+    self.phase_s["rays"] += time.perf_counter() - t0
     ctx.finalize()
 
   def close(self) -> None:
