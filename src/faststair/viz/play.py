@@ -40,7 +40,8 @@ VIEW_DISTANCE_M, VIEW_ELEVATION_DEG = 4.0, 20.0
 
 @dataclass(kw_only=True)
 class PlayArgs:
-  """Watch a checkpoint climb stairs in mjlab's browser viewer, or record it to an MP4."""
+  """Watch a checkpoint climb stairs in mjlab's browser viewer, or record it to an MP4 (on the
+  mjlab engine only: the viewer and the renderer read MuJoCo Warp's model)."""
 
   checkpoint: tyro.conf.Positional[Path]
   """RUN/<stage>/model_<iter>.pt of any stage; the kind.json beside it names stage and robot."""
