@@ -146,6 +146,7 @@ def test_malformed_fields_are_named(contract, tmp_path):
     (("control", "decimation"), 4.0, r"control.decimation must be an integer >= 1, got 4.0"),
     (("critic", "hidden_dims"), [-1], r"critic.hidden_dims\[0\] must be an integer >= 1"),
     (("actions", "joint_names"), "jj", r"joint_names must be a non-empty list of strings"),
+    (("engine",), "warp", r"engine must be mjlab or mujoco, got 'warp'"),
   ]
   for keys, value, message in cases:
     d = json.loads(json.dumps(good))

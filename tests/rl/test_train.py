@@ -22,6 +22,7 @@ def test_first_run_writes_checkpoints_configs_and_kind(run_dir):
   assert (stage / "params" / "agent.yaml").exists()
   contract = PolicyContract.read(stage / "kind.json")
   assert (contract.stage, contract.robot, contract.actor_obs_dim) == ("pretrain", "g1", 1023)
+  assert contract.engine == "mujoco"  # --engine auto on a CPU: the MuJoCo C engine
   assert isinstance(contract.actor, MlpActor) and contract.actor.hidden_dims == (512, 256, 128)
   assert (contract.control.control_dt, contract.control.decimation) == (0.02, 4)
   assert contract.action_dim == len(contract.action_joint_names) == 29
@@ -83,3 +84,19 @@ def test_max_minutes_writes_a_checkpoint_stops_and_resumes(tmp_path, capsys):
   assert latest_checkpoint(tmp_path / "pretrain")[1] == 1
   with pytest.raises(ValueError, match="--max-minutes must be > 0, got 0"):
     TrainPretrainArgs(iterations=1, max_minutes=0, **args).run()
+
+
+def test_a_checkpoint_trained_on_the_cpu_engine_evaluates_and_exports_through_mjlab(
+  run_dir, tmp_path
+):
+  from faststair.eval.mjlab_eval import EvalFootholdArgs, run_eval
+  from faststair.rl.export import export_policy
+
+  ckpt = run_dir / "pretrain" / "model_2.pt"
+  args = EvalFootholdArgs(
+    policy=[f"cpu={ckpt}"], num_robots=2, duration=1.0, device="cpu", engine="mjlab", out=tmp_path
+  )
+  results = run_eval("foothold", args)
+  assert "cpu" in str(results) and (tmp_path / "results.json").is_file()
+  onnx = export_policy(ckpt, tmp_path / "policy.onnx")
+  assert onnx.stat().st_size > 100_000

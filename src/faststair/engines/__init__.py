@@ -61,6 +61,13 @@ def check_threads(threads: int | None) -> int:
   return threads
 
 
+def engine_of(env: ManagerBasedRlEnv) -> Literal["mjlab", "mujoco"]:
+  """The engine a built env runs on."""
+  from faststair.engines.mujoco_c import MujocoCRlEnv
+
+  return "mujoco" if isinstance(env, MujocoCRlEnv) else "mjlab"
+
+
 def make_env(
   cfg: ManagerBasedRlEnvCfg,
   device: str,

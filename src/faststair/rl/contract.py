@@ -21,7 +21,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from faststair.tasks.stages import LORA_ALPHA, LORA_RANK, LORA_SWITCH_VX, Stage, stage_spec
 
@@ -197,6 +197,9 @@ class PolicyContract:
   action_joint_names: tuple[str, ...]
   """The joints the actions drive, in action order."""
   control: ControlRate
+  engine: Literal["mjlab", "mujoco"] = "mjlab"
+  """The engine it was trained on (mjlab: MuJoCo Warp; mujoco: MuJoCo C). Either engine loads,
+  evaluates and exports it: the task, its observations and its physics are the same."""
   clip_actions: float | None = None
   """rsl_rl's action clip (None: unclipped)."""
   init_from: Mapping[str, str] = field(default_factory=dict)
@@ -246,6 +249,7 @@ class PolicyContract:
       },
       "actions": {"dim": self.action_dim, "joint_names": list(self.action_joint_names)},
       "control": dataclasses.asdict(self.control),
+      "engine": self.engine,
       "clip_actions": self.clip_actions,
       "init_from": dict(self.init_from),
       "deployment": dict(self.deployment),
@@ -273,6 +277,8 @@ class PolicyContract:
       control = _dict(d["control"], "control")
       clip = d["clip_actions"]
       description = d["robot_description"]
+      if d["engine"] not in ("mjlab", "mujoco"):
+        raise _Malformed(f"engine must be mjlab or mujoco, got {d['engine']!r}")
       if not isinstance(d["obs_normalization"], bool):
         raise _Malformed(f"obs_normalization must be true or false, got {d['obs_normalization']!r}")
       return cls(
@@ -294,6 +300,7 @@ class PolicyContract:
           physics_dt=_float(control["physics_dt"], "control.physics_dt"),
           decimation=_int(control["decimation"], "control.decimation"),
         ),
+        engine=d["engine"],
         clip_actions=None if clip is None else _float(clip, "clip_actions"),
         init_from={str(k): str(v) for k, v in _dict(d["init_from"], "init_from").items()},
         deployment=_dict(d["deployment"], "deployment"),
@@ -488,6 +495,8 @@ class PolicyContract:
     with `agent_cfg` (its PPO config), started from `inits`."""
     from mjlab.rl.exporter_utils import get_base_metadata
 
+    from faststair.engines import engine_of
+
     if abs(env.step_dt - robot.control_dt) > 1e-9:
       raise ValueError(
         f"the task steps every {env.step_dt} s, robot {robot.name!r} is controlled every "
@@ -534,6 +543,7 @@ class PolicyContract:
         physics_dt=float(env.physics_dt),
         decimation=int(env.cfg.decimation),
       ),
+      engine=engine_of(env),
       clip_actions=agent_cfg.clip_actions,
       init_from={s: str(Path(p).resolve()) for s, p in inits.items()},
       deployment=deployment,
@@ -580,6 +590,7 @@ def _from_v1(d: dict) -> dict:
       "observations": {"actor": {"terms": terms, "dims": dims}, "critic_dim": d["critic_obs_dim"]},
       "actions": {"dim": d["action_dim"], "joint_names": dep.pop("action_joint_names")},
       "control": {"control_dt": control_dt, "physics_dt": physics_dt, "decimation": decimation},
+      "engine": "mjlab",  # the only engine there was
       "clip_actions": dep.pop("clip_actions", None),
       "init_from": d.get("init_from") or {},
       "deployment": dep,
