@@ -167,8 +167,19 @@ def test_bench_env_reports_oli_beside_the_g1(oli_description, capsys):
   res = BenchEnvArgs(
     robot="oli", robot_description=oli_description, num_envs=2, steps=2, warmup=1, device="cpu"
   ).run()
-  assert set(res["tasks"]) == {"FastStair-Velocity-Rough-OLI", "FastStair-Pretrain-OLI"}
-  assert set(res["g1"]["tasks"]) == {"Mjlab-Velocity-Rough-Unitree-G1", "FastStair-Pretrain-G1"}
+  # --engine auto on a CPU: the stair task on mjlab and on the MuJoCo C engine (Oli's closed
+  # ankle and waist linkages included).
+  assert set(res["tasks"]) == {
+    "FastStair-Velocity-Rough-OLI",
+    "FastStair-Pretrain-OLI",
+    "FastStair-Pretrain-OLI (mujoco)",
+  }
+  assert set(res["g1"]["tasks"]) == {
+    "Mjlab-Velocity-Rough-Unitree-G1",
+    "FastStair-Pretrain-G1",
+    "FastStair-Pretrain-G1 (mujoco)",
+  }
+  assert res["tasks"]["FastStair-Pretrain-OLI (mujoco)"]["env_steps_per_s"] > 0
   ours = res["tasks"]["FastStair-Pretrain-OLI"]["env_steps_per_s"]
   ref = res["g1"]["tasks"]["FastStair-Pretrain-G1"]["env_steps_per_s"]
   assert res["g1"]["faststair_throughput_vs_g1"] == pytest.approx(ours / ref)
