@@ -29,7 +29,6 @@ def test_bench_env_prints_the_ratios_last(tmp_path, capsys):
   assert abs(saved["engine_ratio"] - rates[cpu] / rates[ours]) < 1e-9
   phases = saved["tasks"][cpu]["phase_ms_per_step"]
   assert set(phases) == {"physics", "sync", "rays", "managers"}
-  assert phases["physics"] > 0 and phases["rays"] > 0
-  # The phases add up to the measured step.
-  assert abs(sum(phases.values()) - saved["tasks"][cpu]["ms_per_step"]) < 1e-6
+  assert phases["physics"] > 0 and phases["rays"] > 0 and phases["sync"] > 0
+  assert phases["managers"] > 0  # the rest of the step: what the engine does not time
   assert saved["tasks"][ours]["planner_ms_per_step"] > 0

@@ -8,6 +8,7 @@ terminations; then one control step of physics from the same actions.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
@@ -130,3 +131,42 @@ def test_engine_choice_and_threads_are_checked_before_any_build():
       ValueError, match=f"--threads must be in \\[1, {default_threads()}\\].*{bad}"
     ):
       check_threads(bad)
+
+
+def test_each_env_steps_with_its_own_randomised_model_rows(envs):
+  env = envs["mujoco"]
+  _reset(envs)
+  _step_both(envs)
+  sim = env.sim
+  friction = sim.model.geom_friction[:].numpy()
+  masses = sim.model.body_mass[:].numpy()
+  assert not np.allclose(masses[0], masses[1])  # randomised per env
+  for k, envs_k in enumerate(sim._slices):
+    last = envs_k[-1]  # the thread's working model holds the last env it stepped
+    np.testing.assert_allclose(sim._models[k].geom_friction, friction[last], rtol=1e-6)
+    np.testing.assert_allclose(sim._models[k].body_mass, masses[last], rtol=1e-6)
+
+
+def test_a_diverging_env_is_not_put_back_at_its_start(envs):
+  """MuJoCo C's auto-reset is off: the NaN reaches mjlab, as on MuJoCo Warp."""
+  env = envs["mujoco"]
+  _reset(envs)
+  env.sim.data.qvel[0, 0] = float("nan")
+  env.sim.step()
+  qpos = env.sim.data.qpos[:]
+  assert torch.isnan(qpos[0]).any()
+  assert torch.isfinite(qpos[1:]).all()
+  _reset(envs)  # the module's envs, usable again
+
+
+def test_fields_the_engine_does_not_compute_are_refused():
+  from faststair.engines.mujoco_c.simulation import MirrorUnavailable
+
+  env = make_env(_cfg(), "cpu", engine="mujoco", threads=1)
+  try:
+    assert env.sim.data.nworld == NUM_ENVS
+    for name in ("contact", "efc", "nacon"):
+      with pytest.raises(MirrorUnavailable, match=f"sim.data.{name} is not computed"):
+        getattr(env.sim.data, name)
+  finally:
+    env.close()

@@ -27,10 +27,9 @@ State in C stays float64: an env's row is written back to C only when a term cha
 from __future__ import annotations
 
 import copy
-import os
 import time
 from collections import defaultdict
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 
 import mujoco
 import numpy as np
@@ -88,6 +87,8 @@ DERIVED_FIELDS = (
 )
 """Fields MuJoCo computes, copied out of C when read after a step or forward."""
 MIRRORED = frozenset(INPUT_FIELDS + DERIVED_FIELDS + ("time",))
+UNPATCHED_CONST_FIELDS = ("eq_data", "qpos_spring")
+"""Model fields MuJoCo Warp's `set_const` may change that mjlab does not expand per env."""
 
 
 class MirrorUnavailable(AttributeError):
@@ -105,7 +106,7 @@ class _DataBridge(WarpBridge):
     sim = object.__getattribute__(self, "_sim")
     if name in sim._stale:
       sim._pull(name)
-    elif name not in MIRRORED and name in sim._arrays_not_mirrored:
+    elif name in sim._not_mirrored:
       raise MirrorUnavailable(
         f"sim.data.{name} is not computed by the MuJoCo C engine (mirrored fields: "
         f"{', '.join(sorted(MIRRORED))}); run this task on --engine mjlab"
@@ -122,10 +123,11 @@ class MujocoCSimulation(Simulation):
   """
 
   def __init__(self, base: Simulation, threads: int) -> None:
+    from faststair.engines import check_threads
+
     if not str(base.device).startswith("cpu"):
       raise ValueError(f"the MuJoCo C engine runs on the CPU; got device {base.device!r}")
-    if threads < 1 or threads > (os.cpu_count() or 1):
-      raise ValueError(f"--threads must be in [1, {os.cpu_count()}], got {threads}")
+    check_threads(threads)
     self.__dict__.update(vars(base))
     self.threads = threads
     n = self.num_envs
@@ -133,12 +135,18 @@ class MujocoCSimulation(Simulation):
     bounds = np.linspace(0, n, min(threads, n) + 1).round().astype(int)
     self._slices = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     self._models = [copy.copy(self._mj_model) for _ in self._slices]
+    for m in self._models:
+      # MuJoCo C would put a diverging env back at qpos0 mid-episode and only warn; MuJoCo Warp
+      # lets the NaN through, where mjlab's terminations and nan guard see it.
+      m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
     self._pool = ThreadPoolExecutor(len(self._slices)) if len(self._slices) > 1 else None
-    self._arrays_not_mirrored = {
+    # Every array and every struct of arrays (``contact``, ``efc``) outside the mirrors.
+    self._not_mirrored = {
       name
       for name in dir(self._wp_data)
-      if name not in MIRRORED and isinstance(getattr(self._wp_data, name, None), wp.array)
-    }
+      if not name.startswith("_") and name not in MIRRORED
+      and _holds_arrays(getattr(self._wp_data, name, None))
+    }  # fmt: skip
     self._data_bridge = _DataBridge(self._wp_data, self)
     self._np = {f: self._wp_data.__getattribute__(f).numpy().reshape(n, -1) for f in MIRRORED}
     for f in MIRRORED - {"time"}:
@@ -212,7 +220,9 @@ class MujocoCSimulation(Simulation):
     if self._pool is None:
       work(0)
     else:
-      for future in [self._pool.submit(work, k) for k in range(len(self._slices))]:
+      futures = [self._pool.submit(work, k) for k in range(len(self._slices))]
+      wait(futures)  # every thread done with its envs before an error surfaces
+      for future in futures:
         future.result()
     self.phase_s["physics"] += time.perf_counter() - t0
 
@@ -227,10 +237,22 @@ class MujocoCSimulation(Simulation):
 
   def recompute_constants(self, level) -> None:
     """mjlab's `set_const` on the per-env rows; it runs kinematics on the mirrors at qpos0, so
-    the mirrors are synced first and every env is written back to C after."""
+    the mirrors are synced first and every env is written back to C after. `set_const` also
+    writes model fields mjlab does not expand; one it changed would not reach the C models, so
+    that is an error naming it."""
     self._pull_all()
     super().recompute_constants(level)
     self._must_push[:] = True
+    for f in UNPATCHED_CONST_FIELDS:
+      template = getattr(self._mj_model, f).ravel()
+      if template.size == 0:
+        continue
+      now = getattr(self._wp_model, f).numpy().reshape(-1, template.size)
+      if not np.allclose(now, template[None], rtol=1e-5, atol=1e-7):
+        raise ValueError(
+          f"domain randomisation changed model.{f} through set_const, which the MuJoCo C "
+          "engine does not carry into its models; run this task on --engine mjlab"
+        )
 
   def forward(self) -> None:
     self._push()
@@ -239,10 +261,11 @@ class MujocoCSimulation(Simulation):
     self._pull("sensordata")
 
   def step(self) -> None:
-    self._push()
-    self._run(mujoco.mj_step)
-    self._stale.update(DERIVED_FIELDS + STATE_FIELDS + ("time",))
-    self._pull("sensordata")
+    with self.nan_guard.watch(self.data):
+      self._push()
+      self._run(mujoco.mj_step)
+      self._stale.update(DERIVED_FIELDS + STATE_FIELDS + ("time",))
+      self._pull("sensordata")
 
   def reset(self, env_ids: torch.Tensor | None = None) -> None:
     """mjlab's reset of the mirrors (state to the model's defaults; derived fields kept, as
@@ -265,7 +288,8 @@ class MujocoCSimulation(Simulation):
           f"ray-cast sensor {sensor.cfg.name!r}: the MuJoCo C engine casts vertical rays onto "
           "static terrain only (the camera-perception variant runs on --engine mjlab)"
         )
-      groups = sensor.cfg.include_geom_groups or tuple(range(6))
+      groups = sensor.cfg.include_geom_groups
+      groups = tuple(range(6)) if groups is None else tuple(groups)
       casters.append((sensor, StaticTerrainCaster(self._mj_model, self._mj_data, groups)))
     self._sensor_context = ctx
     self._casters = casters
@@ -295,3 +319,12 @@ def _casts_straight_down(sensor: RayCastSensor) -> bool:
   """Every ray of `sensor` points along world -z (a downward pattern, yaw- or world-aligned)."""
   down = sensor._local_directions[:, 2] < -1.0 + 1e-6
   return bool(down.all()) and sensor.cfg.ray_alignment in ("yaw", "world")
+
+
+def _holds_arrays(value) -> bool:
+  """`value` is a Warp array or a struct with Warp-array attributes."""
+  if isinstance(value, wp.array):
+    return True
+  return hasattr(value, "__dict__") and any(
+    isinstance(getattr(value, a, None), wp.array) for a in dir(value) if not a.startswith("_")
+  )

@@ -14,11 +14,15 @@ per env. The terrain is static, so a vertical ray's hit is a function of (x, y) 
   of `mujoco_warp`'s `ray_hfield`, and of MuJoCo's `mj_rayHfield`);
 - the first hit from above is the highest surface over (x, y).
 
+A ray starting inside the terrain is answered as MuJoCo Warp answers it: inside a box, the box's
+bottom face (normal -z); under a height field's surface, its base plane at the geom's z (normal
++z). A point exactly on an edge shared by two boxes takes the box on its +x/+y side (measure
+zero; MuJoCo Warp takes the higher).
+
 The box tops are rasterised once onto the grid of their own edges (every distinct x and y edge
 coordinate), which is exact: inside one cell of that grid every box either covers all of it or
 none of it. A query is two `searchsorted` and a gather; points over a height field add its
-triangle height. The origin is assumed above the terrain (the map scan casts from 1 m above the
-base); a ray starting inside a box is not modelled.
+triangle height.
 """
 
 from __future__ import annotations
@@ -41,7 +45,12 @@ class StaticTerrainCaster:
   """
 
   def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, groups: tuple[int, ...]):
-    geoms = np.flatnonzero(np.isin(model.geom_group, groups))
+    # As MuJoCo Warp's ray: groups above 5 count as 5, and invisible geoms (alpha 0, of the geom
+    # or its material) are not hit.
+    alpha = model.geom_rgba[:, 3].copy()
+    has_mat = model.geom_matid >= 0
+    alpha[has_mat] = np.minimum(alpha[has_mat], model.mat_rgba[model.geom_matid[has_mat], 3])
+    geoms = np.flatnonzero(np.isin(np.minimum(model.geom_group, 5), groups) & (alpha > 0))
     if len(geoms) == 0:
       raise ValueError(f"no geom in groups {groups} to cast rays onto")
     moving = geoms[model.body_weldid[model.geom_bodyid[geoms]] != 0]
@@ -59,7 +68,8 @@ class StaticTerrainCaster:
       if kind not in (_BOX, _HFIELD) or tilted or turned:
         raise ValueError(
           f"the MuJoCo C engine's terrain rays need axis-aligned boxes and height fields; "
-          f"geom {name!r} is a {mujoco.mjtGeom(kind).name} with rotation {rot.round(3).tolist()}"
+          f"geom {name!r} is a {mujoco.mjtGeom(kind).name.removeprefix('mjGEOM_').lower()} "
+          f"with rotation {rot.round(3).tolist()}"
         )
       half = np.abs(rot) @ model.geom_size[g] if kind == _BOX else None
       (boxes if kind == _BOX else hfields).append((g, half))
@@ -132,6 +142,9 @@ class StaticTerrainCaster:
     normal[:, 2] = 1.0
     i = torch.searchsorted(self.xs, xy[:, 0].contiguous(), right=True) - 1
     j = torch.searchsorted(self.ys, xy[:, 1].contiguous(), right=True) - 1
+    # The far edges belong to the last cells (MuJoCo's tests are inclusive).
+    i = torch.where(xy[:, 0] == self.xs[-1], len(self.xs) - 2, i)
+    j = torch.where(xy[:, 1] == self.ys[-1], len(self.ys) - 2, j)
     inside = (i >= 0) & (i < self.top.shape[0]) & (j >= 0) & (j < self.top.shape[1])
     point = torch.nonzero(inside).squeeze(1)
     ii, jj = i[point], j[point]
@@ -172,20 +185,31 @@ class StaticTerrainCaster:
     z[sel], floor[sel] = h[higher], -torch.inf
     geom[sel], normal[sel] = self.hfield_geoms[field[higher]], n[higher]
 
+  def _field_base(self, xy_w: torch.Tensor, geom: torch.Tensor) -> torch.Tensor:
+    """The base plane (geom z) of the height field `geom` ``[...]`` names, -inf for others."""
+    base = torch.full(geom.shape, -torch.inf, dtype=torch.float64)
+    for f, g in enumerate(self.hfield_geoms.tolist()):
+      base = torch.where(geom == g, self.hf_pos[f, 2], base)
+    return base
+
   def cast_down(
     self, pnt_w: torch.Tensor, max_distance: float
   ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Rays from `pnt_w` ``[..., 3]`` straight down: (distance ``[...]``, -1 for a miss or a hit
     beyond `max_distance`; geom id ``[...]``, -1 for a miss; hit normal ``[..., 3]``, zero for a
-    miss). A ray starting inside the terrain leaves it through the underside, as MuJoCo's ray
-    does from inside a box: the box's bottom face, normal -z (0 away and -z on a height field),
-    which mjlab's `TerrainHeightSensor` reads as zero clearance."""
+    miss). A ray starting inside a box hits its bottom face (normal -z, which mjlab's
+    `TerrainHeightSensor` reads as zero clearance); one under a height field's surface hits its
+    base plane (normal +z), as MuJoCo Warp's rays do."""
     top, bottom, geom, normal = self.heights(pnt_w[..., :2])
     z0 = pnt_w[..., 2].to(torch.float64)
     inside = z0 < top
-    dist = torch.where(inside, (z0 - bottom).clamp(min=0.0).nan_to_num(posinf=0.0), z0 - top)
-    normal = torch.where(inside.unsqueeze(-1), normal.new_tensor((0.0, 0.0, -1.0)), normal)
-    miss = ~torch.isfinite(dist) | (dist > max_distance)
+    in_box, in_field = inside & torch.isfinite(bottom), inside & ~torch.isfinite(bottom)
+    # Under a height field's surface: its base plane, the geom's z.
+    dist = torch.where(in_box, z0 - bottom, z0 - top)
+    dist = torch.where(in_field, z0 - self._field_base(pnt_w[..., :2], geom), dist)
+    normal = torch.where(in_box.unsqueeze(-1), normal.new_tensor((0.0, 0.0, -1.0)), normal)
+    normal = torch.where(in_field.unsqueeze(-1), normal.new_tensor((0.0, 0.0, 1.0)), normal)
+    miss = ~torch.isfinite(dist) | (dist < 0) | (dist > max_distance)
     dist = dist.masked_fill(miss, -1.0)
     geom = geom.masked_fill(miss, -1)
     normal = normal.masked_fill(miss.unsqueeze(-1), 0.0)

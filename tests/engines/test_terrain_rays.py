@@ -1,0 +1,108 @@
+"""`StaticTerrainCaster` against hand-computed heights and against MuJoCo's own `mj_ray`."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from faststair.engines.mujoco_c.terrain_rays import StaticTerrainCaster
+
+# Two stacked boxes (a step of 0.2 m onto a 0.1 m slab), a 3 x 3 height field, an invisible box
+# and a box in another group. The height field spans x, y in [-1, 1] around (5, 0), elevation
+# 0.3 m: data rows are y, columns x.
+XML = """
+<mujoco>
+  <asset>
+    <hfield name="hf" nrow="3" ncol="3" size="1 1 0.3 0.1"
+            elevation="0 0 0  0 1 0  0 0 0.5"/>
+  </asset>
+  <worldbody>
+    <geom name="slab" type="box" pos="0 0 0.05" size="1 1 0.05"/>
+    <geom name="step" type="box" pos="0.5 0 0.15" size="0.5 1 0.05"/>
+    <geom name="field" type="hfield" hfield="hf" pos="5 0 0"/>
+    <geom name="ghost" type="box" pos="0 3 1" size="0.5 0.5 1" rgba="1 1 1 0"/>
+    <geom name="other" type="box" pos="0 -3 1" size="0.5 0.5 1" group="3"/>
+    <body name="ball" pos="0 0 2"><freejoint/><geom type="sphere" size="0.1" group="2"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.fixture(scope="module")
+def scene():
+  model = mujoco.MjModel.from_xml_string(XML)
+  data = mujoco.MjData(model)
+  mujoco.mj_forward(model, data)
+  return model, data, StaticTerrainCaster(model, data, (0,))
+
+
+def _heights(caster, points):
+  z, _, geom, _ = caster.heights(torch.tensor(points, dtype=torch.float64))
+  return z.numpy(), geom.numpy()
+
+
+def test_box_tops_by_hand(scene):
+  model, _, caster = scene
+  z, geom = _heights(caster, [[-0.5, 0.0], [0.5, 0.5], [0.99, -0.99], [2.5, 0.0], [0.0, 3.0]])
+  np.testing.assert_allclose(z[:2], [0.1, 0.2])  # the slab, then the step on it
+  assert z[2] == pytest.approx(0.2)
+  assert np.isneginf(z[3]) and geom[3] == -1  # nothing there
+  assert np.isneginf(z[4])  # the invisible box is not hit
+  assert [model.geom(int(g)).name for g in geom[:2]] == ["slab", "step"]
+
+
+def test_height_field_triangles_by_hand(scene):
+  _, _, caster = scene
+  # MuJoCo stores the XML's elevation rows from +y down: compiled rows r (y = -1, 0, 1) are
+  # D = [[0, 0, 0.5], [0, 1, 0], [0, 0, 0]], columns c at x = 4, 5, 6. In cell (r, c) at
+  # fractions (u, v): u >= v: z = 0.3 (d00 + u (d10 - d00) + v (d11 - d10)), else
+  # z = 0.3 (d00 + v (d01 - d00) + u (d11 - d01)), with d10 = D[r][c+1], d01 = D[r+1][c].
+  points = [
+    [4.75, -0.75],  # cell (0, 0), u .75 v .25: 0.3 (0 + 0 + .25 (1 - 0)) = 0.075
+    [4.25, -0.25],  # cell (0, 0), u .25 v .75: 0.3 (0 + 0 + .25 (1 - 0)) = 0.075
+    [5.0, 0.0],  # the centre sample: 0.3
+    [6.0, -1.0],  # the far corner sample (an edge: inclusive): 0.3 * 0.5
+    [5.75, -0.5],  # cell (0, 1), u .75 v .5: 0.3 (0 + .75 (.5 - 0) + .5 (0 - .5)) = 0.0375
+  ]
+  z, _ = _heights(caster, points)
+  np.testing.assert_allclose(z, [0.075, 0.075, 0.3, 0.15, 0.0375], atol=1e-12)
+
+
+def test_agrees_with_mj_ray_from_above(scene):
+  model, data, caster = scene
+  gen = np.random.default_rng(0)
+  xy = np.concatenate([gen.uniform(-1.2, 1.2, (300, 2)), gen.uniform(-1.1, 1.1, (300, 2)) + [5, 0]])
+  pnt = np.c_[xy, np.full(len(xy), 1.5)]
+  dist, geom, _ = caster.cast_down(torch.from_numpy(pnt), max_distance=3.0)
+  group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
+  gid = np.zeros(1, dtype=np.int32)
+  ref = np.array(
+    [mujoco.mj_ray(model, data, p, np.array([0.0, 0, -1]), group, 1, -1, gid) for p in pnt]
+  )
+  np.testing.assert_allclose(dist.numpy(), ref, atol=1e-6)
+
+
+def test_rays_from_inside_the_terrain_and_out_of_range(scene):
+  _, _, caster = scene
+  pnt = torch.tensor([[0.5, 0.0, 0.15], [5.0, 0.0, 0.1], [-0.5, 0.0, 4.0]], dtype=torch.float64)
+  dist, geom, normal = caster.cast_down(pnt, max_distance=3.0)
+  # Inside the step box: its bottom face, 0.05 below, facing down (zero clearance in mjlab).
+  assert dist[0] == pytest.approx(0.05) and normal[0, 2] == -1.0
+  # Under the height field's surface (0.3 there): its base plane at z = 0, facing up.
+  assert dist[1] == pytest.approx(0.1) and normal[1, 2] == 1.0
+  # 3.9 m above the slab with max_distance 3: a miss.
+  assert dist[2] == -1 and geom[2] == -1 and (normal[2] == 0).all()
+
+
+def test_geoms_it_cannot_cast_onto_are_named():
+  model = mujoco.MjModel.from_xml_string(
+    XML.replace('name="step" type="box"', 'name="step" type="box" euler="0 0 30"')
+  )
+  data = mujoco.MjData(model)
+  mujoco.mj_forward(model, data)
+  with pytest.raises(ValueError, match="geom 'step' is a box with rotation"):
+    StaticTerrainCaster(model, data, (0,))
+  with pytest.raises(ValueError, match="static terrain only; geom .* is on a moving body"):
+    StaticTerrainCaster(mujoco.MjModel.from_xml_string(XML), mujoco.MjData(model), (2,))
