@@ -1,7 +1,7 @@
-"""Check that the wheelhouse's install gives a working FastStair stack (on the device, or here).
+"""Check that the wheelhouse's install gives a working FastStair stack (on the host, or here).
 
 Every distribution installed in SITE must have its requirements (markers evaluated for this
-interpreter, extras skipped) met by what is importable, the device image's packages included,
+interpreter, extras skipped) met by what is importable, the host's own packages included,
 and so must FastStair's own; the key modules must import; Warp must start. With a CUDA device,
 one MuJoCo Warp step runs on it.
 

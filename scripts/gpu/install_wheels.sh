@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs on the device machine (no network), after one call per part has copied
+# Runs on the offline GPU host (no network), after one transfer per part has copied
 # .wheelhouse/parts/part-NN and SHA256SUMS into PARTS_DIR: checks every part and their join
 # against SHA256SUMS, installs the wheels into SITE (replacing it) and runs check_install.py.
 # A SITE whose stamp names the same tar is left as it is, so later calls may run this again.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One budgeted chunk of FastStair training on the device (docs/gpu.md):
+# One budgeted chunk of FastStair training on a GPU host, as one time-limited job (docs/gpu.md):
 #   OUT=... scripts/gpu/train_chunk.sh STAGE MINUTES
 # trains STAGE at 4096 envs for MINUTES of wall time in all (benchmark and start-up
 # included), resuming from checkpoints/$ROBOT/STAGE/ if it holds a checkpoint, and writes to
@@ -13,7 +13,7 @@
 set -euo pipefail
 stage=${1:?usage: train_chunk.sh STAGE MINUTES}
 minutes=${2:?usage: train_chunk.sh STAGE MINUTES}
-: "${OUT:?set OUT to the folder the return goes to (the device sets it)}"
+: "${OUT:?set OUT to the folder the return goes to (the job's output folder)}"
 cd "$(dirname "$0")/../.."
 ROBOT=${ROBOT:-g1}
 SITE=${SITE:-/tmp/site}

@@ -1,13 +1,15 @@
-"""Build the wheelhouse that brings FastStair's missing runtime packages to the device machine.
+"""Build the wheelhouse that brings FastStair's missing runtime packages to an offline GPU host.
 
-The device image (scripts/gpu/device_packages.txt) has PyTorch & co but no mjlab, and no
-network; a device call carries at most 64 MiB. So: resolve FastStair's dependencies for the
-device's Python (cp312, manylinux x86_64) against what the image holds, download the wheels it
-lacks, and pack them as one tar cut into parts that each fit in a call beside the working tree.
-scripts/gpu/install_wheels.sh joins, checks and installs them there.
+An offline host (an air-gapped cluster node, a locked-down lab machine) has its own Python
+packages (PyTorch & co, `--host-packages FILE`: its `pip list --format=freeze`) but no mjlab
+and no package index, and what one transfer to it may carry is capped. So: resolve FastStair's
+dependencies for the host's Python (cp312, manylinux x86_64) against what the host holds,
+download the wheels it lacks, and pack them as one tar cut into parts of `--part-mib` each,
+every part fitting in one transfer (`--transfer-mib`) beside the working tree that travels with
+it. scripts/gpu/install_wheels.sh joins, checks and installs them on the host.
 
-  bash scripts/gpu/wheelhouse.sh [--out .wheelhouse] [--part-size-mib N] [--ship NAME]
-                                [--no-download | --check]
+  bash scripts/gpu/wheelhouse.sh --host-packages FILE [--part-mib N] [--transfer-mib M]
+                                [--out .wheelhouse] [--ship NAME] [--no-download | --check]
 """
 
 import argparse
@@ -30,11 +32,11 @@ from packaging.utils import canonicalize_name
 
 ROOT = Path(__file__).resolve().parents[2]
 MIB = 1 << 20
-CALL_LIMIT, MARGIN = 64 * MIB, 2 * MIB
+TRANSFER_MIB, MARGIN = 64.0, 2 * MIB
 TAR = "wheels.tar"
 QUIET = dict(capture_output=True, text=True)
-# The device's python3 is 3.12.3, Ubuntu 24.04's (glibc 2.39); allowing up to manylinux_2_35
-# keeps a margin, and pip there refuses outright a wheel whose tag it cannot run.
+# The example host's python3 is 3.12.3, Ubuntu 24.04's (glibc 2.39); allowing up to
+# manylinux_2_35 keeps a margin, and pip there refuses outright a wheel whose tag it cannot run.
 PLATFORMS = [f"manylinux_2_{n}_x86_64" for n in range(35, 16, -1)]
 PLATFORMS += ["manylinux2014_x86_64", "manylinux2010_x86_64", "manylinux1_x86_64"]
 TARGET = ["--only-binary=:all:", "--python-version", "3.12", "--implementation", "cp"]
@@ -51,8 +53,9 @@ def sha256(path: Path) -> str:
     return hashlib.file_digest(f, "sha256").hexdigest()
 
 
-def device_packages(path: Path) -> dict[str, str | None]:
-  """{normalised name: version or None} from device_packages.txt."""
+def host_packages(path: Path) -> dict[str, str | None]:
+  """{normalised name: version or None} from a host package list (`pip list --format=freeze`
+  or one name a line; ``#`` starts a comment)."""
   out = {}
   for line in path.read_text().splitlines():
     if line := line.split("#", 1)[0].strip():
@@ -63,14 +66,14 @@ def device_packages(path: Path) -> dict[str, str | None]:
 
 def pip(args: list[str], **kw) -> subprocess.CompletedProcess:
   # This machine's pip config adds local wheel folders and a torch cap that say nothing of the
-  # device: ask the index alone.
+  # host: ask the index alone.
   env = {k: v for k, v in os.environ.items() if k not in ("PIP_FIND_LINKS", "PIP_CONSTRAINT")}
   env["PIP_CONFIG_FILE"] = os.devnull
   return subprocess.run([sys.executable, "-m", "pip", *args], env=env, **kw)
 
 
 def python312() -> str:
-  """A Python 3.12 to resolve under, so that pip evaluates markers as the device would."""
+  """A Python 3.12 to resolve under, so that pip evaluates markers as the host would."""
   pyenv = sorted(glob.glob(os.path.expanduser("~/.pyenv/versions/3.12*/bin/python3.12")))
   for cand in ["python3.12", *pyenv]:
     try:
@@ -83,39 +86,39 @@ def python312() -> str:
   return sys.executable
 
 
-def resolve(roots: list[str], device: dict[str, str | None], work: Path) -> tuple[dict, str]:
+def resolve(roots: list[str], host: dict[str, str | None], work: Path) -> tuple[dict, str]:
   """pip's report for installing `roots` into an empty cp312 venv holding metadata-only
-  stand-ins for the device packages of known version: pip keeps those as installed and reads
+  stand-ins for the host packages of known version: pip keeps those as installed and reads
   none of their own dependencies (torch's pin CUDA wheels that the index may not have)."""
   shutil.rmtree(work, ignore_errors=True)
   subprocess.run([python312(), "-m", "venv", "--without-pip", work / "venv"], check=True)
   vpy = str(work / "venv/bin/python")
   purelib = "import sysconfig; print(sysconfig.get_path('purelib'))"
   site = Path(subprocess.run([vpy, "-c", purelib], check=True, **QUIET).stdout.strip())
-  pins = {n: v for n, v in device.items() if v}
+  pins = {n: v for n, v in host.items() if v}
   for name, version in pins.items():
     (info := site / f"{name.replace('-', '_')}-{version}.dist-info").mkdir()
     (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: {version}\n")
   (work / "constraints.txt").write_text("".join(f"{n}=={v}\n" for n, v in pins.items()))
-  # Pinned, pip backtracks to releases that accept the device's versions; only where none do
-  # does it replace a device package, which select() reports as a conflict.
+  # Pinned, pip backtracks to releases that accept the host's versions; only where none do
+  # does it replace a host package, which select() reports as a conflict.
   for mode, extra in (("pinned", ["-c", str(work / "constraints.txt")]), ("unpinned", [])):
     report = work / f"report-{mode}.json"
     args = ["--python", vpy, "install", "--dry-run", "-q", "--report", str(report), *TARGET]
     if (r := pip([*args, *extra, *roots], **QUIET)).returncode == 0:
       return json.loads(report.read_text()), mode
     if mode == "pinned":
-      print(f"!!! no resolution keeps the device's versions:\n{r.stderr}", file=sys.stderr)
-  raise SystemExit(f"pip could not resolve {roots} for the device:\n{r.stderr}")
+      print(f"!!! no resolution keeps the host's versions:\n{r.stderr}", file=sys.stderr)
+  raise SystemExit(f"pip could not resolve {roots} for the host:\n{r.stderr}")
 
 
 def _applies(req: Requirement, extras) -> bool:
   return not req.marker or any(req.marker.evaluate({**MARKERS, "extra": e}) for e in extras)
 
 
-def select(report: dict, roots: list[str], device: dict[str, str | None]):
+def select(report: dict, roots: list[str], host: dict[str, str | None]):
   """(ship, assumed, conflicts): the resolved packages reachable from `roots` other than through
-  a device package; the requirements laid on device packages; the device packages whose known
+  a host package; the requirements laid on host packages; the host packages whose known
   version pip had to replace, with the requirements on them."""
   items = {canonicalize_name(i["metadata"]["name"]): i for i in report["install"]}
   ship, assumed, seen = {}, {}, set()
@@ -123,26 +126,26 @@ def select(report: dict, roots: list[str], device: dict[str, str | None]):
   while todo:
     req, parent = todo.pop()
     name, extras = canonicalize_name(req.name), tuple(sorted(req.extras))
-    on_device = name in device
-    if on_device:
+    on_host = name in host
+    if on_host:
       assumed.setdefault(name, set()).add(f"{str(req).split(';')[0].strip()} <- {parent}")
     if name not in items:
-      if on_device:
-        continue  # pip kept the device's stand-in
+      if on_host:
+        continue  # pip kept the host's stand-in
       raise SystemExit(f"{req} (needed by {parent}) is not in pip's resolution: marker mismatch?")
     item, version = items[name], items[name]["metadata"]["version"]
-    on_device &= device.get(name) in (None, version)
-    if not on_device:
+    on_host &= host.get(name) in (None, version)
+    if not on_host:
       ship[name] = item
     if (name, extras) not in seen:
       seen.add((name, extras))
       for dep in map(Requirement, item["metadata"].get("requires_dist", [])):
-        # The device's copy has its own base dependencies; only what an extra adds may lack.
-        if _applies(dep, extras or [""]) and not (on_device and _applies(dep, [""])):
+        # The host's copy has its own base dependencies; only what an extra adds may lack.
+        if _applies(dep, extras or [""]) and not (on_host and _applies(dep, [""])):
           todo.append((dep, f"{name} {version}"))
   conflicts = {}
-  for n in sorted(n for n in ship if device.get(n)):
-    conflicts[n] = f"device has {device[n]}, shipping {ship[n]['metadata']['version']}"
+  for n in sorted(n for n in ship if host.get(n)):
+    conflicts[n] = f"host has {host[n]}, shipping {ship[n]['metadata']['version']}"
     conflicts[n] += f" for {sorted(assumed.pop(n))}"
   return ship, {n: sorted(s) for n, s in sorted(assumed.items())}, conflicts
 
@@ -205,7 +208,7 @@ class _Parts:
 def pack(wheels: list[Path], out: Path, part_size: int, info: dict | None = None) -> dict:
   """Write `out`/parts/part-NN (one deterministic tar of `wheels`), SHA256SUMS, manifest.json."""
   if part_size < 1:
-    raise SystemExit(f"part size {part_size} B: the working tree leaves no room in a device call")
+    raise SystemExit(f"part size {part_size} B: give a part size of at least 1 B")
   recs = []
   for p in sorted(wheels, key=lambda p: -p.stat().st_size):
     name, version = wheel_meta(p)
@@ -259,7 +262,8 @@ def verify_parts(parts_dir: Path, dest: Path | None = None) -> str:
 
 
 def tree_bytes(root: Path = ROOT) -> int:
-  """What a device call carries besides the parts: tracked and untracked-unignored files."""
+  """What travels with each part: the working tree's tracked and untracked-unignored files
+  (and a shared/ folder beside the code, where there is one)."""
   ls = ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"]
   listed = subprocess.run(ls, cwd=root, check=True, capture_output=True).stdout.decode()
   paths = {root / p for p in listed.split("\0") if p}
@@ -268,14 +272,36 @@ def tree_bytes(root: Path = ROOT) -> int:
   return sum(p.lstat().st_size for p in paths if os.path.lexists(p) and not p.is_dir())
 
 
+def part_size_for(part_mib: float | None, transfer_mib: float, tree: int) -> int:
+  """Bytes per part: `part_mib`, or what a `transfer_mib` transfer leaves beside the `tree` and a
+  2 MiB margin. A part that does not fit beside the tree in one transfer is a SystemExit
+  naming the sizes."""
+  room = int(transfer_mib * MIB) - tree - MARGIN
+  if part_mib is None:
+    part = room
+  elif not part_mib > 0:
+    raise SystemExit(f"wheelhouse: --part-mib {part_mib}: give a part size above 0 MiB")
+  else:
+    part = int(part_mib * MIB)
+  if part > room or part < 1:
+    raise SystemExit(
+      f"wheelhouse: a part of {part / MIB:.2f} MiB does not fit in a {transfer_mib:g} MiB "
+      f"transfer beside the working tree ({tree / MIB:.2f} MiB) and the 2 MiB margin: give "
+      f"--part-mib of at most {max(room, 0) / MIB:.2f}, or a larger --transfer-mib"
+    )
+  return part
+
+
 def main(argv: list[str] | None = None) -> None:
   ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+  ap.add_argument("--host-packages", type=Path, help="the host's `pip list --format=freeze`")
+  ap.add_argument("--part-mib", type=float, help="default: what a transfer leaves beside the tree")
+  ap.add_argument("--transfer-mib", type=float, default=TRANSFER_MIB, help="one transfer's cap")
   ap.add_argument("--out", type=Path, default=ROOT / ".wheelhouse")
-  ap.add_argument("--part-size-mib", type=float, help="default: 64 MiB - working tree - 2 MiB")
   ap.add_argument("--no-download", action="store_true", help="pack the wheels in OUT/wheels")
   ap.add_argument("--check", action="store_true", help="verify OUT's checksums, download nothing")
-  # For a device package that check_install finds too old there.
-  ap.add_argument("--ship", action="append", default=[], help="ship it though the device has it")
+  # For a host package that check_install finds too old there.
+  ap.add_argument("--ship", action="append", default=[], help="ship it though the host has it")
   args = ap.parse_args(argv)
   out = args.out.resolve()
   wheels_dir = out / "wheels"
@@ -287,25 +313,32 @@ def main(argv: list[str] | None = None) -> None:
     tar_sha = verify_parts(out / "parts")
     print(f"ok: {len(here)} wheels, {len(manifest['parts'])} parts, tar sha256 {tar_sha}")
     return
+  if args.host_packages is None:
+    raise SystemExit(
+      "wheelhouse: give --host-packages FILE, the host's `python3 -m pip list --format=freeze` "
+      "(an example: scripts/gpu/example_host_packages_py312_torch2.11.txt)"
+    )
+  if not args.host_packages.is_file():
+    raise SystemExit(f"wheelhouse: --host-packages {args.host_packages}: no such file")
+  host = host_packages(args.host_packages)
   tree = tree_bytes()
-  part_size = int(args.part_size_mib * MIB) if args.part_size_mib else CALL_LIMIT - tree - MARGIN
-  print(f"working tree that travels: {tree} B ({tree / MIB:.2f} MiB)")
-  info: dict = {"tree_bytes": tree}
+  part_size = part_size_for(args.part_mib, args.transfer_mib, tree)
+  print(f"working tree that travels with each part: {tree} B ({tree / MIB:.2f} MiB)")
+  info: dict = {"tree_bytes": tree, "host_packages": str(args.host_packages)}
   if args.no_download:
     wheels = sorted(wheels_dir.glob("*.whl"))
   else:
     roots = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
-    device = device_packages(Path(__file__).with_name("device_packages.txt"))
     for name in map(canonicalize_name, args.ship):
-      if device.pop(name, False) is False:
-        raise SystemExit(f"--ship {name}: not a device package, so it ships anyway if needed")
-    report, mode = resolve(roots, device, out / "resolve")
-    ship, assumed, conflicts = select(report, roots, device)
+      if host.pop(name, False) is False:
+        raise SystemExit(f"--ship {name}: not a host package, so it ships anyway if needed")
+    report, mode = resolve(roots, host, out / "resolve")
+    ship, assumed, conflicts = select(report, roots, host)
     for name, why in conflicts.items():
-      print(f"!!! VERSION CONFLICT with the device image: {name}: {why}", file=sys.stderr)
+      print(f"!!! VERSION CONFLICT with the host's packages: {name}: {why}", file=sys.stderr)
     wheels = download(ship, wheels_dir)
-    pins = {n: v for n, v in device.items() if v}
-    resolver = dict(roots=roots, mode=mode, ship=args.ship, device_pins=pins, target=TARGET)
+    pins = {n: v for n, v in host.items() if v}
+    resolver = dict(roots=roots, mode=mode, ship=args.ship, host_pins=pins, target=TARGET)
     resolver["pip"] = report["pip_version"]
     info |= dict(assumed_present=assumed, conflicts=conflicts, resolver=resolver)
   if not wheels:
@@ -317,9 +350,9 @@ def main(argv: list[str] | None = None) -> None:
   for w in m["wheels"]:
     print(f"  {w['size'] / MIB:8.2f} MiB  {w['name']}=={w['version']}")
   rel = out.relative_to(ROOT) if out.is_relative_to(ROOT) else out
-  print(f"Device: one call per part, carrying {rel}/parts/part-NN and {rel}/parts/SHA256SUMS:")
-  print(f"  mkdir -p /tmp/fs_parts && cp {rel}/parts/* /tmp/fs_parts/")
-  print("and in the last call then: bash scripts/gpu/install_wheels.sh /tmp/fs_parts")
+  print(f"To the host: one transfer per part, {rel}/parts/part-NN with {rel}/parts/SHA256SUMS,")
+  print("all into one folder there (e.g. /tmp/fs_parts); then, on the host:")
+  print("  bash scripts/gpu/install_wheels.sh /tmp/fs_parts")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds .wheelhouse/ (the wheels the device image lacks, in parts that fit a device call) with
+# Builds .wheelhouse/ (the wheels an offline GPU host lacks, in parts that fit its transfers) with
 # the project's venv, whose pip and packaging the script uses. Arguments go to wheelhouse.py.
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)

@@ -100,15 +100,65 @@ def test_install_script_joins_and_checks_the_parts(tmp_path, wheels):
   assert "corrupt" in r.stderr and "part-01" in r.stderr
 
 
+def _host_list(tmp_path) -> Path:
+  path = tmp_path / "host_packages.txt"
+  path.write_text("# a tiny host\ntorch==2.11.0\nnumpy==2.5.2\nfsspec\n")
+  return path
+
+
 def test_cli_packs_without_download_and_checks(tmp_path, wheels, capsys):
   out = tmp_path / "wh"
-  wh.main(["--no-download", "--out", str(out), "--part-size-mib", "0.01"])
+  host = _host_list(tmp_path)
+  wh.main(["--no-download", "--out", str(out), "--host-packages", str(host), "--part-mib", "0.01"])
   assert "3 wheels" in capsys.readouterr().out
   assert all(p.stat().st_size <= 0.01 * wh.MIB for p in (out / "parts").glob("part-*"))
   wh.main(["--check", "--out", str(out)])
   wheels[1].write_bytes(b"not the same wheel")
   with pytest.raises(SystemExit, match="beta-1.0"):
     wh.main(["--check", "--out", str(out)])
+
+
+WHEELHOUSE_SH = GPU / "wheelhouse.sh"
+
+
+def _sh(*args: str) -> subprocess.CompletedProcess:
+  import sys
+
+  env = {"PATH": "/usr/bin:/bin", "PYTHON": sys.executable}
+  return subprocess.run(
+    ["bash", str(WHEELHOUSE_SH), *args], env=env, capture_output=True, text=True
+  )
+
+
+def test_wheelhouse_sh_takes_the_host_list_and_part_size(tmp_path, wheels):
+  out, host = tmp_path / "wh", _host_list(tmp_path)
+  r = _sh("--host-packages", str(host), "--part-mib", "0.02", "--no-download", "--out", str(out))
+  assert r.returncode == 0, r.stderr
+  parts = sorted((out / "parts").glob("part-*"))
+  assert len(parts) >= 2 and all(p.stat().st_size <= 0.02 * wh.MIB for p in parts)
+  assert json.loads((out / "manifest.json").read_text())["host_packages"] == str(host)
+  assert wh.host_packages(host) == {"torch": "2.11.0", "numpy": "2.5.2", "fsspec": None}
+
+
+def test_wheelhouse_sh_refuses_a_missing_list_or_a_part_that_cannot_travel(tmp_path, wheels):
+  out = str(tmp_path / "wh")
+  r = _sh("--no-download", "--out", out)
+  assert r.returncode == 1 and "give --host-packages FILE" in r.stderr
+  r = _sh("--host-packages", str(tmp_path / "nope.txt"), "--no-download", "--out", out)
+  assert (
+    r.returncode == 1 and "--host-packages" in r.stderr and "nope.txt: no such file" in r.stderr
+  )
+  host = str(_host_list(tmp_path))
+  # A part as large as the transfer leaves no room for the working tree that travels with it.
+  r = _sh("--host-packages", host, "--part-mib", "64", "--no-download", "--out", out)
+  assert (
+    r.returncode == 1 and "does not fit in a 64 MiB transfer beside the working tree" in r.stderr
+  )
+  r = _sh("--host-packages", host, "--transfer-mib", "1", "--no-download", "--out", out)
+  assert r.returncode == 1 and "give --part-mib of at most 0.00" in r.stderr
+  r = _sh("--host-packages", host, "--part-mib", "0", "--no-download", "--out", out)
+  assert r.returncode == 1 and "--part-mib 0.0: give a part size above 0 MiB" in r.stderr
+  assert not (tmp_path / "wh" / "parts").exists()  # refused before anything was written
 
 
 def test_two_versions_of_a_package_are_refused(tmp_path, wheels):
@@ -121,22 +171,22 @@ def _item(name, version, *requires):
   return {"metadata": {"name": name, "version": version, "requires_dist": list(requires)}}
 
 
-def test_select_ships_what_the_device_lacks_and_flags_conflicts():
-  device = {"numpy": "2.5.2", "torch": "2.11.0", "etils": None, "fsspec": None, "zipp": None}
+def test_select_ships_what_the_host_lacks_and_flags_conflicts():
+  host = {"numpy": "2.5.2", "torch": "2.11.0", "etils": None, "fsspec": None, "zipp": None}
   report = {
     "install": [
       _item("a", "1.0", "b", "etils[epath]", "torch>=2.7", "c; python_version < '3.12'"),
       _item("b", "2.0", "numpy>=2.6", "d; extra == 'dev'"),
       _item("etils", "1.15", "zipp", "fsspec; extra == 'epath'"),
-      _item("numpy", "2.6.0"),  # pip had to replace the device's 2.5.2
+      _item("numpy", "2.6.0"),  # pip had to replace the host's 2.5.2
     ]
   }
-  ship, assumed, conflicts = wh.select(report, ["a>=1"], device)
+  ship, assumed, conflicts = wh.select(report, ["a>=1"], host)
   assert sorted(ship) == ["a", "b", "numpy"]
   assert sorted(assumed) == ["etils", "fsspec", "torch"]  # zipp is etils's own business
   assert "2.5.2" in conflicts["numpy"] and "numpy>=2.6 <- b 2.0" in conflicts["numpy"]
   with pytest.raises(SystemExit, match="marker mismatch"):
-    wh.select(report, ["a", "e"], device)
+    wh.select(report, ["a", "e"], host)
 
 
 def test_requirement_checker_flags_what_is_not_met(tmp_path):

@@ -1,8 +1,8 @@
-"""Training in budgeted chunks (a GPU lent for minutes at a time), continued from the run
-committed under ``checkpoints/<robot>/``.
+"""Training in time-limited chunks (a scheduler's job limit, a preemptible GPU, a CPU machine
+between other work), continued from the run committed under ``checkpoints/<robot>/``.
 
-``faststair chunk run STAGE --minutes M`` (what ``scripts/gpu/train_chunk.sh`` calls on the
-device) copies the committed run to a work directory, measures the env throughput beside
+``faststair chunk run STAGE --minutes M`` (what ``scripts/gpu/train_chunk.sh`` calls in a GPU
+job) copies the committed run to a work directory, measures the env throughput beside
 mjlab's rough G1 task, trains STAGE with ``--resume --max-minutes`` for what is left of M, and
 writes to ``--out``: the compact checkpoint, its ``kind.json``, the stage's ``progress.csv``
 and a ``chunk.json`` (`ChunkReport`). ``faststair chunk commit DIR`` puts such a return into
@@ -40,7 +40,7 @@ AFTER_STOP_S = 30.0
 """Seconds a chunk keeps for what follows the training's stop (a 17 MB save, env.close,
 the compact copy): the training's own budget is the chunk's minus these."""
 MAX_COMMITTED_BYTES = 10_000_000
-"""A committed file's limit (and under the 16 MiB a device call may return)."""
+"""A committed file's limit (and under what a job's output may hold)."""
 
 
 @dataclass(kw_only=True)
@@ -107,7 +107,7 @@ class ChunkRunArgs:
   checkpoints: Path = Path("checkpoints/g1")
   """The committed run directory (read only; copied to --work-dir)."""
   out: Path = Path("chunk_out")
-  """Where the return goes (the device's $OUT)."""
+  """Where the return goes (the job's output folder)."""
   work_dir: Path = Path("/tmp/faststair_chunk")
   robot: str = "g1"
   num_envs: int = 4096
@@ -132,7 +132,7 @@ class ChunkCommitArgs:
   """Put a chunk's return into the committed run (one checkpoint per stage) with its card."""
 
   returned: tyro.conf.Positional[Path]
-  """The folder a chunk wrote (the device call's files)."""
+  """The folder a chunk wrote (its --out, copied back from the job)."""
   checkpoints: Path = Path("checkpoints/g1")
 
   def run(self) -> Path:
@@ -191,7 +191,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     raise ValueError(f"--minutes must be > 0, got {args.minutes}")
   if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
-    # committed-file limit: refused before the device time is spent, not at commit.
+    # committed-file limit: refused before any training, not at commit.
     raise ValueError("the lora stage cannot be trained in chunks yet: its checkpoint is over 10 MB")
   device = resolve_device(args.device)
   resolve_engine(args.engine, device)
@@ -422,7 +422,7 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
 
 
 def _relative_init(path: str, checkpoints: Path) -> str:
-  """An init's path as ``<stage>/<file>`` of the committed run (the device's /tmp path of a
+  """An init's path as ``<stage>/<file>`` of the committed run (the job's /tmp path of a
   chunk means nothing elsewhere)."""
   p = Path(path)
   return f"{p.parent.name}/{p.name}" if p.parent.name else str(checkpoints / p)

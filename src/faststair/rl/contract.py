@@ -446,7 +446,7 @@ class PolicyContract:
     ):
       # rsl_rl builds the runner's models from class name, hidden sizes, activation,
       # normalisation and distribution only: the switch and LoRA settings are the model's
-      # defaults there. Refused rather than silently trained or played with other ones.
+      # defaults there. Refused rather than trained or played with other ones unannounced.
       raise ValueError(
         f"a runner config carries only the default switch and LoRA settings "
         f"({DualExpertActor(hidden_dims=self.actor.hidden_dims)}), this contract has "

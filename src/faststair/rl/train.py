@@ -148,7 +148,7 @@ def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
   """The newest checkpoint of `stage_dir` that loads, and its iteration. A damaged newest one
   (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
   ``*.damaged`` and the one before it used; two damaged in a row is an error: nothing more is
-  skipped silently."""
+  skipped without a word."""
   found = checkpoints(stage_dir)
   damaged = []
   for it, path in found[:2]:
@@ -463,7 +463,7 @@ def _init_fused(runner, inits: dict[str, Path], order: tuple[str, ...], device: 
 def _print_progress_lines(runner, env, stage_dir: Path, stage: Stage) -> None:
   """After each iteration one FastStair line (`progress_line`: a progress bar, the ETA and the
   numbers that matter; rsl_rl's own block before it only with ``--verbose``) and the same
-  numbers as a row of ``progress.csv`` (rank 0 only: the other ranks' loggers are silent)."""
+  numbers as a row of ``progress.csv`` (rank 0 only: the other ranks' loggers write nothing)."""
   import torch
 
   log = runner.logger.log

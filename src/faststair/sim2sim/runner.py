@@ -89,9 +89,11 @@ class Sim2Sim:
       raise ValueError(f"{policy} lacks the metadata {missing}: export it with `faststair export`")
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
-    self.session = ort.InferenceSession(str(policy), opts, providers=["CPUExecutionProvider"])
-    self.input_name = self.session.get_inputs()[0].name
-    self.obs_dim = int(self.session.get_inputs()[0].shape[1])
+    self.policy_runtime = ort.InferenceSession(
+      str(policy), opts, providers=["CPUExecutionProvider"]
+    )
+    self.input_name = self.policy_runtime.get_inputs()[0].name
+    self.obs_dim = int(self.policy_runtime.get_inputs()[0].shape[1])
     from faststair.robots import robot_spec
 
     # The robot the policy was exported for, from the description it was trained on unless
@@ -318,7 +320,7 @@ class Sim2Sim:
     """One control step; returns the compute time (observation + inference) [s]."""
     start = time.perf_counter()
     obs = self.observation(command)
-    action = self.session.run(None, {self.input_name: obs})[0][0]
+    action = self.policy_runtime.run(None, {self.input_name: obs})[0][0]
     compute = time.perf_counter() - start
     if self.clip_actions is not None:
       action = np.clip(action, -self.clip_actions, self.clip_actions)

@@ -36,7 +36,7 @@ def open_renderer(make: Callable[[], R]) -> R:
   gl = os.environ.get("MUJOCO_GL", "egl")
   try:
     return make()
-  except Exception as e:  # PyOpenGL and MuJoCo raise many kinds for a missing GL
+  except Exception as e:  # PyOpenGL and MuJoCo raise many exception types for a missing GL
     pkgs = PACKAGES.get(gl)
     fix = (
       f"install {pkgs} (Debian/Ubuntu: apt-get install {pkgs})"

@@ -45,7 +45,7 @@ def frame_stride(control_dt: float, fps: float = VIDEO_FPS) -> int:
 
 def refuse_unused(args, options: tuple[str, ...], used: bool) -> None:
   """Options of a recording given without ``--video`` (changed from their defaults): an error
-  naming them, not settings silently ignored."""
+  naming them, not settings ignored unannounced."""
   import dataclasses
 
   if used:

@@ -66,7 +66,7 @@ TARGET_RADIUS = 0.035
 HISTORY_LEN = 4
 """Past targets kept per foot (the target each swing ended with, taken at the next lift-off)."""
 HISTORY_FADE = (0.2, 0.4, 0.6, 0.8)
-"""How far each past target's colour is blended towards white, newest first: they fade with
+"""How far each past target's colour is mixed towards white, newest first: they fade with
 age (one per `HISTORY_LEN`). By colour, not opacity: mjlab's viser viewer draws all spheres of
 a frame as one batch with one opacity."""
 HISTORY_RADIUS = 0.025
