@@ -123,6 +123,9 @@ def test_auto_reset_reinitialises_every_stateful_term(env):
   _kick(env, RESET)
   before = _snapshot(env)
   robot = env.scene["robot"]
+  # A swing peak no real swing reaches, on every foot: what a reset must not carry over.
+  swing = env.reward_manager.get_term_cfg("foot_swing_height").func
+  swing.peak_heights[:] = 5.0
   # Force a time-out of RESET in the next step: mjlab's auto-reset path inside step().
   env.episode_length_buf[RESET] = env.max_episode_length
   # The map where the kick put the robots (update_history: computed anew, not the cache).
@@ -130,6 +133,8 @@ def test_auto_reset_reinitialises_every_stateful_term(env):
   obs, *_ = env.step(_actions(env, seed=99))
   assert (env.episode_length_buf[RESET] == 0).all() and (env.episode_length_buf[KEPT] > 0).all()
   _check_reinitialised(env, before, RESET, KEPT)
+  assert (swing.peak_heights[RESET] < 1.0).all()  # cleared, then at most this step's swing
+  assert (swing.peak_heights[KEPT] == 5.0).any()  # the other envs' feet that did not land
 
   # The first map of the new episode is of where the reset put the robot, not of where it was:
   # the two differ (a flight 1.5 m away), and the observation the step returned is the former.
@@ -156,7 +161,10 @@ def test_explicit_reset_reinitialises_only_its_envs(env):
   _run_in(env, 7)
   _kick(env, RESET)
   before = _snapshot(env)
+  swing = env.reward_manager.get_term_cfg("foot_swing_height").func
+  swing.peak_heights[:] = 5.0
   env.reset(env_ids=RESET)
+  assert (swing.peak_heights[RESET] == 0).all() and (swing.peak_heights[KEPT] == 5.0).all()
   cmd = env.command_manager.get_term("foothold")
   feet = cmd.feet_w()
   assert (cmd.phase[RESET] == 0).all() and cmd.swing_left[RESET].all()

@@ -197,6 +197,8 @@ def _rewards(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, w: dict[str, float]) -
   r = cfg.rewards
   track = r["track_linear_velocity"]
   track.func, track.weight = mdp.track_planar_velocity_exp, w["track_linear_velocity"]
+  if "foot_swing_height" in r:  # mjlab's, with its state cleared on reset
+    r["foot_swing_height"].func = mdp.feet_swing_height
   # Table I term -> (function, params); its weight comes from the stage's column.
   terms = {
     "base_height_wrt_feet": (

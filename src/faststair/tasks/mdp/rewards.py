@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import torch
 from mjlab.managers.manager_base import ManagerTermBase
 from mjlab.managers.scene_entity_config import SceneEntityCfg
+from mjlab.tasks.velocity import mdp as vel_mdp
 from mjlab.utils.lab_api.math import quat_apply_inverse, yaw_quat
 
 if TYPE_CHECKING:
@@ -139,3 +140,13 @@ class base_lin_acc_l2(ManagerTermBase):  # noqa: N801
     acc = (v - self._prev) / env.step_dt
     self._prev = v.clone()
     return torch.sum(torch.square(acc), dim=1)
+
+
+class feet_swing_height(vel_mdp.feet_swing_height):  # noqa: N801
+  """mjlab's swing-height penalty (each foot's peak clearance over the terrain in its swing,
+  scored at landing against the target), with the peaks cleared on both reset paths: mjlab's
+  term keeps them across episodes, so a reset robot's first landing would be scored against
+  the highest point of its previous episode's last swing (wherever that episode ended)."""
+
+  def reset(self, env_ids: torch.Tensor | slice | None = None) -> None:
+    self.peak_heights[slice(None) if env_ids is None else env_ids] = 0.0
