@@ -2,7 +2,7 @@
 # Runs on the offline GPU host (no network), after one transfer per part has copied
 # .wheelhouse/parts/part-NN and SHA256SUMS into PARTS_DIR: checks every part and their join
 # against SHA256SUMS, installs the wheels into SITE (replacing it) and runs check_install.py.
-# A SITE whose stamp names the same tar is left as it is, so later calls may run this again.
+# A SITE whose stamp names the same tar is left as it is, so later jobs may run this again.
 #
 #   bash scripts/gpu/install_wheels.sh [PARTS_DIR] [--verify-only] [--require-cuda] [--no-gpu-step]
 #   env: SITE (/tmp/site), WORK (/tmp/fs_wheelhouse), PYTHON (python3)
@@ -29,7 +29,7 @@ phase() { # report the seconds since the last phase
 }
 
 sums=$parts/SHA256SUMS
-[[ -f $sums ]] || die "no $sums: carry .wheelhouse/parts/SHA256SUMS beside each part and copy it there"
+[[ -f $sums ]] || die "no $sums: copy .wheelhouse/parts/SHA256SUMS there beside the parts"
 tar_sha=$(awk '$2 == "wheels.tar" { print $1 }' "$sums")
 [[ -n $tar_sha ]] || die "$sums names no wheels.tar"
 if (( !verify_only )) && [[ -f $site/.wheelhouse-sha256 && $(<"$site/.wheelhouse-sha256") == "$tar_sha" ]]; then
@@ -46,7 +46,7 @@ while read -r want name; do
     corrupt+=("$name")
   fi
 done <"$sums"
-(( ${#missing[@]} == 0 )) || echo "install_wheels: missing in $parts: ${missing[*]} (one call per part copies it there)" >&2
+(( ${#missing[@]} == 0 )) || echo "install_wheels: missing in $parts: ${missing[*]} (copy every part there)" >&2
 (( ${#corrupt[@]} == 0 )) || echo "install_wheels: corrupt (sha256 differs from SHA256SUMS): ${corrupt[*]}; copy it again" >&2
 (( ${#missing[@]} + ${#corrupt[@]} == 0 )) || exit 1
 phase verify

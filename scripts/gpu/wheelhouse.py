@@ -263,7 +263,7 @@ def verify_parts(parts_dir: Path, dest: Path | None = None) -> str:
 
 def tree_bytes(root: Path = ROOT) -> int:
   """What travels with each part: the working tree's tracked and untracked-unignored files
-  (and a shared/ folder beside the code, where there is one)."""
+  (and the repository's shared/ folder of data, where a checkout has one)."""
   ls = ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"]
   listed = subprocess.run(ls, cwd=root, check=True, capture_output=True).stdout.decode()
   paths = {root / p for p in listed.split("\0") if p}
@@ -294,9 +294,13 @@ def part_size_for(part_mib: float | None, transfer_mib: float, tree: int) -> int
 
 def main(argv: list[str] | None = None) -> None:
   ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-  ap.add_argument("--host-packages", type=Path, help="the host's `pip list --format=freeze`")
+  ap.add_argument(
+    "--host-packages", type=Path, help="required: the host's `pip list --format=freeze`"
+  )
   ap.add_argument("--part-mib", type=float, help="default: what a transfer leaves beside the tree")
-  ap.add_argument("--transfer-mib", type=float, default=TRANSFER_MIB, help="one transfer's cap")
+  ap.add_argument(
+    "--transfer-mib", type=float, default=TRANSFER_MIB, help="one transfer's cap (%(default)s)"
+  )
   ap.add_argument("--out", type=Path, default=ROOT / ".wheelhouse")
   ap.add_argument("--no-download", action="store_true", help="pack the wheels in OUT/wheels")
   ap.add_argument("--check", action="store_true", help="verify OUT's checksums, download nothing")

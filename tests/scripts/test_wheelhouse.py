@@ -135,7 +135,9 @@ def test_wheelhouse_sh_takes_the_host_list_and_part_size(tmp_path, wheels):
   r = _sh("--host-packages", str(host), "--part-mib", "0.02", "--no-download", "--out", str(out))
   assert r.returncode == 0, r.stderr
   parts = sorted((out / "parts").glob("part-*"))
-  assert len(parts) >= 2 and all(p.stat().st_size <= 0.02 * wh.MIB for p in parts)
+  size = int(0.02 * wh.MIB)
+  assert len(parts) >= 2 and all(p.stat().st_size == size for p in parts[:-1])
+  assert 0 < parts[-1].stat().st_size <= size
   assert json.loads((out / "manifest.json").read_text())["host_packages"] == str(host)
   assert wh.host_packages(host) == {"torch": "2.11.0", "numpy": "2.5.2", "fsspec": None}
 
@@ -159,6 +161,36 @@ def test_wheelhouse_sh_refuses_a_missing_list_or_a_part_that_cannot_travel(tmp_p
   r = _sh("--host-packages", host, "--part-mib", "0", "--no-download", "--out", out)
   assert r.returncode == 1 and "--part-mib 0.0: give a part size above 0 MiB" in r.stderr
   assert not (tmp_path / "wh" / "parts").exists()  # refused before anything was written
+
+
+def test_a_part_must_fit_beside_the_tree_in_one_transfer():
+  tree = 4 * wh.MIB  # room in a 10 MiB transfer: 10 - 4 - 2 (the margin) = 4 MiB
+  assert wh.part_size_for(3, 10, tree) == 3 * wh.MIB
+  assert wh.part_size_for(None, 10, tree) == 4 * wh.MIB
+  with pytest.raises(SystemExit, match=r"part of 5.00 MiB does not fit .* tree \(4.00 MiB\)"):
+    wh.part_size_for(5, 10, tree)
+  with pytest.raises(SystemExit, match="at most 0.00"):
+    wh.part_size_for(None, 5, tree)  # the tree alone fills the transfer
+
+
+def test_the_host_list_decides_what_ships(tmp_path, monkeypatch):
+  seen = {}
+
+  def resolve(roots, host, work):
+    seen["host"] = dict(host)
+    raise SystemExit("stop after the resolution's inputs")
+
+  monkeypatch.setattr(wh, "resolve", resolve)
+  host = _host_list(tmp_path)
+  args = ["--host-packages", str(host), "--out", str(tmp_path / "wh"), "--part-mib", "1"]
+  with pytest.raises(SystemExit, match="stop after"):
+    wh.main(args)
+  assert seen["host"] == {"torch": "2.11.0", "numpy": "2.5.2", "fsspec": None}
+  with pytest.raises(SystemExit, match="stop after"):
+    wh.main([*args, "--ship", "numpy"])  # shipped though the host has it: not a host package
+  assert seen["host"] == {"torch": "2.11.0", "fsspec": None}
+  with pytest.raises(SystemExit, match="--ship scipy: not a host package"):
+    wh.main([*args, "--ship", "scipy"])
 
 
 def test_two_versions_of_a_package_are_refused(tmp_path, wheels):

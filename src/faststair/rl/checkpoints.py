@@ -32,9 +32,7 @@ def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
     raise FileNotFoundError(f"checkpoint not found: {checkpoint}")
   try:
     state = torch.load(checkpoint, map_location=map_location, weights_only=True)
-  except (
-    Exception
-  ) as e:  # torch raises many exception types for bad bytes; each is the file's fault
+  except Exception as e:  # torch raises many exception types for bad bytes: the file's fault
     lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
     # torch's wording differs by version: "Unsupported global: GLOBAL m.f", or "unsupported
     # GLOBAL m.f whose module m is blocked".

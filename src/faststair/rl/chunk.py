@@ -149,8 +149,8 @@ def newest(stage_dir: Path) -> Path | None:
 def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Path]:
   """Copy the committed stages into `run_dir` (what a resume and the inits need); returns the
   inits `stage` starts from. A stage whose predecessors are not committed is refused.
-  Whatever an earlier chunk left in `run_dir` (a warm machine's /tmp) is removed first: the
-  committed run is the only starting point."""
+  Whatever an earlier chunk left in `run_dir` (an earlier job's /tmp on the same host) is
+  removed first: the committed run is the only starting point."""
   if run_dir.exists():
     for stage_dir in run_dir.iterdir():  # not while another chunk trains there
       if stage_dir.is_dir():

@@ -68,7 +68,7 @@ class TrainArgs:
   --num-envs envs). auto: --device decides, one process."""
   max_minutes: float | None = None
   """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
-  before the next iteration would overrun it; ``--resume`` continues (a 10-minute GPU call)."""
+  before the next iteration would overrun it; ``--resume`` continues it in the next job."""
   verbose: bool = False
   """Also print mjlab's and rsl_rl's output: manager tables, networks, a block per iteration."""
 
