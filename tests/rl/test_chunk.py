@@ -93,6 +93,7 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert [c["last_iteration"] for c in chunks] == [1, 3]
   card = (stage / "MODEL_CARD.md").read_text()
   assert "iterations: 4 (checkpoint `model_3.pt`), env steps: 384" in card
+  assert "engine of the latest chunk: `mujoco` (MuJoCo C in threads" in card  # a CPU chunk
   assert "| 0-1 |" in card and "| 2-3 |" in card
   # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
   px = figure(stage / "curve.png", size=(1280, 240), colours=("C0",))

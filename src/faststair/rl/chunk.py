@@ -449,6 +449,9 @@ def write_model_card(
     f"- stage: `{contract.stage}` (paper Sec. III-B; reward weights Table I), robot "
     f"`{contract.robot}`, actor {contract.actor.TAG} {list(contract.actor.hidden_dims)} at "
     f"{contract.control.hz:g} Hz",
+    f"- engine of the latest chunk: `{contract.engine}` "
+    f"({'MuJoCo C in threads' if contract.engine == 'mujoco' else 'mjlab, MuJoCo Warp'}; "
+    "docs/engines.md)",
     f"- iterations: {last.iteration + 1} (checkpoint `{reports[-1].checkpoint}`), "
     f"env steps: {last.env_steps:,}",
     f"- training wall time: {last.train_s / 3600:.2f} h over {len(reports)} chunk(s), on "
