@@ -170,6 +170,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
   from mjlab.rl import MjlabOnPolicyRunner, RslRlVecEnvWrapper
 
   from faststair.engines import make_env
+  from faststair.rl.ppo_cfg import shrink_actor_output
 
   env_cfg, agent_cfg = wiring_preset(robot, preset)
   env_cfg.scene.num_envs = args.num_envs
@@ -184,10 +185,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
   runner = MjlabOnPolicyRunner(vec_env, asdict(agent_cfg), log_dir=None, device=device)
   alg = runner.alg
   if preset.output_init_gain != 1.0:
-    last = [m for m in alg.actor.mlp.modules() if isinstance(m, torch.nn.Linear)][-1]
-    with torch.no_grad():
-      last.weight.mul_(preset.output_init_gain)
-      last.bias.zero_()
+    shrink_actor_output(alg.actor, preset.output_init_gain)
   if not learn:
     # Frozen at its initialisation: no gradient steps and no normaliser updates.
     alg.actor.update_normalization = lambda obs: None

@@ -120,6 +120,10 @@ class ChunkRunArgs:
   """A `faststair bench env` result (JSON) of the same call, robot and envs, folded into the
   report (train_chunk.sh runs the benchmark first, in its own process)."""
   seed: int = 42
+  init_std: float | None = None
+  """`faststair train --init-std` (a fresh stage only)."""
+  output_init_gain: float = 1.0
+  """`faststair train --output-init-gain` (a fresh stage only)."""
   verbose: bool = False
   """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
@@ -225,6 +229,8 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     resume=True,
     robot=args.robot,
     seed=args.seed,
+    init_std=args.init_std,
+    output_init_gain=args.output_init_gain,
     save_interval=50,
     max_minutes=train_min,
     verbose=args.verbose,

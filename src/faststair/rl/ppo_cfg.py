@@ -77,3 +77,16 @@ def stairs_ppo_cfg(
     cfg.actor.class_name = class_path(DualExpertModel)
     cfg.critic.class_name = class_path(DualExpertCritic)
   return cfg
+
+
+def shrink_actor_output(actor, gain: float) -> None:
+  """Scale the last linear layer of `actor` (an rsl_rl MLP model) by `gain` and zero its bias,
+  in place: with a small gain (0.01) a fresh policy starts at the default pose, the "small
+  policy output layer" of Andrychowicz et al. 2021 (What matters in on-policy RL), instead of a
+  random posture that knocks the robot over (docs/learning.md)."""
+  import torch
+
+  last = [m for m in actor.mlp.modules() if isinstance(m, torch.nn.Linear)][-1]
+  with torch.no_grad():
+    last.weight.mul_(gain)
+    last.bias.zero_()

@@ -60,6 +60,12 @@ class TrainArgs:
   """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
   robot_description: RobotDescription = None
   seed: int = 42
+  init_std: float | None = None
+  """Initial action std of a fresh actor (None: the recipe's 1.0). A resume keeps the
+  checkpoint's."""
+  output_init_gain: float = 1.0
+  """Scale of a fresh actor's last-layer weights (bias zeroed when not 1): 0.01 starts the
+  policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
   save_interval: int = 50
   """Iterations between checkpoints (the final one is always written)."""
   gpu_ids: GpuIds = "auto"
@@ -215,6 +221,12 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
   spec = stage_spec(stage)
   if args.max_minutes is not None and not args.max_minutes > 0:
     raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
+  for option, value in (
+    ("--init-std", args.init_std),
+    ("--output-init-gain", args.output_init_gain),
+  ):
+    if value is not None and not 0 < value <= 10:
+      raise ValueError(f"{option} must be in (0, 10], got {value}")
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise ValueError(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
@@ -280,7 +292,7 @@ def _train_stage(
   from mjlab.rl import RslRlVecEnvWrapper
   from mjlab.utils.os import dump_yaml
 
-  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.rl.ppo_cfg import shrink_actor_output, stairs_ppo_cfg
   from faststair.rl.runner import FastStairRunner
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
@@ -299,6 +311,12 @@ def _train_stage(
       low = init_contracts[spec.init_from[0]]
       agent_cfg.actor.hidden_dims = tuple(low.actor.hidden_dims)
       agent_cfg.critic.hidden_dims = tuple(low.critic_hidden_dims)
+  fresh = resumed is None and not inits
+  if fresh and args.init_std is not None:
+    agent_cfg.actor.distribution_cfg = {
+      **agent_cfg.actor.distribution_cfg,
+      "init_std": args.init_std,
+    }
   agent_cfg.seed = env_cfg.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval
@@ -336,6 +354,8 @@ def _train_stage(
     (path,) = inits.values()
     print(f"[faststair] {stage}: initialising actor and critic from {path}")
     runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
+  elif args.output_init_gain != 1.0:
+    shrink_actor_output(runner.alg.actor, args.output_init_gain)
   if rank == 0:
     restart_at(stage_dir / PROGRESS_FILE, start_iter)
   _print_progress_lines(runner, env, stage_dir, stage)
