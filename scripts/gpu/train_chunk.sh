@@ -13,7 +13,7 @@
 set -euo pipefail
 stage=${1:?usage: train_chunk.sh STAGE MINUTES}
 minutes=${2:?usage: train_chunk.sh STAGE MINUTES}
-: "${OUT:?set OUT to the folder the return goes to (the job's output folder)}"
+: "${OUT:?set OUT to the folder the return goes to (the output folder of the job)}"
 cd "$(dirname "$0")/../.."
 ROBOT=${ROBOT:-g1}
 SITE=${SITE:-/tmp/site}
