@@ -200,10 +200,12 @@ class MujocoCSimulation(Simulation):
 
   def _refresh_model_rows(self) -> None:
     """The per-env model fields, as (field, mirror ``[num_envs, ...]``) pairs."""
-    self._model_rows = [
+    rows = [
       (f, getattr(self._wp_model, f).numpy().reshape(self.num_envs, -1))
       for f in sorted(self._expanded_fields)
     ]
+    # Empty fields (the G1 has no tendons) cost a Python call per env-substep for nothing.
+    self._model_rows = [(f, m) for f, m in rows if m.shape[1] > 0]
 
   def _run(self, fn) -> None:
     """`fn(model, data)` for every env, one slice of envs per thread."""
