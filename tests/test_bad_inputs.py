@@ -13,7 +13,7 @@ from faststair.rl.contract import PolicyContract
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, zero_policy):
-  """A text file posing as ONNX, a truncated ONNX, and a checkpoint whose kind.json is another
+  """A text file posing as ONNX, a truncated ONNX, and a checkpoint whose contract.json is another
   robot's (its observation count)."""
   tmp = tmp_path_factory.mktemp("bad")
   ckpt, onnx = zero_policy
@@ -48,7 +48,8 @@ CASES = [
   (["eval", "foothold", "--policy", "{ckpt}", "--duration", "0"], "--duration 0.0 is outside"),
   (["eval", "foothold", "--policy", "{ckpt}", "--duration", "0.005"], "shorter than .*control"),
   (["eval", "velocity", "--policy", "{ckpt}", "--vx-range", "1", "0"], "low end is above"),
-  (["eval", "success", "--policy", "{wrong}"], "weights do not match its kind.json"),
+  (["eval", "velocity", "--policy", "{ckpt}", "--resample-s", "0"], r"--resample-s 0.0 .*\(0, inf"),
+  (["eval", "success", "--policy", "{wrong}"], "weights do not match its policy contract"),
   (["sim2sim", "--policy", "{onnx}", "--duration", "0"], "--duration 0.0 is outside"),
   (["sim2sim", "--policy", "{onnx}", "--duration", "-1"], "--duration -1.0 is outside"),
   (["sim2sim", "--policy", "{onnx}", "--duration", "0.005"], "shorter than one control step"),
@@ -60,26 +61,44 @@ CASES = [
   (["sim2sim", "--policy", "{ckpt}"], "is a torch checkpoint, not an ONNX policy: run `faststair"),
   (["bench", "policy", "--onnx", "{text}"], "text.onnx is not a readable ONNX file"),
   (["export", "{ckpt}", "--out", "{dir}"], "--out .* is a directory"),
-  (["export", "{wrong}", "--out", "{dir}/w.onnx"], "weights do not match its kind.json"),
+  (["export", "{wrong}", "--out", "{dir}/w.onnx"], "weights do not match its policy contract"),
+  (["export", "{dir}/missing.pt"], "checkpoint not found: .*missing.pt"),
+  (["plot", "planner", "--out", "{dir}/p.png", "--swing-time", "0"], r"--swing-time 0.0 is out"),
+  (["plot", "planner", "--out", "{dir}"], "--out .* is a directory; give a file name"),
   (["train", "pretrain", "--device", "cpu", "--run-dir", "{file}"], "afile is a file"),
   (["play", "{dir}/missing.pt"], "checkpoint .*missing.pt: no such file"),
   (["play", "{dir}"], "is a directory; give its model_<iter>.pt"),
   (["play", "{onnx}"], "is an exported ONNX policy; play runs the torch checkpoint"),
-  (["play", "{file}"], "is not a FastStair checkpoint: no kind.json beside it"),
-  (["play", "{wrong}"], "weights do not match its kind.json"),
+  (["play", "{file}"], "is not a FastStair checkpoint: no contract.json beside it"),
+  (["play", "{wrong}"], "weights do not match its policy contract"),
   (["play", "{ckpt}", "--rise", "0.9"], r"--rise 0.9 is outside \(0, 0.5\] m"),
   (["play", "{ckpt}", "--num-envs", "0"], r"--num-envs 0 is outside \[1, 4096\]"),
   (["play", "{ckpt}", "--port", "70000"], r"--port 70000 is outside \[0, 65535\]"),
   (["play", "{ckpt}", "--speed", "nan"], "--speed nan is outside"),
   (["play", "{ckpt}", "--robot-description", "{dir}"], "the G1 comes with mjlab and takes no"),
-  (["play", "{ckpt}", "--video", "{dir}/v.mp4", "--steps", "0"], "--steps 0: record at least"),
+  (["play", "{ckpt}", "--video", "{dir}/v.mp4", "--video-seconds", "0"], "--video-seconds 0.0 is"),
+  (["play", "{ckpt}", "--video", "{dir}/v.mp4", "--video-seconds", "-2"], r"-2.0 is outside \(0,"),
+  (["play", "{ckpt}", "--video", "{dir}/v.mp4", "--video-seconds", "0.01"], "shorter than the po"),
+  (["play", "{ckpt}", "--video", "{file}/v.mp4"], "--video .*afile/v.mp4: .*afile is a file, not"),
   (["play", "{ckpt}", "--video", "{dir}"], "--video .* is a directory; give a file name"),
   (["play", "{ckpt}", "--video", "{dir}/v.avi"], "the video is an MP4, name it"),
   (["play", "{ckpt}", "--video", "{dir}/v.mp4", "--video-width", "300"], "--video-width 300 is"),
   (["plot", "episode", "--checkpoint", "{ckpt}", "--robot", "oli"], "trained for robot 'g1'"),
-  (["play", "{ckpt}", "--steps", "10"], "--steps given without --video"),
-  (["eval", "success", "--policy", "{ckpt}", "--video-seconds", "2"], "--video-seconds given"),
-  (["plot", "episode", "--checkpoint", "{wrong}"], "weights do not match its kind.json"),
+  (["play", "{ckpt}", "--video-seconds", "10"], "--video-seconds given without --video:"),
+  (["eval", "success", "--policy", "{ckpt}", "--video-seconds", "2"], "given without --video-dir"),
+  (["eval", "success", "--policy", "{ckpt}", "--video-dir", "{file}"], "--video-dir .*afile is a"),
+  (
+    ["eval", "success", "--policy", "{ckpt}", "--video-dir", "{dir}/v", "--video-seconds", "-1"],
+    r"--video-seconds -1.0 is outside \(0, 3600\] s",
+  ),
+  (
+    ["eval", "success", "--policy", "{ckpt}", "--video-dir", "{dir}/v", "--video-height", "100"],
+    "--video-height 100 is not a multiple of 16",
+  ),
+  (["sim2sim", "--policy", "{onnx}", "--video", "{dir}"], "--video .* is a directory; give a file"),
+  (["sim2sim", "--policy", "{onnx}", "--video", "{dir}/v.webm"], "the video is an MP4, name it"),
+  (["sim2sim", "--policy", "{onnx}", "--video", "{file}/v.mp4"], "afile is a file, not a direc"),
+  (["plot", "episode", "--checkpoint", "{wrong}"], "weights do not match its policy contract"),
   (["train", "pretrain", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
   (["train", "pretrain", "--device", "cpu", "--threads", "999"], r"--threads must be in \[1, "),
   (["pipeline", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
@@ -110,10 +129,11 @@ def no_simulation(monkeypatch, tmp_path):
 
 
 @pytest.mark.parametrize(("argv", "expected"), CASES, ids=[" ".join(c[0][:2]) for c in CASES])
-def test_bad_input_is_named(files, argv, expected, no_simulation):
+def test_bad_input_is_named(files, argv, expected, no_simulation, capsys):
   with pytest.raises(SystemExit, match=expected) as e:
     main([a.format(**files) for a in argv])
-  assert str(e.value.code).startswith("faststair ") and "error:" in str(e.value.code)
+  assert str(e.value.code).startswith("faststair ") and ": error: " in str(e.value.code)
+  assert "Traceback" not in capsys.readouterr().err  # the user's to fix: no bug report
 
 
 def test_speeds_outside_the_trained_band_warn_once_each(files, tmp_path, capsys):

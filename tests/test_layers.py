@@ -1,4 +1,5 @@
-"""The import graph points down the layers and has no cycle (house style, rule 8).
+"""The import graph points down the layers and has no cycle (docs/architecture.md: "Layers",
+and rule 1 of its "House style").
 
 utils -> terrain -> planner -> perception -> robots -> tasks -> engines -> rl -> eval, sim2sim
 -> bench, viz -> cli. Benchmarks and figures measure and show the layers below them, evaluation and

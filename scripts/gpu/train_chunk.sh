@@ -3,7 +3,7 @@
 #   OUT=... scripts/gpu/train_chunk.sh STAGE MINUTES
 # trains STAGE at 4096 envs for MINUTES of wall time in all (benchmark and start-up
 # included), resuming from checkpoints/$ROBOT/STAGE/ if it holds a checkpoint, and writes to
-# $OUT: the compact checkpoint, kind.json, progress.csv (per-iteration scalars), chunk.json
+# $OUT: the compact checkpoint, contract.json, progress.csv (per-iteration scalars), chunk.json
 # (env-steps/s, planner ms/step CUDA-synchronised, peak GPU memory, FastStair/mjlab throughput),
 # bench_env.json and train.log. Back here: `faststair chunk commit DIR`.
 # Environment: ROBOT (g1), CHECKPOINTS (checkpoints/$ROBOT), NUM_ENVS (4096), DEVICE (cuda),

@@ -9,10 +9,12 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import traceback
 
 import tyro
 
 from faststair.utils.console import quiet_libraries
+from faststair.utils.errors import DiskFull, FastStairInputError, is_machine_refusal
 from faststair.utils.lock import RunDirLocked
 from faststair.utils.video import RendererUnavailable
 
@@ -29,6 +31,7 @@ COMMANDS: dict[str, str | dict[str, str]] = {
   "chunk": {
     "run": "faststair.rl.chunk:ChunkRunArgs",
     "commit": "faststair.rl.chunk:ChunkCommitArgs",
+    "card": "faststair.rl.chunk:ChunkCardArgs",
   },
   "export": "faststair.rl.export:ExportArgs",
   "sim2sim": "faststair.sim2sim.command:Sim2SimArgs",
@@ -57,6 +60,12 @@ that. Named, not imported: a command imports its own module only (`command_class
 ``faststair train pretrain --help`` does not wait for the other commands' imports, and
 one module's slow import slows only its own command. (The args modules themselves import
 torch, mjlab and matplotlib only where they run; tests/test_cli_fast.py holds both.)"""
+
+
+USER_ERRORS = (FastStairInputError, DiskFull, RunDirLocked, RendererUnavailable)
+"""What `main` prints as one ``faststair X: error: ...`` line: failures the user fixes (the
+input, the disk, another training in the run directory, a missing OpenGL). Any other exception
+is a bug and prints its traceback."""
 
 
 def command_class(target: str) -> type:
@@ -99,13 +108,22 @@ def main(argv: list[str] | None = None) -> None:
       )
     entry, prog = entry[sub], f"{prog} {sub}"
   quiet_libraries()
-  args = tyro.cli(command_class(entry), args=argv, prog=prog)
   try:
+    args = tyro.cli(command_class(entry), args=argv, prog=prog)
     args.run()
-  except (ValueError, OSError, RunDirLocked, RendererUnavailable) as e:
-    # Bad input (a wrong checkpoint, a missing or misplaced file, an unknown robot, a full
-    # disk, no OpenGL for a --video): the message names it.
-    # FASTSTAIR_DEBUG=1 shows the traceback instead.
+  except Exception as e:
+    if not (isinstance(e, USER_ERRORS) or is_machine_refusal(e)):
+      # Anything else is a bug in FastStair, however it is spelled (a plain ValueError from a
+      # zip(strict=True) included): its traceback is what a fix needs. KeyboardInterrupt and
+      # SystemExit are not Exceptions and pass through.
+      traceback.print_exc()
+      raise SystemExit(
+        f"{prog}: internal error: this is a bug in FastStair, not in your input; please report "
+        "it with the traceback above"
+      ) from None
+    # The user's to fix (a wrong checkpoint, a missing or misplaced file, an unknown robot, a
+    # full disk or a refused write, no OpenGL for a --video): the message names it, a
+    # traceback would bury it. FASTSTAIR_DEBUG=1 shows the traceback instead.
     if os.environ.get("FASTSTAIR_DEBUG"):
       raise
     raise SystemExit(f"{prog}: error: {e}\n(FASTSTAIR_DEBUG=1 shows the traceback)") from None

@@ -14,12 +14,12 @@ def test_bench_env_prints_the_ratios_last(tmp_path, capsys):
   m = re.fullmatch(
     r"ratio FastStair/Mjlab-Velocity-Rough-Unitree-G1 env-steps/s at N=2: ([0-9.]+)", task_line
   )
-  assert m and float(m.group(1)) == round(result["ratio"], 3)
+  assert m and float(m.group(1)) == round(result.ratio, 3)
   m = re.fullmatch(
     r"ratio FastStair on mujoco \(\d threads\) / on mjlab, env-steps/s at N=2: ([0-9.]+)",
     engine_line,
   )
-  assert m and float(m.group(1)) == round(result["engine_ratio"], 2)
+  assert m and float(m.group(1)) == round(result.engine_ratio, 2)
   saved = json.loads(out.read_text())
   ours, cpu = "FastStair-Pretrain-G1", "FastStair-Pretrain-G1 (mujoco)"
   assert set(saved["tasks"]) == {"Mjlab-Velocity-Rough-Unitree-G1", ours, cpu}

@@ -1,7 +1,5 @@
 """`faststair eval`, `sim2sim` output and `report`: numbers, files and figures, on CPU."""
 
-import json
-
 import numpy as np
 import pytest
 import torch
@@ -14,6 +12,8 @@ from faststair.eval.mjlab_eval import (
   rollout,
 )
 from faststair.eval.report import write_report
+from faststair.eval.results import EvalResults, SpeedsRun, SuccessEval, SuccessPoint
+from faststair.rl.sim2sim_result import Sim2SimResult
 from faststair.sim2sim.command import Sim2SimArgs
 
 
@@ -50,30 +50,32 @@ FIGURE_SIZE = (770, 440)
 
 def test_success_eval(run, figure):
   run_dir, out = run
-  res = out["success"]["policies"]
+  res = out["success"].policies
   assert set(res) == {"hold", "hold2"}
-  assert set(res["hold"]) == {"checkpoint", "perception", "0.5", "2"}
+  assert list(res["hold"].by_speed) == [0.5, 2.0] and res["hold"].perception == "ground-truth"
   # A robot holding its default pose never reaches the far edge in a second (and a robot that
   # does counts: `test_scripted_robots_outcomes`).
-  assert all(res[p][v]["success_ratio"] == 0.0 for p in res for v in ("0.5", "2"))
+  assert all(res[p].by_speed[v].success_ratio == 0.0 for p in res for v in (0.5, 2.0))
   # 0 % everywhere: no bars, only the legend's swatches are in the policies' colours.
   px = figure(run_dir / "eval" / "success" / "success.png", size=FIGURE_SIZE)
   assert 0 < px.share("C0") < 1e-3 and 0 < px.share("C1") < 1e-3
-  saved = json.loads((run_dir / "eval" / "success" / "results.json").read_text())
-  assert saved["policies"]["hold"]["2"] == res["hold"]["2"]
+  assert EvalResults.read(run_dir / "eval" / "success" / "results.json") == out["success"]
 
 
 def test_success_figure_draws_each_policys_ratios(tmp_path, figure):
   """Bars in each policy's colour, their area in proportion to its ratios (no simulation)."""
   from faststair.eval.figures import plot_success
 
-  results = {
-    "args": {"step_height": 0.25, "direction": "up", "num_robots": 10},
-    "policies": {
-      "a": {"checkpoint": "a.pt", "0.5": {"success_ratio": 1.0}, "2": {"success_ratio": 0.5}},
-      "b": {"checkpoint": "b.pt", "0.5": {"success_ratio": 0.25}, "2": {"success_ratio": 0.0}},
-    },
-  }
+  def run(ratios):
+    speeds = zip((0.5, 2.0), ratios, strict=True)
+    points = {v: SuccessPoint(success_ratio=r, fall_ratio=0.0) for v, r in speeds}
+    return SpeedsRun(checkpoint="x.pt", perception="ground-truth", by_speed=points)
+
+  results = EvalResults.of_run(
+    "",
+    {"num_robots": 10, "duration": 20.0, "step_height": 0.25, "tread": 0.3},
+    SuccessEval(direction="up", policies={"a": run((1.0, 0.5)), "b": run((0.25, 0.0))}),
+  )
   plot_success(results, tmp_path / "s.png")
   px = figure(tmp_path / "s.png", size=FIGURE_SIZE, colours=("C0", "C1"), min_share=2e-3)
   # a's bars add up to 150 %, b's to 25 %: six times the area (less for the shared legend).
@@ -82,7 +84,7 @@ def test_success_figure_draws_each_policys_ratios(tmp_path, figure):
 
 def test_velocity_eval_measures_a_robot_that_does_not_walk(run, figure):
   run_dir, out = run
-  mae = np.array(out["velocity"]["policies"]["hold"]["mae"])
+  mae = np.array(out["velocity"].policies["hold"].mae)
   assert mae.shape == (4,) and np.isfinite(mae).all()
   # Commands drawn from [-0.3, 1.6] every 0.5 s, a standing robot: large errors.
   assert mae.mean() > 0.2
@@ -93,11 +95,11 @@ def test_velocity_eval_measures_a_robot_that_does_not_walk(run, figure):
 def test_foothold_eval_measures_a_robot_that_does_not_step(run, figure):
   run_dir, out = run
   for policy in ("hold", "hold2"):
-    r = out["foothold"]["policies"][policy]["0.4"]
+    r = out["foothold"].policies[policy].by_speed[0.4]
     # The robots are spawned just above the ground: their feet touch down as they settle, but
     # where they stood, not on the planner's targets a step (v T, ~0.16 m at 0.4 m/s) ahead.
-    assert r["touchdowns"] > 0 and 0 <= r["late_touchdowns"] <= r["touchdowns"]
-    assert 0.1 < r["mean_m"] < 0.5
+    assert r.touchdowns > 0 and 0 <= r.late_touchdowns <= r.touchdowns
+    assert 0.1 < r.mean_m < 0.5
   # Both policies' bars are drawn, in their colours.
   figure(
     run_dir / "eval" / "foothold" / "foothold.png",
@@ -115,8 +117,9 @@ def test_sim2sim_outputs(run, figure):
     )
     # 11 x 4 in at 110 dpi: commanded (C0) and measured (C1) velocity, the base's height (C0).
     figure(run_dir / "sim2sim" / f"{scene}.png", size=(1210, 440), colours=("C0", "C1"))
-    assert out[scene]["control_rate_hz"] == 50.0 and out[scene]["real_time_factor"] > 0
-  assert out["tower"]["steps"] == 33 and out["tower"]["reached_top"] is False
+    assert out[scene].control_rate_hz == 50.0 and out[scene].real_time_factor > 0
+    assert Sim2SimResult.read(run_dir / "sim2sim" / f"{scene}.json") == out[scene]
+  assert out["tower"].outcome.steps == 33 and out["tower"].outcome.reached_top is False
 
 
 def test_report_gathers_everything(run):
@@ -202,19 +205,18 @@ def test_scripted_robots_outcomes(zero_policy):
 
 def test_eval_both_ways(tmp_path, zero_policy):
   ckpt, _ = zero_policy
-  res = EvalVelocityArgs(
+  args = EvalVelocityArgs(
     policy=[f"hold={ckpt}"],
     num_robots=2,
     duration=0.5,
     device="cpu",
     perception="both",
     out=tmp_path,
-  ).run()["policies"]
-  assert set(res) == {"hold", "hold (camera)"}
-  assert (
-    res["hold"]["perception"] == "ground-truth" and res["hold (camera)"]["perception"] == "camera"
   )
-  assert all(np.isfinite(r["mae"]).all() for r in res.values())
+  res = args.run().policies
+  assert set(res) == {"hold", "hold (camera)"}
+  assert res["hold"].perception == "ground-truth" and res["hold (camera)"].perception == "camera"
+  assert all(np.isfinite(r.mae).all() for r in res.values())
 
 
 def _touchdown_script(steps):
@@ -299,3 +301,29 @@ def test_touchdown_bookkeeping_masks():
   np.testing.assert_allclose(err[0, 0].item(), torch.linalg.norm(feet[0, 0] - planned[0, 0]))
   assert err[1].isnan().all() and err[0, 1].isnan()
   assert late.tolist() == [[True, False], [False, False]]
+
+
+def test_flat_ground_velocity_eval_is_one_wide_flat_patch(zero_policy, tmp_path):
+  """``eval velocity --terrain flat`` (milestone M1): one 48 m flat patch, so a robot walks
+  for the whole episode. The default-pose policy's actions ignore the command, so its robots
+  move alike under 0 and 0.5 m/s commands (settling from the spawn: |v| ~ 0.25 m/s), and per
+  robot 0.5 - MAE(0) <= MAE(0.5) <= 0.5 + MAE(0) (the triangle inequality, step by step)."""
+  from faststair.eval.mjlab_eval import eval_env_cfg
+  from faststair.rl.contract import PolicyContract
+
+  ckpt, _ = zero_policy
+  args = EvalVelocityArgs(
+    policy=[f"hold={ckpt}"], num_robots=3, duration=1.0, device="cpu", terrain="flat",
+    vx_range=(0.5, 0.5), out=tmp_path / "eval",
+  )  # fmt: skip
+  cfg, edge = eval_env_cfg(
+    args, PolicyContract.of_checkpoint(ckpt), up=True, vx=(0.5, 0.5), resample_s=3.0,
+    terrain="flat",
+  )  # fmt: skip
+  gen = cfg.scene.terrain.terrain_generator
+  assert list(gen.sub_terrains) == ["flat"] and gen.size == (48.0, 48.0) and edge == 23.0
+  run = args.run().policies["hold"]
+  assert run.fall_ratio == 0.0 and len(run.mae) == 3
+  still = rollout(args, ckpt, vx=(0.0, 0.0), resample_s=3.0, terrain="flat")["velocity_mae"]
+  assert (still > 0.0).all() and not np.allclose(run.mae, still)
+  assert (np.abs(np.array(run.mae) - 0.5) <= still + 1e-4).all()

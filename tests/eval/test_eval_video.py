@@ -1,14 +1,13 @@
-"""`eval --video`: a clip per policy and condition from mjlab's offscreen renderer, listed in
-results.json; without --video no renderer is built, and a machine that cannot render is
+"""`eval --video-dir`: a clip per policy and condition from mjlab's offscreen renderer, listed
+in results.json; without --video-dir no renderer is built, and a machine that cannot render is
 refused before the first rollout."""
-
-import json
 
 import mujoco
 import pytest
 
 from faststair.eval import mjlab_eval
 from faststair.eval.mjlab_eval import EvalFootholdArgs, rollout
+from faststair.eval.results import EvalResults
 from faststair.utils.video import RendererUnavailable, read_mp4
 
 
@@ -20,23 +19,23 @@ def test_a_clip_per_policy_and_condition(zero_policy, tmp_path):
     duration=1.5,
     speeds=(0.6,),
     device="cpu",
-    video=True,
+    video_dir=tmp_path / "clips",
     video_seconds=1.0,
     video_width=320,
     video_height=240,
-    out=tmp_path,
+    out=tmp_path / "out",
   ).run()
-  clip = tmp_path / "videos" / "hold_0.6mps.mp4"
-  assert res["policies"]["hold"]["0.6"]["video"] == str(clip)
-  saved = json.loads((tmp_path / "results.json").read_text())
-  assert saved["policies"]["hold"]["0.6"]["video"] == str(clip)
+  clip = tmp_path / "clips" / "hold_0.6mps.mp4"
+  assert res.policies["hold"].by_speed[0.6].video == str(clip)
+  saved = EvalResults.read(tmp_path / "out" / "results.json")
+  assert saved.policies["hold"].by_speed[0.6].video == str(clip)
   frames, fps = read_mp4(clip)
   # 50 Hz control, a frame every 2nd step: 25 fps, the first 1 s of the 1.5 s -> 25 frames.
   assert fps == pytest.approx(25.0)
   assert frames.shape == (25, 240, 320, 3)
   for f in frames:  # lit, not blank: the staircase's treads and risers, the robot
     assert f.std() > 15 and 30 < f.mean() < 230
-  assert sorted(p.name for p in (tmp_path / "videos").iterdir()) == ["hold_0.6mps.mp4"]
+  assert sorted(p.name for p in (tmp_path / "clips").iterdir()) == ["hold_0.6mps.mp4"]
 
 
 class _Built(Exception):
@@ -71,7 +70,7 @@ def test_no_renderer_is_refused_before_the_first_rollout(zero_policy, tmp_path, 
   monkeypatch.setattr(mujoco, "Renderer", no_opengl)
   monkeypatch.setattr(mjlab_eval, "rollout", lambda *a, **k: rollouts.append(a))
   args = EvalFootholdArgs(
-    policy=[f"hold={ckpt}"], num_robots=2, device="cpu", video=True, out=tmp_path
+    policy=[f"hold={ckpt}"], num_robots=2, device="cpu", video_dir=tmp_path, out=tmp_path
   )
   with pytest.raises(RendererUnavailable, match=r"apt-get install libegl1 libgl1-mesa-dri"):
     args.run()

@@ -1,4 +1,4 @@
-"""Checkpoints that must not be trusted: code-carrying pickles, damaged files, foreign kinds,
+"""Checkpoints that must not be trusted: code-carrying pickles, damaged files, foreign contracts,
 two trainers on one directory, temporaries of interrupted saves."""
 
 import os
@@ -11,15 +11,10 @@ import pytest
 import torch
 
 from faststair.cli import main
-from faststair.rl.checkpoints import load_checkpoint
+from faststair.rl.checkpoints import load_checkpoint, resumable_checkpoint
 from faststair.rl.contract import PolicyContract
 from faststair.rl.runner import FastStairRunner
-from faststair.rl.train import (
-  TrainExpertLowArgs,
-  TrainPretrainArgs,
-  _remove_orphans,
-  resumable_checkpoint,
-)
+from faststair.rl.train import TrainExpertLowArgs, TrainPretrainArgs, _remove_orphans
 from faststair.utils.lock import RunDirLocked, run_dir_lock
 
 
@@ -35,10 +30,10 @@ class _RunsCode:
 
 @pytest.fixture
 def crafted(tmp_path, zero_policy):
-  """A model_0.pt beside a valid kind.json whose loading would create `marker`."""
+  """A model_0.pt beside a valid contract.json whose loading would create `marker`."""
   stage = tmp_path / "pretrain"
   stage.mkdir()
-  shutil.copy(zero_policy[0].parent / "kind.json", stage)
+  shutil.copy(zero_policy[0].parent / "contract.json", stage)
   marker = tmp_path / "ran"
   torch.save({"actor_state_dict": {}, "payload": _RunsCode(marker)}, stage / "model_0.pt")
   return stage / "model_0.pt", marker
@@ -68,7 +63,7 @@ def test_a_code_carrying_checkpoint_is_refused_everywhere(crafted, tmp_path):
 def test_damaged_inputs_are_named(zero_policy, tmp_path):
   stage = tmp_path / "pretrain"
   stage.mkdir()
-  shutil.copy(zero_policy[0].parent / "kind.json", stage)
+  shutil.copy(zero_policy[0].parent / "contract.json", stage)
   data = zero_policy[0].read_bytes()
   (stage / "model_0.pt").write_bytes(data[: len(data) // 2])
   with pytest.raises(ValueError, match="model_0.pt is damaged or truncated"):
@@ -76,19 +71,19 @@ def test_damaged_inputs_are_named(zero_policy, tmp_path):
   (stage / "model_0.pt").write_text("a text file, not a checkpoint\n")
   with pytest.raises(ValueError, match="model_0.pt is damaged or truncated"):
     load_checkpoint(stage / "model_0.pt")
-  (stage / "kind.json").write_text("{not json")
-  with pytest.raises(ValueError, match="kind.json is not valid JSON"):
+  (stage / "contract.json").write_text("{not json")
+  with pytest.raises(ValueError, match="contract.json is not valid JSON"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
-  (stage / "kind.json").write_text("[]")
-  with pytest.raises(ValueError, match="kind.json holds a JSON list, not a checkpoint kind"):
+  (stage / "contract.json").write_text("[]")
+  with pytest.raises(ValueError, match="contract.json holds a JSON list, not a policy contract"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
-  (stage / "kind.json").write_text('{"format": "faststair-checkpoint/1", "stage": "pretrain"}')
-  with pytest.raises(ValueError, match=r"kind.json: a faststair-checkpoint/1 kind that lacks"):
+  (stage / "contract.json").write_text('{"format": "faststair-checkpoint/1", "stage": "pretrain"}')
+  with pytest.raises(ValueError, match=r"contract.json: a faststair-checkpoint/1 contract that"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
-  (stage / "kind.json").write_text('{"format": "faststair-policy/2", "stage": "pretrain"}')
-  with pytest.raises(ValueError, match=r"kind.json lacks 'actor': not a complete checkpoint kind"):
+  (stage / "contract.json").write_text('{"format": "faststair-policy/2", "stage": "pretrain"}')
+  with pytest.raises(ValueError, match=r"contract.json lacks 'actor': not a complete policy"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
-  (stage / "kind.json").write_text('{"format": "faststair-policy/9"}')
+  (stage / "contract.json").write_text('{"format": "faststair-policy/9"}')
   with pytest.raises(ValueError, match=r"unknown checkpoint format 'faststair-policy/9'"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
   # The train path reads the init's contract the same way (not a raw json.loads).

@@ -51,8 +51,14 @@ def flow(tmp_path_factory):
   (tmp / "checkpoints" / "g1").mkdir(parents=True)
   log1 = _chunk(tmp, "out1", iterations=2, bench_steps=2)
   first = {p.name: p.stat().st_size for p in (tmp / "out1").iterdir()}
+  # The policy contract under its legacy name, twice: the return of a job started before the
+  # rename, and then the committed stage as checkpoints/ holds it (the second chunk seeds from it).
+  (tmp / "out1" / "contract.json").rename(tmp / "out1" / "kind.json")
+  stage = tmp / "checkpoints" / "g1" / "pretrain"
   commit_chunk(tmp / "out1", tmp / "checkpoints" / "g1")
-  card1 = (tmp / "checkpoints" / "g1" / "pretrain" / "MODEL_CARD.md").read_text()
+  assert not (stage / "kind.json").exists()
+  card1 = (stage / "MODEL_CARD.md").read_text()
+  (stage / "contract.json").rename(stage / "kind.json")
   log2 = _chunk(tmp, "out2", iterations=4, bench_steps=0)
   commit_chunk(tmp / "out2", tmp / "checkpoints" / "g1")
   return tmp, first, card1, log1, log2
@@ -60,7 +66,7 @@ def flow(tmp_path_factory):
 
 def test_a_chunk_returns_what_the_runbook_promises(flow):
   tmp, first, _, log1, _ = flow
-  expected = {"model_1.pt", "kind.json", "progress.csv", "chunk.json", "bench_env.json"}
+  expected = {"model_1.pt", "contract.json", "progress.csv", "chunk.json", "bench_env.json"}
   assert set(first) == expected | {"train.log"}
   assert len(first) <= 8 and max(first.values()) < RETURN_LIMIT
   assert first["model_1.pt"] < 10_000_000  # small enough to commit
@@ -98,8 +104,10 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
   px = figure(stage / "curve.png", size=(1280, 240), colours=("C0",))
   assert px.share("C0") > 4 * 100 / (1280 * 240)  # at least ~100 px of line per panel
-  # kind.json names its inits relative to the committed run, not the device's /tmp.
-  assert PolicyContract.read(stage / "kind.json").init_from == {}
+  # contract.json names its inits relative to the committed run, not the device's /tmp; the
+  # legacy kind.json the stage held before is gone (one contract, under its one name).
+  assert PolicyContract.read(stage / "contract.json").init_from == {}
+  assert not (stage / "kind.json").exists()
 
 
 def test_stale_or_wrong_returns_are_refused(flow):
@@ -133,3 +141,43 @@ def test_training_continues_from_the_committed_run(flow, capsys):
   out = capsys.readouterr().out
   assert "resuming pretrain from" in out and "[faststair] pretrain it 5/5 [##########]" in out
   assert [r.iteration for r in read_progress(run / "pretrain" / "progress.csv")] == list(range(5))
+
+
+def test_a_re_rendered_card_lists_the_stages_evaluations(flow):
+  """``faststair chunk card`` re-renders a committed stage's card: after an eval written
+  into ``evals/<name>/`` and its report, the card names them (before: how to make them)."""
+  from faststair.cli import main
+
+  tmp, *_ = flow
+  checkpoints = tmp / "checkpoints" / "g1"
+  stage = checkpoints / "pretrain"
+  assert "Not evaluated yet: `faststair eval ... --out pretrain/evals/<name>`" in (
+    stage / "MODEL_CARD.md"
+  ).read_text()
+  (stage / "evals" / "m1_flat").mkdir(parents=True)
+  (stage / "evals" / "m1_flat" / "results.json").write_text("{}\n")
+  (stage / "EVALUATION.md").write_text("# report\n")
+  main(["chunk", "card", "pretrain", "--checkpoints", str(checkpoints)])
+  card = (stage / "MODEL_CARD.md").read_text()
+  assert "`evals/<name>/results.json`, each with its command line: `m1_flat`." in card
+  assert "[EVALUATION.md](EVALUATION.md)" in card and "Not evaluated yet" not in card
+  assert "iterations: 4 (checkpoint `model_3.pt`)" in card  # the rest as committed
+  with pytest.raises(SystemExit, match="not a committed stage: no chunks.json"):
+    main(["chunk", "card", "expert-low", "--checkpoints", str(checkpoints)])
+
+
+def test_a_chunk_list_with_a_missing_or_malformed_field_is_named(tmp_path):
+  from faststair.rl.chunk import read_reports
+
+  committed = Path(__file__).parents[2] / "checkpoints" / "g1" / "pretrain" / "chunks.json"
+  good = json.loads(committed.read_text())
+  assert [r.to_json() for r in read_reports(committed)] == good["chunks"]  # round trip
+  path = tmp_path / "chunks.json"
+  del good["chunks"][0]["wall_s"]
+  path.write_text(json.dumps(good))
+  with pytest.raises(ValueError, match=r"chunks.json: the field 'chunks.0.wall_s' is missing"):
+    read_reports(path)
+  good["chunks"][0]["wall_s"] = "long"
+  path.write_text(json.dumps(good))
+  with pytest.raises(ValueError, match=r"chunks.json: chunks.0.wall_s must be a number"):
+    read_reports(path)

@@ -42,7 +42,7 @@ def actor_steps(monkeypatch):
 def _resume(trained, dst, compact: bool) -> None:
   stage = dst / "pretrain"
   stage.mkdir(parents=True)
-  shutil.copy(trained / "kind.json", stage)
+  shutil.copy(trained / "contract.json", stage)
   if compact:
     write_compact(trained / "model_3.pt", stage / "model_3.pt")
   else:

@@ -1,23 +1,26 @@
-"""The policy contract (kind.json) as a type: what it records, migrates, refuses and builds."""
+"""The policy contract (contract.json) as a type: what it records, migrates, refuses and builds."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 
 import pytest
 import torch
 
 from faststair.rl.contract import (
+  CONTRACT_FILE,
   FORMAT,
   ControlRate,
   DualExpertActor,
   MlpActor,
   PolicyContract,
+  contract_path,
   load_policy,
 )
+from faststair.rl.export import ExpertSwitch, PolicyMetadata
 from faststair.rl.lora import DualExpertModel, class_path
-from faststair.sim2sim.runner import REQUIRED_METADATA
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +38,26 @@ def _unified(contract: PolicyContract) -> PolicyContract:
 def test_the_file_round_trips(contract, tmp_path):
   for c in (contract, _unified(contract)):
     assert PolicyContract.read(c.write(tmp_path)) == c
-    assert json.loads((tmp_path / "kind.json").read_text())["format"] == FORMAT
+    assert json.loads((tmp_path / "contract.json").read_text())["format"] == FORMAT
+
+
+def test_a_stage_directory_with_only_a_legacy_kind_json_reads(contract, zero_policy, tmp_path):
+  """Runs written before the rename (checkpoints/ holds them) keep their ``kind.json``: read
+  as the contract; the next write there leaves only ``contract.json``."""
+  stage = tmp_path / "pretrain"
+  stage.mkdir()
+  shutil.copy(zero_policy[0], stage)
+  (stage / "kind.json").write_text(json.dumps(contract.to_json()))
+  assert contract_path(stage) == stage / "kind.json"
+  assert PolicyContract.of_checkpoint(stage / zero_policy[0].name) == contract
+  assert PolicyContract.read(stage / CONTRACT_FILE) == PolicyContract.read(stage) == contract
+  narrow = dataclasses.replace(contract, critic_hidden_dims=(64,))
+  assert narrow.write(stage) == stage / "contract.json"
+  assert sorted(p.name for p in stage.glob("*.json")) == ["contract.json"]
+  assert PolicyContract.of_checkpoint(stage / zero_policy[0].name) == narrow
+  # Both present (a legacy file copied in by hand): contract.json is the contract.
+  (stage / "kind.json").write_text(json.dumps(contract.to_json()))
+  assert PolicyContract.read(stage) == narrow
 
 
 def test_it_records_the_tasks_layout(contract):
@@ -47,7 +69,7 @@ def test_it_records_the_tasks_layout(contract):
   assert contract.distribution["class_name"] == "GaussianDistribution"
 
 
-def test_a_version_1_kind_is_migrated_to_the_same_contract(contract, tmp_path):
+def test_a_version_1_contract_is_migrated_to_the_same_contract(contract, tmp_path):
   """The layout `faststair train` wrote before this version, from the same facts."""
   unified = _unified(contract)
   d = unified.deployment
@@ -76,12 +98,12 @@ def test_a_version_1_kind_is_migrated_to_the_same_contract(contract, tmp_path):
       "clip_actions": None,
     },
   }
-  (tmp_path / "kind.json").write_text(json.dumps(v1))
-  assert PolicyContract.read(tmp_path / "kind.json") == unified
+  (tmp_path / "contract.json").write_text(json.dumps(v1))
+  assert PolicyContract.read(tmp_path / "contract.json") == unified
   v1["deployment"].pop("control_dt")
-  (tmp_path / "kind.json").write_text(json.dumps(v1))
-  with pytest.raises(ValueError, match="faststair-checkpoint/1 kind that lacks 'control_dt'"):
-    PolicyContract.read(tmp_path / "kind.json")
+  (tmp_path / "contract.json").write_text(json.dumps(v1))
+  with pytest.raises(ValueError, match="faststair-checkpoint/1 contract that lacks 'control_dt'"):
+    PolicyContract.read(tmp_path / "contract.json")
 
 
 def test_the_stage_decides_the_actor_type(contract):
@@ -118,12 +140,19 @@ def test_the_runner_config_has_the_contracts_networks(contract):
 
 
 def test_onnx_metadata_carries_what_sim2sim_reads(contract, zero_policy):
-  meta = _unified(contract).onnx_metadata(zero_policy[0])
-  assert set(REQUIRED_METADATA) <= set(meta)
-  assert json.loads(meta["switch"]) == {"obs_index": 0, "vx": 0.8}
-  assert json.loads(meta["decimation"]) == 4 and meta["control_rate_hz"] == "50.0"
-  assert json.loads(meta["observation_layout"])[-1] == [contract.actor_obs_terms[-1], 925]
-  assert json.loads(contract.onnx_metadata(zero_policy[0])["switch"]) is None
+  meta = PolicyMetadata.of_contract(_unified(contract), zero_policy[0])
+  assert meta.stage == "lora" and meta.switch == ExpertSwitch(obs_index=0, vx=0.8)
+  props = meta.to_onnx_props()
+  assert json.loads(props["switch"]) == {"obs_index": 0, "vx": 0.8}
+  assert json.loads(props["decimation"]) == 4 and props["control_rate_hz"] == "50.0"
+  assert json.loads(props["observation_layout"])[-1] == [contract.actor_obs_terms[-1], 925]
+  assert PolicyMetadata.of_contract(contract, zero_policy[0]).switch is None
+  # A deployment field the contract lacks is named with its contract.json, before any export.
+  short = dataclasses.replace(
+    contract, deployment={k: v for k, v in contract.deployment.items() if k != "joint_damping"}
+  )
+  with pytest.raises(ValueError, match=r"contract.json: the field 'deployment.joint_damping' is"):
+    PolicyMetadata.of_contract(short, zero_policy[0])
 
 
 def test_weights_of_another_layout_are_named(contract, zero_policy):
@@ -131,7 +160,7 @@ def test_weights_of_another_layout_are_named(contract, zero_policy):
   assert loaded == contract and not actor.training
   state = {"actor_state_dict": actor.state_dict()}
   wider = dataclasses.replace(contract, actor_obs_dims=(*contract.actor_obs_dims[:-1], 951))
-  with pytest.raises(ValueError, match=r"do not match its kind.json \(g1 / pretrain, 1049 inputs"):
+  with pytest.raises(ValueError, match=r"match its policy contract \(g1 / pretrain, 1049 inputs"):
     wider.check_weights(state, zero_policy[0])
   contract.check_weights(state, zero_policy[0])
 
@@ -154,14 +183,14 @@ def test_malformed_fields_are_named(contract, tmp_path):
     for k in keys[:-1]:
       node = node[k]
     node[keys[-1]] = value
-    (tmp_path / "kind.json").write_text(json.dumps(d))
-    with pytest.raises(ValueError, match="kind.json: .*" + message):
-      PolicyContract.read(tmp_path / "kind.json")
+    (tmp_path / "contract.json").write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="contract.json: .*" + message):
+      PolicyContract.read(tmp_path / "contract.json")
   d = dict(good)
   del d["distribution"]
-  (tmp_path / "kind.json").write_text(json.dumps(d))
-  with pytest.raises(ValueError, match="kind.json lacks 'distribution'"):
-    PolicyContract.read(tmp_path / "kind.json")
+  (tmp_path / "contract.json").write_text(json.dumps(d))
+  with pytest.raises(ValueError, match="contract.json lacks 'distribution'"):
+    PolicyContract.read(tmp_path / "contract.json")
 
 
 def test_the_renamed_ablation_of_a_version_1_run_is_migrated(contract, tmp_path):
@@ -184,8 +213,8 @@ def test_the_renamed_ablation_of_a_version_1_run_is_migrated(contract, tmp_path)
       "physics_dt": 0.005,
     },
   }
-  (tmp_path / "kind.json").write_text(json.dumps(v1))
-  assert PolicyContract.read(tmp_path / "kind.json") == wide
+  (tmp_path / "contract.json").write_text(json.dumps(v1))
+  assert PolicyContract.read(tmp_path / "contract.json") == wide
 
 
 def test_weights_of_other_hidden_layers_or_branches_are_named(contract, zero_policy):
@@ -200,7 +229,9 @@ def test_weights_of_other_hidden_layers_or_branches_are_named(contract, zero_pol
 
 def test_a_runner_config_refuses_settings_rsl_rl_would_drop(contract):
   fused = _unified(contract)
-  assert fused.runner_cfg().clip_actions == contract.clip_actions
+  # A clip other than rsl_rl's default (None), so a runner config that dropped it would show.
+  clipped = dataclasses.replace(fused, clip_actions=2.5)
+  assert clipped.runner_cfg().clip_actions == 2.5
   other = dataclasses.replace(fused, actor=dataclasses.replace(fused.actor, switch_vx=0.5))
   with pytest.raises(ValueError, match="only the default switch and LoRA settings"):
     other.runner_cfg()

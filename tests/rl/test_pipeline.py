@@ -1,5 +1,5 @@
 """The whole chain on CPU: pipeline (resumable), stage checks, LoRA fusion of real experts,
-ONNX export parity on both sides of the switch."""
+ONNX export parity on both sides of the switch; pipeline.json as a type (`PipelineSummary`)."""
 
 import json
 import shutil
@@ -10,8 +10,8 @@ import torch
 from tensordict import TensorDict
 
 from faststair.rl.contract import DualExpertActor, PolicyContract, load_policy
-from faststair.rl.export import export_policy, read_metadata
-from faststair.rl.pipeline import PipelineArgs
+from faststair.rl.export import ExpertSwitch, PolicyMetadata, export_policy
+from faststair.rl.pipeline import PipelineArgs, PipelineSummary
 from faststair.rl.train import TrainLoraArgs
 
 BUDGET = {"pretrain": 2, "expert-low": 1, "expert-high": 1, "lora": 1}
@@ -26,8 +26,9 @@ def run(tmp_path_factory):
 
 def test_pipeline_writes_every_stage_and_the_policy(run):
   run_dir, finals = run
-  summary = json.loads((run_dir / "pipeline.json").read_text())
-  assert list(summary["stages"]) == ["pretrain", "expert-low", "expert-high", "lora"]
+  summary = PipelineSummary.read(run_dir / "pipeline.json")
+  assert list(summary.stages) == ["pretrain", "expert-low", "expert-high", "lora"]
+  assert summary.budgets == BUDGET and summary.stages["lora"] == str(finals["lora"])
   for stage, path in finals.items():
     assert path.parent == run_dir / stage and PolicyContract.of_checkpoint(path).stage == stage
   lora = PolicyContract.of_checkpoint(finals["lora"])
@@ -82,12 +83,12 @@ def test_export_matches_torch_on_both_sides_of_the_switch(run, tmp_path):
     with torch.no_grad():
       ref = actor(TensorDict({"actor": x}, batch_size=[1])).numpy()
     np.testing.assert_allclose(sess.run(None, {"obs": x.numpy()})[0], ref, atol=1e-5)
-  meta = read_metadata(path)
-  assert len(meta["joint_names"]) == len(meta["default_joint_pos"]) == contract.action_dim == 29
-  assert len(meta["joint_stiffness"]) == 29 and meta["control_rate_hz"] == 50.0
-  assert [tuple(t) for t in meta["observation_layout"]] == list(contract.actor_obs_layout)
-  assert meta["action_joint_names"] == list(contract.action_joint_names)
-  assert meta["switch"] == {"obs_index": 0, "vx": 0.8}
+  meta = PolicyMetadata.from_onnx(path)
+  assert len(meta.joint_names) == len(meta.default_joint_pos) == contract.action_dim == 29
+  assert len(meta.joint_stiffness) == 29 and meta.control.hz == 50.0
+  assert meta.observation_layout == contract.actor_obs_layout
+  assert meta.action_joint_names == contract.action_joint_names
+  assert meta.switch == ExpertSwitch(obs_index=0, vx=0.8) and meta.stage == "lora"
 
 
 def test_wrong_checkpoint_kinds_are_refused_before_training(run, tmp_path):
@@ -102,3 +103,44 @@ def test_wrong_checkpoint_kinds_are_refused_before_training(run, tmp_path):
     TrainLoraArgs(
       low=tmp_path / "x.pt", high=finals["expert-high"], run_dir=tmp_path, device="cpu"
     ).run()
+
+
+SUMMARY = PipelineSummary(
+  preset="paper",
+  budgets={"pretrain": 6000, "expert-low": 3000, "expert-high": 3000, "lora": 0},
+  stages={"pretrain": "runs/x/pretrain/model_5999.pt", "expert-low": "runs/x/expert-low/m.pt"},
+  policy="runs/x/policy.onnx",
+)
+
+
+def test_the_pipeline_summary_round_trips(tmp_path):
+  path = SUMMARY.write(tmp_path)
+  assert path == tmp_path / "pipeline.json"
+  back = PipelineSummary.read(path)
+  assert back == SUMMARY
+  # The stages in training order, as the run wrote them.
+  assert list(back.stages) == ["pretrain", "expert-low"]
+
+
+@pytest.mark.parametrize("field", ["preset", "budgets", "stages", "policy"])
+def test_a_missing_summary_field_names_the_file_and_the_field(field, tmp_path):
+  d = SUMMARY.to_json()
+  del d[field]
+  (tmp_path / "pipeline.json").write_text(json.dumps(d))
+  with pytest.raises(ValueError, match=rf"pipeline\.json: the field '{field}' is missing"):
+    PipelineSummary.read(tmp_path / "pipeline.json")
+
+
+@pytest.mark.parametrize(
+  ("field", "value", "message"),
+  [
+    ("preset", "huge", r"preset must be one of \['smoke', 'paper'\], got 'huge'"),
+    ("budgets", {"pretrain": 1.5}, r"budgets.pretrain must be an integer >= 0, got 1.5"),
+    ("stages", {"pretrain": ""}, r"stages.pretrain must be a non-empty string"),
+    ("budgets", {"pretrain": 1}, r"stages \['expert-low'\] have no entry in budgets"),
+  ],
+)
+def test_a_malformed_summary_field_names_the_file_and_the_field(field, value, message, tmp_path):
+  (tmp_path / "pipeline.json").write_text(json.dumps(SUMMARY.to_json() | {field: value}))
+  with pytest.raises(ValueError, match=r"pipeline\.json: " + message):
+    PipelineSummary.read(tmp_path / "pipeline.json")

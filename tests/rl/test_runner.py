@@ -18,7 +18,9 @@ def _fake_runner(levels, types, rows=10):
     def compute(self, env_ids=None):
       curriculum.append(env_ids)
 
-  env = SimpleNamespace(curriculum_manager=Curriculum(), reset=lambda: resets.append(True))
+  env = SimpleNamespace(
+    curriculum_manager=Curriculum(), reset=lambda: resets.append(True), common_step_counter=0
+  )
   origins = torch.arange(rows * 2 * 3, dtype=torch.float).reshape(rows, 2, 3)
   env.scene = SimpleNamespace(
     terrain=SimpleNamespace(
@@ -39,10 +41,30 @@ def test_terrain_levels_come_back_and_the_robots_move_there():
   terrain = env.scene.terrain
   assert terrain.terrain_levels.tolist() == [3, 7, 2, 9]
   assert torch.equal(terrain.env_origins, terrain.terrain_origins[[3, 7, 2, 9], [0, 0, 1, 1]])
-  # The robots are reset onto the restored origins, without a curriculum step on that reset
-  # (it would count the jump to the new origin as distance walked).
+  # The robots are reset onto the restored origins; the env has not stepped, so mjlab's
+  # curriculum holds the levels on that reset (it would count the jump as distance walked).
   assert resets == [True] and curriculum == []
-  assert env.curriculum_manager.compute(None) is None and curriculum == [None]
+
+
+def test_a_reset_that_moves_the_restored_levels_is_caught():
+  """The restore relies on mjlab's curriculum holding the levels on a reset before the first
+  step; were that to change, every env would silently move a level: refused instead."""
+  runner, env, _, _ = _fake_runner([0, 0], [0, 1])
+
+  def promoting_reset():
+    env.scene.terrain.terrain_levels += 1
+
+  env.reset = promoting_reset
+  with pytest.raises(RuntimeError, match="moved them"):
+    FastStairRunner._restore_terrain_levels(runner, torch.tensor([3, 4]), torch.tensor([0, 1]))
+
+
+def test_terrain_levels_are_restored_into_a_fresh_env_only():
+  runner, env, resets, _ = _fake_runner([0, 0], [0, 1])
+  env.common_step_counter = 24
+  with pytest.raises(RuntimeError, match="fresh env only"):
+    FastStairRunner._restore_terrain_levels(runner, torch.tensor([3, 4]), torch.tensor([0, 1]))
+  assert resets == [] and env.scene.terrain.terrain_levels.tolist() == [0, 0]
 
 
 def test_another_number_of_envs_draws_levels_of_its_own_terrain_type():
@@ -105,3 +127,115 @@ def test_a_full_disk_is_named_and_loses_nothing(tmp_path, monkeypatch):
     FastStairRunner.save(runner, str(tmp_path / "model_1.pt"))
   assert e.value.errno == errno.ENOSPC
   assert sorted(p.name for p in tmp_path.iterdir()) == ["model_0.pt"]  # no temporary left
+
+
+class _PointEnv:
+  """A VecEnv stand-in for the loop tests: 1-D points pushed by the action, rewarded for
+  staying near 0, episodes of 5 steps; its own seeded generator, so two copies replay the
+  same rollout. ``unwrapped`` holds what `FastStairRunner.save` reads (no terrain)."""
+
+  num_envs, num_actions, max_episode_length, device = 6, 2, 5, "cpu"
+
+  def __init__(self, seed: int = 0):
+    from tensordict import TensorDict
+
+    self._td = TensorDict
+    self.gen = torch.Generator().manual_seed(seed)
+    self.x = torch.randn(self.num_envs, 2, generator=self.gen)
+    self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
+    self.cfg = {}
+    self.unwrapped = SimpleNamespace(scene=SimpleNamespace(terrain=None), common_step_counter=0)
+
+  def get_observations(self):
+    return self._td({"actor": self.x.clone(), "critic": self.x.clone()}, batch_size=[6])
+
+  def step(self, actions):
+    self.x = self.x + 0.1 * actions.clamp(-1, 1)
+    self.episode_length_buf += 1
+    rewards = -self.x.square().sum(1)
+    dones = (self.episode_length_buf >= self.max_episode_length).long()
+    self.x[dones > 0] = torch.randn(int(dones.sum()), 2, generator=self.gen)
+    self.episode_length_buf[dones > 0] = 0
+    return self.get_observations(), rewards, dones, {"time_outs": dones.clone()}
+
+
+def _point_runner(log_dir=None, hooks=()):
+  from dataclasses import asdict
+
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+
+  cfg = stairs_ppo_cfg("pretrain")
+  cfg.actor.hidden_dims = cfg.critic.hidden_dims = (8,)
+  cfg.num_steps_per_env, cfg.save_interval, cfg.logger = 4, 2, "tensorboard"
+  torch.manual_seed(0)
+  return FastStairRunner(
+    _PointEnv(), asdict(cfg), log_dir, "cpu", verbose=False, hooks=hooks
+  )
+
+
+def test_the_hooked_loop_learns_exactly_as_rsl_rls_loop():
+  """`FastStairRunner.learn` re-states rsl_rl's loop to add hook points: from the same seeds,
+  the weights after three iterations are bit-identical to rsl_rl's own ``learn``'s."""
+  from rsl_rl.runners import OnPolicyRunner
+
+  ours, theirs = _point_runner(), _point_runner()
+  torch.manual_seed(1)
+  ours.learn(3)
+  torch.manual_seed(1)
+  OnPolicyRunner.learn(theirs, 3)
+  a, b = ours.alg.actor.state_dict(), theirs.alg.actor.state_dict()
+  assert a.keys() == b.keys()
+  assert all(torch.equal(a[k], b[k]) for k in a)
+  assert not torch.equal(a["mlp.0.weight"], _point_runner().alg.actor.state_dict()["mlp.0.weight"])
+  assert ours.env_steps == 3 * 4 * 6 and ours.current_learning_iteration == 2
+
+
+def test_hooks_run_in_order_and_a_stop_writes_that_iterations_checkpoint(tmp_path):
+  from faststair.rl.runner import RunnerHook
+
+  calls = []
+
+  class Recorder(RunnerHook):
+    def on_iteration(self, runner, iteration):
+      calls.append(("iteration", iteration.it, runner.env_steps))
+
+    def should_stop(self, runner, iteration):
+      calls.append(("stop?", iteration.it))
+      return iteration.it == 3
+
+    def on_checkpoint(self, runner, path):
+      calls.append(("checkpoint", path.name))
+
+  runner = _point_runner(str(tmp_path), hooks=[Recorder()])
+  runner.learn(10)
+  assert calls == [
+    ("iteration", 0, 24), ("checkpoint", "model_0.pt"), ("stop?", 0),
+    ("iteration", 1, 48), ("stop?", 1),
+    ("iteration", 2, 72), ("checkpoint", "model_2.pt"), ("stop?", 2),
+    ("iteration", 3, 96), ("stop?", 3), ("checkpoint", "model_3.pt"),
+  ]  # fmt: skip
+  assert runner.stopped_at == 3
+  assert sorted(p.name for p in tmp_path.glob("model_*.pt")) == [
+    "model_0.pt", "model_2.pt", "model_3.pt"
+  ]  # fmt: skip
+
+
+def test_the_budget_stops_when_one_more_iteration_and_a_save_would_overrun():
+  import time
+
+  from faststair.rl.hooks import BudgetHook
+  from faststair.rl.runner import Iteration
+
+  def iteration(collect_s):
+    return Iteration(
+      it=0, start_it=0, total_it=9, collect_s=collect_s, learn_s=2.0, env_steps=1, loss={},
+      learning_rate=1e-3,
+    )  # fmt: skip
+
+  runner = SimpleNamespace(last_save_s=1.0)
+  hook = BudgetHook(time.monotonic() - 100.0, budget_s=110.0)
+  # 100 s spent; the next iteration and its save, x 1.5: 1.5 * (3 + 2 + 1) = 9 s fits in 10.
+  assert not hook.should_stop(runner, iteration(3.0))
+  # 1.5 * (4 + 2 + 1) = 10.5 s does not.
+  assert hook.should_stop(runner, iteration(4.0))
+  assert 100.0 <= hook.elapsed_s < 101.0

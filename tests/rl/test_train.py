@@ -3,8 +3,9 @@
 import pytest
 import torch
 
+from faststair.rl.checkpoints import latest_checkpoint
 from faststair.rl.contract import MlpActor, PolicyContract
-from faststair.rl.train import TrainPretrainArgs, latest_checkpoint
+from faststair.rl.train import TrainPretrainArgs
 
 
 @pytest.fixture(scope="module")
@@ -14,13 +15,13 @@ def run_dir(tmp_path_factory):
   return run
 
 
-def test_first_run_writes_checkpoints_configs_and_kind(run_dir):
+def test_first_run_writes_checkpoints_configs_and_contract(run_dir):
   stage = run_dir / "pretrain"
   assert sorted(p.name for p in stage.glob("model_*.pt")) == ["model_0.pt", "model_2.pt"]
   assert not list(stage.glob(".*.tmp"))  # atomic writes leave no temporaries
   assert (stage / "params" / "env.yaml").read_text().count("foothold") > 0
   assert (stage / "params" / "agent.yaml").exists()
-  contract = PolicyContract.read(stage / "kind.json")
+  contract = PolicyContract.read(stage / "contract.json")
   assert (contract.stage, contract.robot, contract.actor_obs_dim) == ("pretrain", "g1", 1023)
   assert contract.engine == "mujoco"  # --engine auto on a CPU: the MuJoCo C engine
   assert isinstance(contract.actor, MlpActor) and contract.actor.hidden_dims == (512, 256, 128)
@@ -97,6 +98,6 @@ def test_a_checkpoint_trained_on_the_cpu_engine_evaluates_and_exports_through_mj
     policy=[f"cpu={ckpt}"], num_robots=2, duration=1.0, device="cpu", engine="mjlab", out=tmp_path
   )
   results = run_eval("foothold", args)
-  assert "cpu" in str(results) and (tmp_path / "results.json").is_file()
+  assert list(results.policies) == ["cpu"] and (tmp_path / "results.json").is_file()
   onnx = export_policy(ckpt, tmp_path / "policy.onnx")
   assert onnx.stat().st_size > 100_000

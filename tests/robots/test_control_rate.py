@@ -1,5 +1,5 @@
 """The control rate is the robot's (`RobotSpec.control_dt`): the G1 at mjlab's 50 Hz, Oli at the
-paper's 100 Hz, in the stair task, in Oli's velocity task, in the checkpoint kind, in the ONNX
+paper's 100 Hz, in the stair task, in Oli's velocity task, in the policy contract, in the ONNX
 metadata and in sim2sim; a period that is no whole number of physics steps is refused."""
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def test_the_contract_refuses_a_task_stepping_at_another_rate(oli):
 
 
 def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):
-  from faststair.rl.export import read_metadata
+  from faststair.rl.export import PolicyMetadata
   from faststair.sim2sim.runner import Sim2Sim
 
   ckpt, policy = oli_zero_policy
@@ -76,13 +76,10 @@ def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):
 
   control = PolicyContract.of_checkpoint(ckpt).control
   assert control.control_dt == pytest.approx(0.01) and control.decimation == 2
-  meta = read_metadata(policy)
-  assert meta["control_rate_hz"] == 100.0
-  assert (meta["control_dt"], meta["physics_dt"], meta["decimation"]) == (
-    pytest.approx(0.01),
-    pytest.approx(PHYSICS_DT),
-    2,
-  )
+  meta = PolicyMetadata.from_onnx(policy)
+  # The contract's rate, and the 100 Hz a robot-side driver reads.
+  assert meta.control == control and meta.to_onnx_props()["control_rate_hz"] == "100.0"
+  assert (meta.control.physics_dt, meta.control.hz) == (pytest.approx(PHYSICS_DT), 100.0)
   sim = Sim2Sim(policy, "stairs15")
   assert (sim.control_dt, sim.decimation) == (pytest.approx(0.01), 2)
   # One control step: two physics steps (MuJoCo's clock) and one 10 ms tick of the gait clock.
@@ -92,12 +89,12 @@ def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):
 
 
 def test_the_g1s_export_stays_at_50_hz(zero_policy):
-  from faststair.rl.export import read_metadata
+  from faststair.rl.export import PolicyMetadata
   from faststair.sim2sim.runner import Sim2Sim
 
   _, policy = zero_policy
-  meta = read_metadata(policy)
-  assert (meta["control_rate_hz"], meta["decimation"]) == (50.0, 4)
+  meta = PolicyMetadata.from_onnx(policy)
+  assert (meta.control.hz, meta.control.decimation) == (50.0, 4)
   sim = Sim2Sim(policy, "stairs15")
   sim.step(np.zeros(3))
   assert sim.decimation == 4 and sim.data.time == pytest.approx(0.02, abs=1e-12)
@@ -122,7 +119,7 @@ def test_sim2sim_refuses_a_rate_it_cannot_run(zero_policy, tmp_path):
     Sim2Sim(tmp_path / "odd.onnx", "stairs15")
   # A decimation that disagrees with control_dt / physics_dt: the metadata contradicts itself.
   _with_metadata(policy, tmp_path / "mixed.onnx", decimation=2)
-  with pytest.raises(ValueError, match="trained at decimation 2"):
+  with pytest.raises(ValueError, match=r"mixed\.onnx: decimation 2 does not match control_dt 0.02"):
     Sim2Sim(tmp_path / "mixed.onnx", "stairs15")
 
 
@@ -146,7 +143,7 @@ def test_bench_policy_budget_is_the_policys_control_period(oli_zero_policy, caps
 
 
 def test_a_checkpoint_of_another_rate_is_refused_before_training_starts(zero_policy, tmp_path):
-  """A G1 stage-1 checkpoint whose kind says 100 Hz cannot initialise a 50 Hz expert: the
+  """A G1 stage-1 checkpoint whose contract says 100 Hz cannot initialise a 50 Hz expert: the
   error names the file and both rates, before any env is built."""
   import shutil
 
@@ -156,7 +153,7 @@ def test_a_checkpoint_of_another_rate_is_refused_before_training_starts(zero_pol
   src = zero_policy[0].parent
   moved = tmp_path / "pretrain"
   shutil.copytree(src, moved)
-  contract = PolicyContract.read(moved / "kind.json")
+  contract = PolicyContract.read(moved / "contract.json")
   rate = ControlRate(control_dt=0.01, physics_dt=PHYSICS_DT, decimation=2)
   dataclasses.replace(contract, control=rate).write(moved)
   args = TrainExpertLowArgs(

@@ -79,7 +79,7 @@ def test_sim2sim_stands_and_follows_mjlab(oli, oli_zero_policy, default_pose_rol
 
 
 def test_export_records_the_robot_and_its_description(oli_zero_policy, oli_description):
-  from faststair.rl.export import read_metadata
+  from faststair.rl.export import PolicyMetadata
 
   ckpt, policy = oli_zero_policy
   from faststair.rl.contract import PolicyContract
@@ -87,14 +87,14 @@ def test_export_records_the_robot_and_its_description(oli_zero_policy, oli_descr
   contract = PolicyContract.of_checkpoint(ckpt)
   assert contract.robot == "oli" and contract.robot_description == str(oli_description)
   assert contract.action_joint_names == tuple(OLI_JOINTS)
-  meta = read_metadata(policy)
+  meta = PolicyMetadata.from_onnx(policy)
   # The URDF's limits travel to deployment, in the metadata's joint order.
   urdf = joint_limits(oli_description / "urdf" / "HU_D04_01.urdf")
-  assert meta["joint_names"] == list(OLI_JOINTS)
-  assert meta["joint_effort_limits"] == [urdf[n][0] for n in OLI_JOINTS]
-  assert meta["joint_velocity_limits"] == [urdf[n][1] for n in OLI_JOINTS]
-  assert meta["faststair_robot"] == "oli"
-  assert meta["faststair_robot_description"] == str(oli_description)
+  assert meta.joint_names == tuple(OLI_JOINTS)
+  assert meta.joint_effort_limits == tuple(urdf[n][0] for n in OLI_JOINTS)
+  assert meta.joint_velocity_limits == tuple(urdf[n][1] for n in OLI_JOINTS)
+  assert meta.robot == "oli"
+  assert meta.robot_description == str(oli_description)
 
 
 def test_sim2sim_names_a_moved_description(oli_zero_policy, tmp_path):
@@ -111,16 +111,16 @@ def test_export_takes_the_robot_options(oli_zero_policy, oli_description, tmp_pa
   import shutil
 
   from faststair.cli import main
-  from faststair.rl.export import read_metadata
+  from faststair.rl.export import PolicyMetadata
 
   ckpt, _ = oli_zero_policy
   moved = tmp_path / "moved" / "HU_D04_description"
   shutil.copytree(oli_description, moved)
   out = tmp_path / "oli.onnx"
   main(["export", str(ckpt), "--out", str(out), "--robot", "oli"])
-  assert read_metadata(out)["faststair_robot_description"] == str(oli_description)
+  assert PolicyMetadata.from_onnx(out).robot_description == str(oli_description)
   main(["export", str(ckpt), "--out", str(out), "--robot-description", str(moved)])
-  assert read_metadata(out)["faststair_robot_description"] == str(moved)
+  assert PolicyMetadata.from_onnx(out).robot_description == str(moved)
   with pytest.raises(SystemExit):  # "trained for robot 'oli', --robot is 'g1'"
     main(["export", str(ckpt), "--out", str(tmp_path / "x.onnx"), "--robot", "g1"])
   assert not (tmp_path / "x.onnx").exists()
@@ -137,7 +137,7 @@ def test_train_through_the_cli(oli_description, tmp_path, monkeypatch):
   )
   from faststair.rl.contract import PolicyContract
 
-  contract = PolicyContract.read(tmp_path / "pretrain" / "kind.json")
+  contract = PolicyContract.read(tmp_path / "pretrain" / "contract.json")
   assert contract.robot == "oli" and contract.action_dim == 31
   assert (tmp_path / "pretrain" / "model_0.pt").is_file()
   # Resuming finds the description the run recorded: no option, no environment variable.
@@ -154,9 +154,9 @@ def test_eval_defaults_to_the_papers_25_cm_stairs(oli_zero_policy, tmp_path):
   )
   assert args.step_height == 0.25
   res = args.run()
-  assert res["args"]["step_height"] == 0.25 and res["args"]["robot"] == "oli"
+  assert res.setup.step_height == 0.25 and res.options["robot"] == "oli"
   # Holding the default pose, no robot climbs out of the pit in 0.4 s.
-  assert res["policies"]["pretrain"]["0.5"]["success_ratio"] == 0.0
+  assert res.policies["pretrain"].by_speed[0.5].success_ratio == 0.0
   with pytest.raises(ValueError, match="trained for 'oli', --robot is 'g1'"):
     EvalSuccessArgs(policy=[str(ckpt)], num_robots=2, duration=0.2, out=tmp_path).run()
 
@@ -169,20 +169,20 @@ def test_bench_env_reports_oli_beside_the_g1(oli_description, capsys):
   ).run()
   # --engine auto on a CPU: the stair task on mjlab and on the MuJoCo C engine (Oli's closed
   # ankle and waist linkages included).
-  assert set(res["tasks"]) == {
+  assert set(res.tasks) == {
     "FastStair-Velocity-Rough-OLI",
     "FastStair-Pretrain-OLI",
     "FastStair-Pretrain-OLI (mujoco)",
   }
-  assert set(res["g1"]["tasks"]) == {
+  assert set(res.g1.tasks) == {
     "Mjlab-Velocity-Rough-Unitree-G1",
     "FastStair-Pretrain-G1",
     "FastStair-Pretrain-G1 (mujoco)",
   }
-  assert res["tasks"]["FastStair-Pretrain-OLI (mujoco)"]["env_steps_per_s"] > 0
-  ours = res["tasks"]["FastStair-Pretrain-OLI"]["env_steps_per_s"]
-  ref = res["g1"]["tasks"]["FastStair-Pretrain-G1"]["env_steps_per_s"]
-  assert res["g1"]["faststair_throughput_vs_g1"] == pytest.approx(ours / ref)
+  assert res.tasks["FastStair-Pretrain-OLI (mujoco)"].env_steps_per_s > 0
+  ours = res.tasks["FastStair-Pretrain-OLI"].env_steps_per_s
+  ref = res.g1.tasks["FastStair-Pretrain-G1"].env_steps_per_s
+  assert res.g1.faststair_throughput_vs_g1 == pytest.approx(ours / ref)
   assert "oli/g1" in capsys.readouterr().out
 
 

@@ -143,7 +143,7 @@ def _load(sim, snap: dict) -> None:
 def _split(sim, flat: np.ndarray) -> dict[str, np.ndarray]:
   """A flat actor observation cut into its terms by the policy metadata's layout."""
   out, i = {}, 0
-  for name, dim in sim.meta["observation_layout"]:
+  for name, dim in sim.meta.observation_layout:
     out[name] = flat[i : i + dim]
     i += dim
   assert i == len(flat)

@@ -99,9 +99,11 @@ def test_policy_through_the_simulated_camera(zero_policy, tmp_path):
 
   _, policy = zero_policy
   res = Sim2SimArgs(policy=policy, duration=0.5, perception="camera", out=tmp_path).run()
-  assert res["perception"] == "camera"
-  assert res["map_rmse_m"] < 0.05 and res["map_coverage"] > 0.3
-  assert res["perception_ms_mean"] > 0
+  # The policy saw the camera's fused map, not the ray-cast truth: close to it where seen, but
+  # neither exact (depth noise) nor complete (the camera sees ahead, not behind the robot).
+  quality = res.map_quality
+  assert 0 < quality.rmse_m < 0.05 and 0.3 < quality.coverage < 1.0
+  assert quality.perception_ms_mean > 0
 
 
 def test_stairs_layout_heights():

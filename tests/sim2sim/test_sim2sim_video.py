@@ -2,12 +2,11 @@
 that follows the robot, and a machine that cannot render (or a bad --video) refused before the
 first control step."""
 
-import json
-
 import mujoco
 import numpy as np
 import pytest
 
+from faststair.rl.sim2sim_result import Sim2SimResult
 from faststair.sim2sim.command import Sim2SimArgs
 from faststair.sim2sim.runner import Sim2Sim
 from faststair.utils.video import RendererUnavailable, read_mp4
@@ -23,13 +22,13 @@ def test_video_of_the_run(zero_policy, tmp_path):
   res = Sim2SimArgs(
     policy=policy, duration=1.2, out=tmp_path, video=clip, video_width=w, video_height=h
   ).run()
-  assert not res["fell"]
+  assert not res.fell
   frames, fps = read_mp4(clip)
   # 50 Hz control, 30 fps asked: a frame every 2nd step, 25 fps, 1.2 s -> 30 frames.
-  assert fps == pytest.approx(25.0) and res["video_fps"] == pytest.approx(25.0)
-  assert frames.shape == (30, h, w, 3) and res["video_frames"] == 30
-  saved = json.loads((tmp_path / "stairs15.json").read_text())
-  assert saved["video"] == str(clip) and saved["render_ms_mean"] > 0
+  assert fps == pytest.approx(25.0) and res.video.fps == pytest.approx(25.0)
+  assert frames.shape == (30, h, w, 3) and res.video.frames == 30
+  saved = Sim2SimResult.read(tmp_path / "stairs15.json").video
+  assert saved.path == str(clip) and saved.render_ms_mean > 0
   # Lit, not blank: no frame is one colour or black (sky, checkered floor: std ~20).
   for f in frames:
     assert f.std() > 8 and 40 < f.mean() < 220
@@ -68,14 +67,16 @@ def test_no_renderer_is_refused_before_the_first_step(zero_policy, tmp_path, mon
     ({"video": "v.mp4", "video_width": 330}, r"--video-width 330 is not a multiple of 16"),
     ({"video": "v.mp4", "video_fps": 0.0}, r"--video-fps 0\.0 is outside \(0, 240\]"),
     ({"video": "dir.mp4"}, r"--video .*dir\.mp4 is a directory"),
+    ({"video": "afile/v.mp4"}, r"--video .*afile/v\.mp4: .*afile is a file, not a directory"),
   ],
-  ids=["not-mp4", "width", "fps", "directory"],
+  ids=["not-mp4", "width", "fps", "directory", "parent-a-file"],
 )
 def test_bad_video_options_are_refused_before_the_run(
   zero_policy, tmp_path, monkeypatch, options, message
 ):
   _, policy = zero_policy
   (tmp_path / "dir.mp4").mkdir()
+  (tmp_path / "afile").write_text("x")
 
   def built(*args, **kwargs):
     raise AssertionError("the simulator was built before --video was checked")

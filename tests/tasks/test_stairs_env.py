@@ -73,16 +73,25 @@ def test_observation_layout(env):
 
 
 def test_gait_clock_is_the_commands_and_what_the_actor_sees(env):
-  obs = step(env, 1)[0][0]
   cmd = env.command_manager.get_term("foothold")
-  angle = 2 * math.pi * cmd.phase
-  clock = torch.stack((torch.sin(angle), torch.cos(angle)), dim=-1)
-  torch.testing.assert_close(cmd.gait_clock, clock)
-  torch.testing.assert_close(env.command_manager.get_command("foothold"), clock)
   om = env.observation_manager
   names, dims = om.active_terms["actor"], [d[0] for d in om.group_obs_term_dim["actor"]]
   start = sum(dims[: names.index("gait_clock")])
-  torch.testing.assert_close(obs["actor"][:, start : start + 2], clock)
+  seen = []
+  for seed in range(2):
+    obs, _, terminated, truncated, _ = step(env, 1, seed=seed)[0]
+    clock = obs["actor"][:, start : start + 2]
+    torch.testing.assert_close(env.command_manager.get_command("foothold"), clock)
+    seen.append((clock, terminated | truncated))
+  # From one step to the next the clock the actor sees turns by 2 pi f dt: [sin, cos] of a
+  # phase that advances at the env's stepping frequency f (the envs just reset excepted).
+  (before, _), (after, done) = seen
+  turned = torch.atan2(after[:, 0], after[:, 1]) - torch.atan2(before[:, 0], before[:, 1])
+  turned = torch.remainder(turned, 2 * math.pi)
+  # f in the task's range, so a clock that stood still (f = 0) would not pass either.
+  assert (cmd.freq >= 1.0).all() and (cmd.freq <= 1.5).all() and (~done).any()
+  expected = 2 * math.pi * cmd.freq * env.step_dt
+  torch.testing.assert_close(turned[~done], expected[~done], atol=1e-4, rtol=0)
 
 
 def test_elevation_map_is_the_planner_layout(env):

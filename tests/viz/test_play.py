@@ -30,14 +30,15 @@ from faststair.tasks.stages import BASELINES, STAGES
 from faststair.utils.video import read_mp4
 from faststair.viz.play import PlayArgs, open_viewer, play_env_cfg
 
-STEPS, WIDTH, HEIGHT = 30, 320, 240
+SECONDS, WIDTH, HEIGHT = 0.6, 320, 240
+STEPS = 30  # SECONDS at the G1's 50 Hz
 
 
 @pytest.fixture(scope="module")
 def video(zero_policy, tmp_path_factory) -> Path:
-  """`faststair play --video` of the default-pose policy: 30 steps at 320 x 240."""
+  """`faststair play --video` of the default-pose policy: 0.6 s (30 steps) at 320 x 240."""
   out = tmp_path_factory.mktemp("play") / "play.mp4"
-  argv = ["play", str(zero_policy[0]), "--video", str(out), "--steps", str(STEPS)]
+  argv = ["play", str(zero_policy[0]), "--video", str(out), "--video-seconds", str(SECONDS)]
   main([*argv, "--video-width", str(WIDTH), "--video-height", str(HEIGHT), "--num-envs", "2"])
   return out
 
@@ -81,7 +82,7 @@ def _checkpoint_of_stage(zero_policy: tuple[Path, Path], stage: str, root: Path)
 
 @pytest.mark.parametrize("stage", STAGES + BASELINES)
 def test_every_stage_builds_its_play_task(zero_policy, stage, tmp_path):
-  """Each kind's checkpoint gets its own stage's play task (no noise, pushes or curriculum)
+  """Each stage's checkpoint gets its own stage's play task (no noise, pushes or curriculum)
   on one staircase per robot, and its actor acts on that task's observation."""
   ckpt = _checkpoint_of_stage(zero_policy, stage, tmp_path)
   actor, contract = load_policy(ckpt)
@@ -106,10 +107,10 @@ def test_an_oli_checkpoint_builds_the_oli_task(oli_zero_policy):
 def test_an_oli_video(oli_zero_policy, tmp_path):
   """The whole --video path for Oli (its own description, 100 Hz control: 33.3 fps)."""
   out = tmp_path / "oli.mp4"
-  main(["play", str(oli_zero_policy[0]), "--video", str(out), "--steps", "10"])
+  main(["play", str(oli_zero_policy[0]), "--video", str(out), "--video-seconds", "0.1"])
   frames, fps = read_mp4(out)
-  # Every 3rd of Oli's 10 ms steps (100 Hz / 3 nearest 30 fps): steps 0, 3, 6, 9; the
-  # container stores the rate rounded.
+  # 0.1 s is 10 of Oli's 10 ms steps, a frame every 3rd (100 Hz / 3 nearest 30 fps): steps 0,
+  # 3, 6, 9; the container stores the rate rounded.
   assert frames.shape == (4, 480, 640, 3) and fps == pytest.approx(100.0 / 3, rel=1e-3)
   assert frames[-1].std() > 20
 

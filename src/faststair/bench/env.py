@@ -15,13 +15,14 @@ a robot other than the G1 the G1's two tasks are timed too and reported beside i
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from faststair.engines import EngineOption, ThreadsOption
+from faststair.rl.bench_result import BenchEnvResult, G1Throughput, RobotThroughput, TaskThroughput
 from faststair.robots.spec import RobotDescription
+from faststair.utils.errors import FastStairInputError
 
 
 @dataclass(kw_only=True)
@@ -45,11 +46,11 @@ class BenchEnvArgs:
   out: Path | None = None
   """Write the results as JSON here."""
 
-  def run(self) -> dict:
+  def run(self) -> BenchEnvResult:
     return bench_env(self)
 
 
-def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads) -> dict:
+def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads) -> TaskThroughput:
   import torch
 
   from faststair.engines import make_env
@@ -69,30 +70,33 @@ def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads)
     env.step(actions)
   sync()
   elapsed = time.perf_counter() - start
-  out = {
-    "engine": engine,
-    "env_steps_per_s": env.num_envs * steps / elapsed,
-    "ms_per_step": 1e3 * elapsed / steps,
-  }
+  ms_per_step = 1e3 * elapsed / steps
+  phase_ms = None
   if phases is not None:
-    ms = {k: 1e3 * v / steps for k, v in phases.items()}
-    ms["managers"] = out["ms_per_step"] - sum(ms.values())
-    out["phase_ms_per_step"] = ms
+    phase_ms = {k: 1e3 * v / steps for k, v in phases.items()}
+    phase_ms["managers"] = ms_per_step - sum(phase_ms.values())
+  planner_ms = None
   if "foothold" in env.command_manager.active_terms:
     command = env.command_manager.get_term("foothold")
     command.cfg.sync_planner_timing = True
-    planner_ms = []
+    timed = []
     for _ in range(min(steps, 50)):
       env.step(actions)
-      planner_ms.append(command.planner_ms)
-    out["planner_ms_per_step"] = sum(planner_ms) / len(planner_ms)
+      timed.append(command.planner_ms)
+    planner_ms = sum(timed) / len(timed)
   env.close()
-  return out
+  return TaskThroughput(
+    engine=engine,
+    env_steps_per_s=env.num_envs * steps / elapsed,
+    ms_per_step=ms_per_step,
+    phase_ms_per_step=phase_ms,
+    planner_ms_per_step=planner_ms,
+  )
 
 
-def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> dict:
-  """The tasks of one robot: {"tasks": {task id: throughput}, "ratio": FastStair / velocity on
-  mjlab, and with the mujoco engine "engine_ratio": FastStair on mujoco / on mjlab}."""
+def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotThroughput:
+  """The tasks of one robot, the ratio FastStair / velocity on mjlab and, with the mujoco
+  engine, the engine ratio FastStair on mujoco / on mjlab."""
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   ours = f"FastStair-Pretrain-{robot.name.upper()}"
@@ -108,59 +112,72 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> dict:
     cfg.scene.num_envs = args.num_envs
     print(f"[bench env] {name}: building {args.num_envs} envs on {device} ...", flush=True)
     results[name] = r = _throughput(cfg, device, args.steps, args.warmup, on, args.threads)
-    extra = f", planner {r['planner_ms_per_step']:.2f} ms" if "planner_ms_per_step" in r else ""
-    if "phase_ms_per_step" in r:
-      extra += "; ms per step: " + ", ".join(
-        f"{k} {v:.1f}" for k, v in r["phase_ms_per_step"].items()
-      )
+    extra = f", planner {r.planner_ms_per_step:.2f} ms" if r.planner_ms_per_step is not None else ""
+    if r.phase_ms_per_step is not None:
+      extra += "; ms per step: " + ", ".join(f"{k} {v:.1f}" for k, v in r.phase_ms_per_step.items())
     print(
-      f"[bench env] {name}: {r['env_steps_per_s']:.0f} env-steps/s "
-      f"({r['ms_per_step']:.2f} ms per step{extra})",
+      f"[bench env] {name}: {r.env_steps_per_s:.0f} env-steps/s "
+      f"({r.ms_per_step:.2f} ms per step{extra})",
       flush=True,
     )
-  rate = {k: v["env_steps_per_s"] for k, v in results.items()}
-  out = {"tasks": results, "ratio": rate[ours] / rate[robot.velocity_task_id]}
-  if engine == "mujoco":
-    out["engine_ratio"] = rate[f"{ours} (mujoco)"] / rate[ours]
-  return out
+  rate = {k: v.env_steps_per_s for k, v in results.items()}
+  return RobotThroughput(
+    tasks=results,
+    ratio=rate[ours] / rate[robot.velocity_task_id],
+    engine_ratio=rate[f"{ours} (mujoco)"] / rate[ours] if engine == "mujoco" else None,
+  )
 
 
-def bench_env(args: BenchEnvArgs) -> dict:
+def bench_env(args: BenchEnvArgs) -> BenchEnvResult:
   from faststair.engines import check_threads, resolve_engine
   from faststair.rl.launch import resolve_device
   from faststair.robots import robot_spec
 
   if args.num_envs < 1 or args.steps < 1:
-    raise ValueError(f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}")
+    raise FastStairInputError(
+      f"--num-envs and --steps must be >= 1, got {args.num_envs}, {args.steps}"
+    )
   device = resolve_device(args.device)
   engine = resolve_engine(args.engine, device)
   threads = check_threads(args.threads)
   robot = robot_spec(args.robot, args.robot_description)
-  summary = {"device": device, "num_envs": args.num_envs, "robot": robot.name, "engine": engine}
-  if engine == "mujoco":
-    summary["threads"] = threads
-  summary.update(_bench_robot(robot, args, device, engine))
+  own = _bench_robot(robot, args, device, engine)
+  g1 = None
   if robot.name != "g1" and args.beside_g1:
-    g1 = _bench_robot(robot_spec("g1"), args, device, engine)
+    ref_run = _bench_robot(robot_spec("g1"), args, device, engine)
     ours, ref = (
-      r["tasks"][f"FastStair-Pretrain-{n.upper()}"]["env_steps_per_s"]
-      for r, n in ((summary, robot.name), (g1, "g1"))
+      r.tasks[f"FastStair-Pretrain-{n.upper()}"].env_steps_per_s
+      for r, n in ((own, robot.name), (ref_run, "g1"))
     )
-    summary["g1"] = {**g1, "faststair_throughput_vs_g1": ours / ref}
+    g1 = G1Throughput(
+      tasks=ref_run.tasks,
+      ratio=ref_run.ratio,
+      engine_ratio=ref_run.engine_ratio,
+      faststair_throughput_vs_g1=ours / ref,
+    )
     print(
       f"[bench env] FastStair task at N={args.num_envs}: {robot.name} {ours:.0f}, g1 {ref:.0f} "
       f"env-steps/s ({robot.name}/g1 {ours / ref:.3f})"
     )
-  if args.out is not None:
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(summary, indent=2) + "\n")
-  print(
-    f"ratio FastStair/{robot.velocity_task_id} env-steps/s at N={args.num_envs}: "
-    f"{summary['ratio']:.3f}"
+  result = BenchEnvResult(
+    device=device,
+    num_envs=args.num_envs,
+    robot=robot.name,
+    engine=engine,
+    threads=threads if engine == "mujoco" else None,
+    tasks=own.tasks,
+    ratio=own.ratio,
+    engine_ratio=own.engine_ratio,
+    g1=g1,
   )
-  if "engine_ratio" in summary:
+  if args.out is not None:
+    result.write(args.out)
+  print(
+    f"ratio FastStair/{robot.velocity_task_id} env-steps/s at N={args.num_envs}: {result.ratio:.3f}"
+  )
+  if result.engine_ratio is not None:
     print(
       f"ratio FastStair on mujoco ({threads} threads) / on mjlab, env-steps/s at "
-      f"N={args.num_envs}: {summary['engine_ratio']:.2f}"
+      f"N={args.num_envs}: {result.engine_ratio:.2f}"
     )
-  return summary
+  return result

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
+from faststair.utils.errors import FastStairInputError, InputNotADirectory
 
 if TYPE_CHECKING:  # torch is imported where it runs: `--help` must not wait for it
   import torch
@@ -177,33 +178,24 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
   env_cfg.seed = agent_cfg.seed = seed
   agent_cfg.logger = "tensorboard"
   env = make_env(env_cfg, device, engine=args.engine, threads=args.threads)
-  if preset.clip_reward_at_zero:
-    compute = env.reward_manager.compute
-    env.reward_manager.compute = lambda dt: compute(dt).clamp_(min=0.0)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   torch.manual_seed(seed)
   runner = MjlabOnPolicyRunner(vec_env, asdict(agent_cfg), log_dir=None, device=device)
   alg = runner.alg
   if preset.output_init_gain != 1.0:
     shrink_actor_output(alg.actor, preset.output_init_gain)
-  if not learn:
-    # Frozen at its initialisation: no gradient steps and no normaliser updates.
-    alg.actor.update_normalization = lambda obs: None
-    alg.critic.update_normalization = lambda obs: None
-
-    def frozen_update():
-      alg.storage.clear()
-      return {}
-
-    alg.update = frozen_update
-
   initial = _actor_state(alg.actor).clone()
   terms = env.reward_manager.active_terms
   term_index = {n: terms.index(n) for n in ("foothold", "track_linear_velocity")}
   causes = list(env.termination_manager.active_terms)
   rows: list[dict] = []
   obs = vec_env.get_observations().to(device)
-  alg.train_mode()
+  # The frozen control stays at its initialisation: its normalisers are in eval mode (rsl_rl's
+  # `EmpiricalNormalization.update` learns only in training mode) and it takes no update.
+  if learn:
+    alg.train_mode()
+  else:
+    alg.eval_mode()
   # Mean over the last num_envs episodes that ended (rsl_rl's rolling-buffer convention): the
   # envs start together, so per-iteration means of the few episodes ending in it would swing.
   ended_len: deque[float] = deque(maxlen=args.num_envs)
@@ -222,6 +214,8 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
       for _ in range(agent_cfg.num_steps_per_env):
         actions = alg.act(obs)
         obs, rewards, dones, extras = vec_env.step(actions.to(device))
+        if preset.clip_reward_at_zero:
+          rewards = rewards.clamp(min=0.0)
         alg.process_env_step(obs, rewards, dones, extras)
         per_step += env.reward_manager._step_reward[:, list(term_index.values())].mean(0)
         ep_return += rewards
@@ -247,7 +241,10 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
     per_step_h = dict(
       zip(term_index, (per_step / agent_cfg.num_steps_per_env).tolist(), strict=True)
     )
-    alg.update()
+    if learn:
+      alg.update()
+    else:
+      alg.storage.clear()
     elapsed = time.perf_counter() - start
     steps = agent_cfg.num_steps_per_env * args.num_envs
     rows.append(
@@ -326,12 +323,12 @@ def bench_learning(args: BenchLearningArgs) -> dict:
   from faststair.robots import robot_spec
 
   if args.num_envs < 1 or args.iterations < 1 or not args.seeds:
-    raise ValueError(
+    raise FastStairInputError(
       f"--num-envs and --iterations must be >= 1 and --seeds non-empty, got "
       f"{args.num_envs}, {args.iterations}, {args.seeds}"
     )
   if args.out.exists() and not args.out.is_dir():
-    raise NotADirectoryError(f"--out {args.out} exists and is not a directory")
+    raise InputNotADirectory(f"--out {args.out} exists and is not a directory")
   device = resolve_device(args.device)
   resolve_engine(args.engine, device)
   check_threads(args.threads)

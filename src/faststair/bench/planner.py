@@ -10,6 +10,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from faststair.utils.errors import FastStairInputError
+
 if TYPE_CHECKING:
   # numpy, torch, scipy, OSQP and the planner are imported where they run: `faststair bench
   # planner --help` must not wait for them.
@@ -193,11 +195,11 @@ def bench_planner(args: BenchPlannerArgs) -> dict:
   from faststair.planner import PlannerCfg, plan_footholds
 
   if args.device.startswith("cuda") and not torch.cuda.is_available():
-    raise ValueError(f"--device {args.device}: no CUDA device is available here")
+    raise FastStairInputError(f"--device {args.device}: no CUDA device is available here")
   if not args.batch_sizes or min(args.batch_sizes) < 1:
-    raise ValueError(f"--batch-sizes must be positive integers, got {args.batch_sizes}")
+    raise FastStairInputError(f"--batch-sizes must be positive integers, got {args.batch_sizes}")
   if args.repeats < 1 or args.serial_envs < 1:
-    raise ValueError(
+    raise FastStairInputError(
       f"--repeats and --serial-envs must be >= 1, got {args.repeats}, {args.serial_envs}"
     )
   if args.threads:

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from faststair.robots.spec import RobotDescription
+from faststair.utils.errors import InputFileNotFound
 
 SWITCH_PROBE = 0.4
 """Commanded v_x this far [m/s] below and above a unified policy's switch, alternately: each
@@ -66,23 +67,25 @@ def bench_policy(args: BenchPolicyArgs) -> dict:
   import numpy as np
   import onnxruntime as ort
 
-  from faststair.rl.export import read_metadata
+  from faststair.rl.export import PolicyMetadata
 
   if args.onnx is not None:
     if not args.onnx.is_file():
-      raise FileNotFoundError(f"--onnx {args.onnx}: no such file")
-    read_metadata(args.onnx)  # a damaged file, or a .pt, named before ONNX Runtime sees it
+      raise InputFileNotFound(f"--onnx {args.onnx}: no such file")
+    # A damaged file, a .pt or one without FastStair's metadata, named before ONNX Runtime
+    # sees it.
+    PolicyMetadata.from_onnx(args.onnx)
   with tempfile.TemporaryDirectory() as tmp:
     path = args.onnx or _untrained_unified_policy(Path(tmp), args.robot, args.robot_description)
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = args.threads
     opts.inter_op_num_threads = 1
     sess = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
-    meta = read_metadata(path)
-    control_dt = meta.get("control_dt")  # None: not a FastStair export
+    meta = PolicyMetadata.from_onnx(path)
+    control_dt = meta.control.control_dt
     # A unified policy's switch: alternate both sides of it, so both branches are timed.
-    switch = meta.get("switch") or None
-    sides = (switch["vx"] - SWITCH_PROBE, switch["vx"] + SWITCH_PROBE) if switch else None
+    switch = meta.switch
+    sides = (switch.vx - SWITCH_PROBE, switch.vx + SWITCH_PROBE) if switch else None
     inp = sess.get_inputs()[0]
     obs = np.random.default_rng(0).standard_normal((1, inp.shape[1])).astype(np.float32)
     for _ in range(args.warmup):
@@ -90,7 +93,7 @@ def bench_policy(args: BenchPolicyArgs) -> dict:
     times = []
     for i in range(args.runs):
       if sides is not None:
-        obs[0, switch["obs_index"]] = sides[i % 2]
+        obs[0, switch.obs_index] = sides[i % 2]
       start = time.perf_counter()
       sess.run(None, {inp.name: obs})
       times.append(time.perf_counter() - start)
@@ -102,11 +105,11 @@ def bench_policy(args: BenchPolicyArgs) -> dict:
     "p99_us": float(np.percentile(us, 99)),
     "max_us": float(us.max()),
     "obs_dim": int(inp.shape[1]),
-    "switch": switch,
+    "switch": None if switch is None else switch.to_json(),
     "control_dt_s": control_dt,
-    "budget_us": 1e6 * control_dt if control_dt else None,
+    "budget_us": 1e6 * control_dt,
   }
-  budget = f" (budget {1e3 * control_dt:.0f} ms at {1 / control_dt:.0f} Hz)" if control_dt else ""
+  budget = f" (budget {1e3 * control_dt:.0f} ms at {1 / control_dt:.0f} Hz)"
   print(
     f"ONNX Runtime, {args.threads} thread(s), {args.runs} runs: median "
     f"{result['median_us']:.0f} us, p99 {result['p99_us']:.0f} us, max {result['max_us']:.0f} us "

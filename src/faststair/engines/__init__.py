@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Annotated, Literal
 import tyro
 
 from faststair.utils.console import quiet_stdout, quiet_warp
+from faststair.utils.errors import FastStairInputError
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv, ManagerBasedRlEnvCfg
@@ -35,14 +36,16 @@ ThreadsOption = Annotated[
 
 def resolve_engine(engine: str, device: str) -> Literal["mjlab", "mujoco"]:
   """The engine `engine` names on the resolved `device`; a combination that cannot run is a
-  `ValueError` naming it."""
+  `FastStairInputError` naming it."""
   if engine not in ENGINES:
-    raise ValueError(f"--engine must be one of {', '.join(ENGINES)}; got {engine!r}")
+    raise FastStairInputError(f"--engine must be one of {', '.join(ENGINES)}; got {engine!r}")
   cuda = str(device).startswith("cuda")
   if engine == "auto":
     return "mjlab" if cuda else "mujoco"
   if engine == "mujoco" and cuda:
-    raise ValueError(f"--engine mujoco runs on the CPU; got --device {device} (use --engine mjlab)")
+    raise FastStairInputError(
+      f"--engine mujoco runs on the CPU; got --device {device} (use --engine mjlab)"
+    )
   return engine
 
 
@@ -52,12 +55,12 @@ def default_threads() -> int:
 
 
 def check_threads(threads: int | None) -> int:
-  """`threads` (None: every core), or a `ValueError` naming it when out of [1, cores]."""
+  """`threads` (None: every core), or a `FastStairInputError` naming it when out of [1, cores]."""
   cores = default_threads()
   if threads is None:
     return cores
   if not 1 <= threads <= cores:
-    raise ValueError(f"--threads must be in [1, {cores}] (the cores here), got {threads}")
+    raise FastStairInputError(f"--threads must be in [1, {cores}] (the cores here), got {threads}")
   return threads
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -10,21 +11,27 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+if TYPE_CHECKING:
+  from faststair.eval.results import EvalResults
+
 
 def _grouped_bars(
-  results: dict, key: str, scale: float, ylabel: str, title: str, out: Path
+  results: EvalResults, key: str, scale: float, ylabel: str, title: str, out: Path
 ) -> None:
-  policies = results["policies"]
-  speeds = [k for k in next(iter(policies.values())) if k not in ("checkpoint", "perception")]
+  """One bar per policy and speed: `scale` times the speed's `key` (a field of its numbers)."""
+  from faststair.eval.results import speed_key
+
+  policies = results.policies
+  speeds = results.speeds()
   width = 0.8 / len(policies)
   fig, ax = plt.subplots(figsize=(7, 4))
   for n, (name, res) in enumerate(policies.items()):
-    vals = [scale * res[s][key] for s in speeds]
+    vals = [scale * getattr(res.by_speed[s], key) for s in speeds]
     bars = ax.bar(
       np.arange(len(speeds)) + (n - (len(policies) - 1) / 2) * width, vals, width, label=name
     )
     ax.bar_label(bars, fmt="%.0f" if scale == 100 else "%.3f", fontsize=7)
-  ax.set_xticks(np.arange(len(speeds)), [f"{s} m/s" for s in speeds])
+  ax.set_xticks(np.arange(len(speeds)), [f"{speed_key(s)} m/s" for s in speeds])
   ax.set_ylabel(ylabel)
   ax.set_title(title)
   ax.legend(fontsize=8)
@@ -33,32 +40,32 @@ def _grouped_bars(
   plt.close(fig)
 
 
-def plot_success(results: dict, out: Path) -> None:
-  a = results["args"]
+def plot_success(results: EvalResults, out: Path) -> None:
+  setup = results.setup
   _grouped_bars(
     results,
     "success_ratio",
     100.0,
     "success ratio [%]",
-    f"Traversal success, {100 * a['step_height']:.0f} cm stairs ({a['direction']}), "
-    f"{a['num_robots']} robots",
+    f"Traversal success, {100 * setup.step_height:.0f} cm stairs "
+    f"({results.experiment.direction}), {setup.num_robots} robots",
     out,
   )
 
 
-def plot_foothold(results: dict, out: Path) -> None:
+def plot_foothold(results: EvalResults, out: Path) -> None:
   _grouped_bars(results, "mean_m", 1.0, "mean planar foothold error [m]", "Foothold tracking", out)
 
 
-def plot_velocity(results: dict, out: Path) -> None:
-  a = results["args"]
-  policies = results["policies"]
+def plot_velocity(results: EvalResults, out: Path) -> None:
+  velocity = results.experiment
+  policies = velocity.policies
   fig, ax = plt.subplots(figsize=(7, 4))
-  ax.boxplot([res["mae"] for res in policies.values()], tick_labels=list(policies), showfliers=True)
+  ax.boxplot([res.mae for res in policies.values()], tick_labels=list(policies), showfliers=True)
   ax.set_ylabel("velocity-tracking MAE [m/s]")
   ax.set_title(
-    f"Velocity tracking, v_x ~ U{tuple(a['vx_range'])} every {a['resample_s']:g} s, "
-    f"{100 * a['step_height']:.0f} cm stairs"
+    f"Velocity tracking, v_x ~ U{velocity.vx_range} every {velocity.resample_s:g} s, "
+    f"{100 * results.setup.step_height:.0f} cm stairs"
   )
   fig.tight_layout()
   fig.savefig(out, dpi=110)

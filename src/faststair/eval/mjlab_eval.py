@@ -15,14 +15,13 @@ is any FastStair checkpoint; several (``--policy name=CKPT``) are compared side 
   target for a swing and the sole's position when that foot touches down, late landings (after
   the clock has switched feet) included (`update_touchdowns`).
 
-``--video`` adds a clip per policy and condition, ``OUT/videos/<policy>_<condition>.mp4``: the
+``--video-dir DIR`` adds a clip per policy and condition, ``DIR/<policy>_<condition>.mp4``: the
 first ``--video-seconds`` of the rollout, robot 0 seen by mjlab's offscreen renderer from a
 camera that follows it, with the command terms' debug visuals (`rollout`'s `video`).
 """
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,12 +30,14 @@ from typing import TYPE_CHECKING, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
+from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
 if TYPE_CHECKING:  # numpy and torch are imported where they run: `--help` must not wait for them
   import numpy as np
   import torch
   from mjlab.envs import ManagerBasedRlEnv
 
+  from faststair.eval.results import EvalResults
   from faststair.rl.contract import PolicyContract
 
 SUCCESS_SPEEDS = (0.5, 1.0, 1.5, 2.0)
@@ -51,12 +52,12 @@ def parse_policies(specs: list[str]) -> dict[str, Path]:
     path_ = Path(path)
     name = name or path_.parent.name
     if not path_.is_file():
-      raise FileNotFoundError(f"--policy {spec}: checkpoint not found: {path_}")
+      raise InputFileNotFound(f"--policy {spec}: checkpoint not found: {path_}")
     if name in out:
-      raise ValueError(f"--policy {spec}: the name {name!r} is given twice")
+      raise FastStairInputError(f"--policy {spec}: the name {name!r} is given twice")
     out[name] = path_
   if not out:
-    raise ValueError("give at least one --policy NAME=CKPT")
+    raise FastStairInputError("give at least one --policy NAME=CKPT")
   return out
 
 
@@ -87,15 +88,16 @@ class EvalArgs:
   """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
   robot_description: RobotDescription = None
   seed: int = 0
-  video: bool = False
-  """Also write OUT/videos/<policy>_<condition>.mp4 per policy and condition: the first
-  --video-seconds of robot 0, offscreen (EGL or OSMesa; see the README)."""
+  video_dir: Path | None = None
+  """Also write a clip per policy and condition into this directory
+  (created): DIR/<policy>_<condition>.mp4, the first --video-seconds of
+  robot 0, offscreen (EGL or OSMesa; see the README)."""
   video_seconds: float = 5.0
-  """Length of each --video clip [s] (at most --duration)."""
+  """Length of each --video-dir clip [s] (at most --duration)."""
   video_width: int = 640
-  """Width of --video's frames [pixels, a multiple of 16]."""
+  """Width of --video-dir's frames [pixels, a multiple of 16]."""
   video_height: int = 480
-  """Height of --video's frames [pixels, a multiple of 16]."""
+  """Height of --video-dir's frames [pixels, a multiple of 16]."""
 
 
 @dataclass(kw_only=True)
@@ -106,7 +108,7 @@ class EvalSuccessArgs(EvalArgs):
   direction: Literal["up", "down"] = "up"
   """up: start in an inverted pyramid's pit and climb out; down: start on a pyramid's top."""
 
-  def run(self) -> dict:
+  def run(self) -> EvalResults:
     return run_eval("success", self)
 
 
@@ -116,8 +118,12 @@ class EvalVelocityArgs(EvalArgs):
 
   resample_s: float = 3.0
   vx_range: tuple[float, float] = (-0.3, 1.6)
+  terrain: Literal["stairs", "flat"] = "stairs"
+  """stairs: the --step-height/--tread staircase (paper Fig. 10); flat: flat ground, a
+  48 m patch so a robot keeps walking for the whole --duration (training milestone M1:
+  docs/learning.md)."""
 
-  def run(self) -> dict:
+  def run(self) -> EvalResults:
     return run_eval("velocity", self)
 
 
@@ -127,7 +133,7 @@ class EvalFootholdArgs(EvalArgs):
 
   speeds: tuple[float, ...] = FOOTHOLD_SPEEDS
 
-  def run(self) -> dict:
+  def run(self) -> EvalResults:
     return run_eval("foothold", self)
 
 
@@ -139,17 +145,22 @@ def eval_env_cfg(
   vx: tuple[float, float],
   resample_s: float,
   camera: bool = False,
+  terrain: Literal["stairs", "flat"] = "stairs",
 ):
-  """The play task of the checkpoint's stage on one staircase, N robots at its centre."""
+  """The play task of the checkpoint's stage on one staircase (or flat ground), N robots at
+  its centre."""
   from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import (
     fixed_forward_command,
+    flat_ground,
     single_staircase,
     stairs_env_cfg,
   )
 
   if contract.robot != args.robot:
-    raise ValueError(f"the policy was trained for {contract.robot!r}, --robot is {args.robot!r}")
+    raise FastStairInputError(
+      f"the policy was trained for {contract.robot!r}, --robot is {args.robot!r}"
+    )
   robot = robot_spec(args.robot, args.robot_description or contract.robot_description)
   contract.require(f"the {contract.stage} checkpoint", control_dt=robot.control_dt)
   cfg = stairs_env_cfg(robot, contract.stage, play=True)
@@ -157,15 +168,19 @@ def eval_env_cfg(
   cfg.seed = args.seed
   cfg.episode_length_s = args.duration
   size, border = (12.0, 12.0), 1.0
-  single_staircase(
-    cfg,
-    rise=args.step_height,
-    up=up,
-    tread=args.tread,
-    platform_width=2.0,
-    border_width=border,
-    size=size,
-  )
+  if terrain == "flat":
+    size = (48.0, 48.0)
+    flat_ground(cfg, size=size)
+  else:
+    single_staircase(
+      cfg,
+      rise=args.step_height,
+      up=up,
+      tread=args.tread,
+      platform_width=2.0,
+      border_width=border,
+      size=size,
+    )
   cfg.events["reset_base"].params["pose_range"].update(x=(-0.5, 0.5), y=(-0.5, 0.5))
   fixed_forward_command(cfg, vx, resample_s)
   if camera:
@@ -187,6 +202,7 @@ def rollout(
   camera: bool = False,
   act: Callable[[ManagerBasedRlEnv, dict], torch.Tensor] | None = None,
   video: Path | None = None,
+  terrain: Literal["stairs", "flat"] = "stairs",
 ) -> dict[str, np.ndarray]:
   """Run one condition; per robot: outcome, velocity MAE, foothold errors.
 
@@ -207,7 +223,9 @@ def rollout(
   device = resolve_device(args.device)
   actor, contract = load_policy(checkpoint)
   actor.to(device)
-  cfg, edge = eval_env_cfg(args, contract, up=up, vx=vx, resample_s=resample_s, camera=camera)
+  cfg, edge = eval_env_cfg(
+    args, contract, up=up, vx=vx, resample_s=resample_s, camera=camera, terrain=terrain
+  )
   if video is not None:
     offscreen_video_cfg(cfg, args.video_width, args.video_height)
   # The camera-perception variant casts its depth rays on MuJoCo Warp (mjlab) only.
@@ -379,7 +397,7 @@ MAX_RISE_M, MAX_SPEED_MPS = 0.5, 5.0
 
 def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> None:
   """Everything checked before the first rollout: values (an error naming the option), the
-  output directory, each policy's loadability and kind; one warning line per speed outside a
+  output directory, each policy's loadability and contract; one warning line per speed outside a
   policy's trained command band (the paper's 2.0 m/s is, for every stage)."""
   from faststair.engines import check_threads, resolve_engine
   from faststair.rl.checkpoints import load_checkpoint
@@ -389,11 +407,11 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   from faststair.utils.checks import output_dir, require_range, warn_outside
 
   if args.num_robots < 1:
-    raise ValueError(f"--num-robots must be >= 1, got {args.num_robots}")
+    raise FastStairInputError(f"--num-robots must be >= 1, got {args.num_robots}")
   check_threads(args.threads)
   resolve_engine(args.engine, resolve_device(args.device))
   if args.engine == "mujoco" and args.perception != "ground-truth":
-    raise ValueError(
+    raise FastStairInputError(
       f"--perception {args.perception}: the camera's depth rays run on --engine mjlab only"
     )
   require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
@@ -404,29 +422,30 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   if which == "velocity":
     lo, hi = (require_range("--vx-range", v, -MAX_SPEED_MPS, MAX_SPEED_MPS) for v in args.vx_range)
     if lo > hi:
-      raise ValueError(f"--vx-range {args.vx_range}: the low end is above the high end")
+      raise FastStairInputError(f"--vx-range {args.vx_range}: the low end is above the high end")
     require_range("--resample-s", args.resample_s, 0.0, lo_open=True, unit="s")
     speeds, option = [lo, hi], "--vx-range"
   if not speeds:
-    raise ValueError("--speeds: give at least one speed")
+    raise FastStairInputError("--speeds: give at least one speed")
   for v in speeds:
     require_range(option, v, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
   output_dir("--out", args.out)
   from faststair.utils.video_options import refuse_unused
 
-  refuse_unused(args, ("video_seconds", "video_width", "video_height"), args.video)
-  if args.video:
+  recording = args.video_dir is not None
+  refuse_unused(args, ("video_seconds", "video_width", "video_height"), recording, "--video-dir")
+  if recording:
     _check_video_args(args, policies)
   for name, ckpt in policies.items():
     contract = PolicyContract.of_checkpoint(ckpt)
     contract.check_weights(load_checkpoint(ckpt), ckpt)
     control_dt = contract.control.control_dt
     if args.duration < control_dt:  # zero steps: no result, NaN metrics
-      raise ValueError(
+      raise FastStairInputError(
         f"--duration {args.duration} is shorter than {name}'s control step ({control_dt} s)"
       )
-    if args.video and args.video_seconds < control_dt:  # a clip without a frame
-      raise ValueError(
+    if recording and args.video_seconds < control_dt:  # a clip without a frame
+      raise FastStairInputError(
         f"--video-seconds {args.video_seconds} is shorter than {name}'s control step "
         f"({control_dt} s)"
       )
@@ -436,22 +455,21 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
 
 
 def _check_video_args(args: EvalArgs, policies: dict[str, Path]) -> None:
-  """--video's options, its clips' names, and the machine's renderer (a missing OpenGL is
-  refused here, before the first rollout)."""
-  from faststair.utils.checks import output_dir, require_range
+  """--video-dir and its options, its clips' names, and the machine's renderer (a missing
+  OpenGL is refused here, before the first rollout)."""
   from faststair.utils.video import probe_renderer
-  from faststair.utils.video_options import check_frame_size
+  from faststair.utils.video_options import check_frame_size, check_video_dir, check_video_seconds
 
-  require_range("--video-seconds", args.video_seconds, 0.0, 3600.0, lo_open=True, unit="s")
+  check_video_seconds(args.video_seconds)
   check_frame_size(args.video_width, args.video_height)
-  output_dir("--out", args.out / "videos")
+  check_video_dir(args.video_dir)
   names = [n for p in policies for n in (p, f"{p} (camera)")]
   stems = {}
   for name in names:
     other = stems.setdefault(clip_stem(name), name)
     if other != name:
-      raise ValueError(
-        f"--policy names {other!r} and {name!r} give the same --video file name "
+      raise FastStairInputError(
+        f"--policy names {other!r} and {name!r} give the same --video-dir file name "
         f"{clip_stem(name)!r}: rename one"
       )
   probe_renderer()
@@ -463,41 +481,48 @@ def clip_stem(name: str) -> str:
 
 
 def video_path(args: EvalArgs, policy: str, condition: str) -> Path | None:
-  """``OUT/videos/<policy>_<condition>.mp4`` with --video, else None."""
-  if not args.video:
+  """``DIR/<policy>_<condition>.mp4`` with --video-dir DIR, else None."""
+  if args.video_dir is None:
     return None
-  return args.out / "videos" / f"{clip_stem(policy)}_{condition}.mp4"
+  return Path(args.video_dir) / f"{clip_stem(policy)}_{condition}.mp4"
 
 
-def run_eval(which: str, args: EvalArgs) -> dict:
+def run_eval(which: str, args: EvalArgs) -> EvalResults:
   import numpy as np
 
   from faststair.eval.figures import plot_foothold, plot_success, plot_velocity
+  from faststair.eval.results import (
+    EvalResults,
+    FootholdEval,
+    FootholdPoint,
+    SpeedsRun,
+    SuccessEval,
+    SuccessPoint,
+    VelocityEval,
+    VelocityRun,
+  )
   from faststair.utils.provenance import command_line
 
   policies = parse_policies(args.policy)
   check_eval_args(which, args, policies)
-  results: dict = {
-    "eval": which,
-    "command": command_line(),
-    "args": _jsonable(args),
-    "policies": {},
-  }
+  runs: dict = {}
   modes = {"ground-truth": (False,), "camera": (True,), "both": (False, True)}[args.perception]
   for (name_, ckpt), camera in ((p, c) for p in policies.items() for c in modes):
     name = f"{name_} (camera)" if camera and args.perception == "both" else name_
-    res: dict = {"checkpoint": str(ckpt), "perception": "camera" if camera else "ground-truth"}
+    perception = "camera" if camera else "ground-truth"
     if which == "success":
+      points = {}
       for v in args.speeds:
         clip = video_path(args, name, f"{v:g}mps")
         r = rollout(args, ckpt, up=args.direction == "up", vx=(v, v), camera=camera, video=clip)
-        res[f"{v:g}"] = {
-          "success_ratio": float(r["success"].mean()),
-          "fall_ratio": float(r["fell"].mean()),
-          **_video_entry(r),
-        }
-        pct = 100 * res[f"{v:g}"]["success_ratio"]
+        points[float(v)] = SuccessPoint(
+          success_ratio=float(r["success"].mean()),
+          fall_ratio=float(r["fell"].mean()),
+          video=r["video"],
+        )
+        pct = 100 * points[float(v)].success_ratio
         print(f"[eval success] {name} at {v:g} m/s: {pct:.1f} % of {args.num_robots}")
+      runs[name] = SpeedsRun(checkpoint=str(ckpt), perception=perception, by_speed=points)
     elif which == "velocity":
       r = rollout(
         args,
@@ -506,39 +531,56 @@ def run_eval(which: str, args: EvalArgs) -> dict:
         resample_s=args.resample_s,
         camera=camera,
         video=video_path(args, name, "velocity"),
+        terrain=args.terrain,
       )
-      res["mae"] = r["velocity_mae"].tolist()
-      res["median_mae"] = float(np.median(r["velocity_mae"]))
-      res.update(_video_entry(r))
-      mae = res["median_mae"]
-      print(f"[eval velocity] {name}: median MAE {mae:.3f} m/s over {args.num_robots} trials")
+      runs[name] = VelocityRun(
+        checkpoint=str(ckpt),
+        perception=perception,
+        mae=tuple(r["velocity_mae"].tolist()),
+        median_mae=float(np.median(r["velocity_mae"])),
+        mean_mae=float(np.mean(r["velocity_mae"])),
+        fall_ratio=float(r["fell"].mean()),
+        video=r["video"],
+      )
+      run = runs[name]
+      print(
+        f"[eval velocity] {name} on {args.terrain}: MAE median {run.median_mae:.3f}, mean "
+        f"{run.mean_mae:.3f} m/s; {100 * run.fall_ratio:.1f} % of {args.num_robots} fell"
+      )
     else:
+      points = {}
       for v in args.speeds:
         r = rollout(args, ckpt, vx=(v, v), camera=camera, video=video_path(args, name, f"{v:g}mps"))
         e = r["foothold_error"]
-        res[f"{v:g}"] = {
-          "mean_m": float(e.mean()) if e.size else float("nan"),
-          "touchdowns": int(e.size),
-          "late_touchdowns": r["late_touchdowns"],
-          **_video_entry(r),
-        }
-        mean = res[f"{v:g}"]["mean_m"]
-        print(
-          f"[eval foothold] {name} at {v:g} m/s: {mean:.3f} m over {e.size} touchdowns "
-          f"({r['late_touchdowns']} late)"
+        points[float(v)] = FootholdPoint(
+          mean_m=float(e.mean()) if e.size else float("nan"),
+          touchdowns=int(e.size),
+          late_touchdowns=r["late_touchdowns"],
+          video=r["video"],
         )
-    results["policies"][name] = res
-  args.out.mkdir(parents=True, exist_ok=True)
-  (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+        print(
+          f"[eval foothold] {name} at {v:g} m/s: {points[float(v)].mean_m:.3f} m over {e.size} "
+          f"touchdowns ({r['late_touchdowns']} late)"
+        )
+      runs[name] = SpeedsRun(checkpoint=str(ckpt), perception=perception, by_speed=points)
+  if which == "success":
+    experiment = SuccessEval(direction=args.direction, policies=runs)
+  elif which == "velocity":
+    lo, hi = args.vx_range
+    experiment = VelocityEval(
+      vx_range=(float(lo), float(hi)),
+      resample_s=float(args.resample_s),
+      terrain=args.terrain,
+      policies=runs,
+    )
+  else:
+    experiment = FootholdEval(policies=runs)
+  results = EvalResults.of_run(command_line(), _jsonable(args), experiment)
+  path = results.write(args.out)
   figure = {"success": plot_success, "velocity": plot_velocity, "foothold": plot_foothold}[which]
   figure(results, args.out / f"{which}.png")
-  print(f"wrote {args.out / 'results.json'} and {args.out / f'{which}.png'}")
+  print(f"wrote {path} and {args.out / f'{which}.png'}")
   return results
-
-
-def _video_entry(r: dict) -> dict:
-  """``{"video": path}`` for a condition recorded with --video, else nothing."""
-  return {} if r["video"] is None else {"video": r["video"]}
 
 
 def _jsonable(args) -> dict:

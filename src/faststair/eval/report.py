@@ -8,12 +8,25 @@ exact command that made each.
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import tyro
+
+from faststair.eval.results import (
+  RESULTS_FILE,
+  EvalResults,
+  FootholdEval,
+  FootholdPoint,
+  SuccessEval,
+  VelocityEval,
+  speed_key,
+)
+from faststair.rl.pipeline import PIPELINE_FILE, PipelineSummary
+from faststair.rl.sim2sim_result import SCENES, Sim2SimResult, TowerOutcome
+from faststair.utils.checks import output_file
+from faststair.utils.errors import FastStairInputError, InputFileNotFound, InputNotADirectory
 
 
 @dataclass(kw_only=True)
@@ -34,78 +47,78 @@ def _fmt(x, pct=False) -> str:
   return f"{100 * x:.1f} %" if pct else f"{x:.3f}"
 
 
-def _foothold_cell(r: dict) -> str:
-  late = r.get("late_touchdowns")  # absent in results written before late landings counted
-  late_ = "" if late is None else f", {late} late"
-  return f"{_fmt(r['mean_m'])} ({r['touchdowns']}{late_})"
+def _foothold_cell(r: FootholdPoint) -> str:
+  return f"{_fmt(r.mean_m)} ({r.touchdowns}, {r.late_touchdowns} late)"
 
 
-def _section_eval(res: dict, path: Path, base: Path) -> list[str]:
-  a, pol = res["args"], res["policies"]
-  fig = os.path.relpath(path.parent / f"{res['eval']}.png", base)
+def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
+  setup, ex = res.setup, res.experiment
+  fig = os.path.relpath(path.parent / f"{res.kind}.png", base)
   lines = []
-  if res["eval"] == "success":
-    speeds = [k for k in next(iter(pol.values())) if k not in ("checkpoint", "perception")]
+  if isinstance(ex, SuccessEval):
+    speeds = res.speeds()
     lines += [
-      f"### Traversal success, {100 * a['step_height']:.0f} cm stairs ({a['direction']}), "
-      f"{a['num_robots']} robots, {a['duration']:g} s",
+      f"### Traversal success, {100 * setup.step_height:.0f} cm stairs ({ex.direction}), "
+      f"{setup.num_robots} robots, {setup.duration:g} s",
       "",
-      "| policy | " + " | ".join(f"{s} m/s" for s in speeds) + " |",
+      "| policy | " + " | ".join(f"{speed_key(s)} m/s" for s in speeds) + " |",
       "|---|" + "---|" * len(speeds),
     ]
-    for name, r in pol.items():
-      lines.append(
-        f"| {name} | " + " | ".join(_fmt(r[s]["success_ratio"], pct=True) for s in speeds) + " |"
-      )
-  elif res["eval"] == "velocity":
+    for name, r in ex.policies.items():
+      cells = (_fmt(r.by_speed[s].success_ratio, pct=True) for s in speeds)
+      lines.append(f"| {name} | " + " | ".join(cells) + " |")
+  elif isinstance(ex, VelocityEval):
     lines += [
-      f"### Velocity tracking, v_x ~ U{tuple(a['vx_range'])} every {a['resample_s']:g} s, "
-      f"{100 * a['step_height']:.0f} cm stairs",
+      f"### Velocity tracking, v_x ~ U{ex.vx_range} every {ex.resample_s:g} s, "
+      f"{100 * setup.step_height:.0f} cm stairs",
       "",
       "| policy | median MAE [m/s] | trials |",
       "|---|---|---|",
     ]
-    for name, r in pol.items():
-      lines.append(f"| {name} | {_fmt(r['median_mae'])} | {len(r['mae'])} |")
+    for name, r in ex.policies.items():
+      lines.append(f"| {name} | {_fmt(r.median_mae)} | {len(r.mae)} |")
   else:
-    speeds = [k for k in next(iter(pol.values())) if k not in ("checkpoint", "perception")]
+    assert isinstance(ex, FootholdEval)
+    speeds = res.speeds()
     lines += [
       "### Foothold tracking (mean planar error [m])",
       "",
       "Every touchdown against the target planned for its swing; in brackets the touchdowns and,",
       "of them, the late ones (landed after the gait clock had switched feet).",
       "",
-      "| policy | " + " | ".join(f"{s} m/s" for s in speeds) + " |",
+      "| policy | " + " | ".join(f"{speed_key(s)} m/s" for s in speeds) + " |",
       "|---|" + "---|" * len(speeds),
     ]
-    for name, r in pol.items():
-      lines.append(f"| {name} | " + " | ".join(_foothold_cell(r[s]) for s in speeds) + " |")
-  lines += ["", f"![{res['eval']}]({fig})", ""]
-  if res.get("command"):
-    lines += ["```bash", res["command"], "```", ""]
+    for name, r in ex.policies.items():
+      cells = (_foothold_cell(r.by_speed[s]) for s in speeds)
+      lines.append(f"| {name} | " + " | ".join(cells) + " |")
+  lines += ["", f"![{res.kind}]({fig})", ""]
+  if res.command:
+    lines += ["```bash", res.command, "```", ""]
   return lines
 
 
-def _section_sim2sim(res: dict, path: Path, base: Path) -> list[str]:
+def _section_sim2sim(res: Sim2SimResult, path: Path, base: Path) -> list[str]:
   fig = os.path.relpath(path.with_suffix(".png"), base)
   rows = [
-    ("control rate", f"{res['control_rate_hz']:.0f} Hz"),
-    ("real-time factor", f"{res['real_time_factor']:.2f}"),
-    ("deadline misses", str(res["deadline_misses"])),
+    ("control rate", f"{res.control_rate_hz:.0f} Hz"),
+    ("real-time factor", f"{res.real_time_factor:.2f}"),
+    ("deadline misses", str(res.deadline_misses)),
     (
       "compute per control step",
-      f"{res['compute_ms_mean']:.2f} ms (max {res['compute_ms_max']:.2f})",
+      f"{res.compute_ms_mean:.2f} ms (max {res.compute_ms_max:.2f})",
     ),
-    ("peak forward speed", f"{res['peak_speed_mps']:.2f} m/s"),
-    ("fell", f"at {res['fell_at_s']:.2f} s" if res["fell"] else "no"),
+    ("peak forward speed", f"{res.peak_speed_mps:.2f} m/s"),
+    ("fell", f"at {res.fell_at_s:.2f} s" if res.fell else "no"),
   ]
-  if res["scene"] == "tower":
-    title = f"### Tower: {res['steps']} steps x {100 * res['rise_m']:.0f} cm (the paper: 12 s)"
-    top = f"yes, in {res['time_to_top_s']:.1f} s" if res["reached_top"] else "no"
+  o = res.outcome
+  if isinstance(o, TowerOutcome):
+    title = f"### Tower: {o.steps} steps x {100 * o.rise_m:.0f} cm (the paper: 12 s)"
+    top = f"yes, in {o.time_to_top_s:.1f} s" if o.reached_top else "no"
     rows.insert(0, ("reached the top", top))
   else:
-    title = f"### MuJoCo sim-to-sim, {100 * res['rise_m']:.0f} cm stairs, 0 -> 1.6 -> 0 m/s"
-    rows.insert(0, ("passed ascent and descent", "yes" if res["passed_descent"] else "no"))
+    title = f"### MuJoCo sim-to-sim, {100 * o.rise_m:.0f} cm stairs, 0 -> 1.6 -> 0 m/s"
+    rows.insert(0, ("passed ascent and descent", "yes" if o.passed_descent else "no"))
   lines = [
     title,
     "",
@@ -113,47 +126,50 @@ def _section_sim2sim(res: dict, path: Path, base: Path) -> list[str]:
     "|---|---|",
     *(f"| {k} | {v} |" for k, v in rows),
     "",
-    f"![{res['scene']}]({fig})",
+    f"![{res.scene}]({fig})",
     "",
   ]
-  if res.get("command"):
-    lines += ["```bash", res["command"], "```", ""]
+  if res.command:
+    lines += ["```bash", res.command, "```", ""]
   return lines
 
 
 def write_report(run_dir: Path, out: Path | None = None) -> Path:
   run_dir = Path(run_dir)
+  if run_dir.exists() and not run_dir.is_dir():
+    raise InputNotADirectory(f"{run_dir} is a file, not a run directory")
   if not run_dir.is_dir():
-    raise FileNotFoundError(f"run directory not found: {run_dir}")
+    raise InputFileNotFound(f"run directory not found: {run_dir}")
   out = out or run_dir / "report.md"
   base = out.parent
-  evals = sorted(run_dir.rglob("results.json"))
-  sims = sorted(p for p in run_dir.rglob("*.json") if p.stem in ("stairs15", "tower"))
+  evals = sorted(run_dir.rglob(RESULTS_FILE))
+  sims = sorted(p for p in run_dir.rglob("*.json") if p.stem in SCENES)
   if not evals and not sims:
-    raise ValueError(
+    raise FastStairInputError(
       f"{run_dir} holds no results.json (faststair eval) and no stairs15/tower.json "
       "(faststair sim2sim)"
     )
+  output_file("--out", out)
   lines = [f"# FastStair report: {run_dir}", ""]
-  pipeline = run_dir / "pipeline.json"
+  pipeline = run_dir / PIPELINE_FILE
   if pipeline.is_file():
-    p = json.loads(pipeline.read_text())
+    p = PipelineSummary.read(pipeline)
     lines += [
       "## Training",
       "",
-      f"Preset `{p['preset']}`; iterations per stage: "
-      + ", ".join(f"{s} {n}" for s, n in p["budgets"].items())
+      f"Preset `{p.preset}`; iterations per stage: "
+      + ", ".join(f"{s} {n}" for s, n in p.budgets.items())
       + ".",
       "",
     ]
   if evals:
     lines += ["## Evaluation in the training simulator (mjlab)", ""]
     for path in evals:
-      lines += _section_eval(json.loads(path.read_text()), path, base)
+      lines += _section_eval(EvalResults.read(path), path, base)
   if sims:
     lines += ["## Sim-to-sim (plain MuJoCo + ONNX Runtime)", ""]
     for path in sims:
-      lines += _section_sim2sim(json.loads(path.read_text()), path, base)
+      lines += _section_sim2sim(Sim2SimResult.read(path), path, base)
   out.write_text("\n".join(lines) + "\n")
   print(f"wrote {out}")
   return out

@@ -1,5 +1,5 @@
 """Checkpoint files. What a stage's checkpoints *are* (stage, robot, networks, layouts, rate)
-is their `faststair.rl.contract.PolicyContract` (``kind.json`` beside them); this module
+is their `faststair.rl.contract.PolicyContract` (``contract.json`` beside them); this module
 loads and converts the files themselves.
 
 Two forms of ``model_<iter>.pt``:
@@ -17,19 +17,24 @@ Two forms of ``model_<iter>.pt``:
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any, Literal, get_args
+
+from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
 
 def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
   """An rsl_rl checkpoint, loaded with ``weights_only=True``: tensors and plain data only, so a
   crafted file cannot run code (a pickle may name any callable). Every checkpoint FastStair and
   rsl_rl 5 write is such data (mjlab's migrations of rsl_rl < 4 files are not carried over). A
-  damaged, foreign or code-carrying file is a ValueError naming it."""
+  damaged, foreign or code-carrying file is a `FastStairInputError` naming it."""
   import torch
 
   checkpoint = Path(checkpoint)
   if not checkpoint.is_file():
-    raise FileNotFoundError(f"checkpoint not found: {checkpoint}")
+    raise InputFileNotFound(f"checkpoint not found: {checkpoint}")
   try:
     state = torch.load(checkpoint, map_location=map_location, weights_only=True)
   except Exception as e:  # torch raises many exception types for bad bytes: the file's fault
@@ -38,24 +43,87 @@ def load_checkpoint(checkpoint: Path, map_location: str = "cpu") -> dict:
     # GLOBAL m.f whose module m is blocked".
     code = [ln for ln in lines if "global" in ln.lower() and "GLOBAL" in ln]
     if code:
-      raise ValueError(
+      raise FastStairInputError(
         f"{checkpoint} names code to run on loading ({code[0][:160]}): refused without "
         "running it; FastStair writes only tensors and plain data"
       ) from None
     first = lines[0][:120] if lines else ""
-    raise ValueError(
+    raise FastStairInputError(
       f"{checkpoint} is damaged or truncated, not a readable torch checkpoint "
       f"({e.__class__.__name__}{': ' + first if first else ''})"
     ) from None
   if not isinstance(state, dict) or "actor_state_dict" not in state:
-    raise ValueError(f"{checkpoint} holds no actor_state_dict: not an rsl_rl checkpoint")
+    raise FastStairInputError(f"{checkpoint} holds no actor_state_dict: not an rsl_rl checkpoint")
   return state
 
 
 INFOS_KEY = "faststair"
-"""Key of FastStair's own entries in a checkpoint's ``infos``: ``learning_rate`` (the adaptive
-schedule's current value), ``env_steps`` and ``train_s`` (cumulative over resumes) and
-``form`` (``"full"`` or ``"compact"``)."""
+"""Key of FastStair's own entries in a checkpoint's ``infos`` (`RunRecord`)."""
+
+CheckpointForm = Literal["full", "compact"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunRecord:
+  """FastStair's entries in a checkpoint's ``infos[INFOS_KEY]``: what a resume needs beyond
+  rsl_rl's weights and optimiser. Written by `FastStairRunner.save`, read by its ``load``, by
+  `compact_state` and by ``faststair chunk``."""
+
+  learning_rate: float
+  """The adaptive schedule's current learning rate (a compact resume restores it)."""
+  env_steps: int
+  """Env steps of the whole run, resumes included."""
+  train_s: float
+  """Training wall time [s] of the whole run, resumes included."""
+  form: CheckpointForm
+  """``full`` (with Adam's moments) or ``compact`` (without: the committed form)."""
+  terrain_levels: Any = None
+  """``[num_envs]`` int16 tensor: each env's curriculum level, or None (no curriculum grid)."""
+  terrain_types: Any = None
+  """``[num_envs]`` int16 tensor: each env's terrain column, beside `terrain_levels`."""
+
+  def to_infos(self) -> dict:
+    """The ``infos[INFOS_KEY]`` entry (tensors and plain data: ``weights_only`` loads it)."""
+    out = {
+      "learning_rate": float(self.learning_rate),
+      "env_steps": int(self.env_steps),
+      "train_s": float(self.train_s),
+      "form": self.form,
+    }
+    if self.terrain_levels is not None:
+      out["terrain_levels"], out["terrain_types"] = self.terrain_levels, self.terrain_types
+    return out
+
+  @classmethod
+  def of(cls, state: dict, source: Path | str) -> RunRecord | None:
+    """The record in a loaded checkpoint, or None where it has no FastStair entry (an rsl_rl
+    or mjlab checkpoint: its run's counters are unknown). An entry missing a field is an
+    error naming `source` and the field, never a default."""
+    ours = (state.get("infos") or {}).get(INFOS_KEY)
+    if ours is None:
+      return None
+    if not isinstance(ours, dict):
+      raise FastStairInputError(f"{source}: infos.{INFOS_KEY} is not a mapping")
+    for key in ("learning_rate", "env_steps", "train_s", "form"):
+      if key not in ours:
+        raise FastStairInputError(f"{source}: infos.{INFOS_KEY} has no {key!r}")
+    if ours["form"] not in get_args(CheckpointForm):
+      raise FastStairInputError(
+        f"{source}: infos.{INFOS_KEY}.form is {ours['form']!r}, not one of "
+        f"{list(get_args(CheckpointForm))}"
+      )
+    if ("terrain_levels" in ours) != ("terrain_types" in ours):
+      raise FastStairInputError(
+        f"{source}: infos.{INFOS_KEY} holds only one of terrain_levels and terrain_types"
+      )
+    return cls(
+      learning_rate=float(ours["learning_rate"]),
+      env_steps=int(ours["env_steps"]),
+      train_s=float(ours["train_s"]),
+      form=ours["form"],
+      terrain_levels=ours.get("terrain_levels"),
+      terrain_types=ours.get("terrain_types"),
+    )
 
 
 def is_compact(state: dict) -> bool:
@@ -63,20 +131,25 @@ def is_compact(state: dict) -> bool:
   return "optimizer_state_dict" not in state
 
 
-def compact_state(state: dict) -> dict:
+def compact_state(state: dict, source: Path | str = "checkpoint") -> dict:
   """The committed form of a loaded full (or compact) checkpoint: weights and normalisers,
   iteration and infos, with the learning rate moved into the infos; no optimiser moments."""
   for key in ("actor_state_dict", "critic_state_dict", "iter"):
     if key not in state:
-      raise ValueError(f"not an rsl_rl checkpoint: it has no {key!r}")
+      raise FastStairInputError(f"{source}: not an rsl_rl checkpoint, it has no {key!r}")
   infos = dict(state.get("infos") or {})
-  ours = dict(infos.get(INFOS_KEY) or {})
+  record = RunRecord.of(state, source)
+  if record is None:
+    if is_compact(state):
+      raise FastStairInputError(
+        f"{source}: records no learning rate (neither optimiser nor infos.{INFOS_KEY})"
+      )
+    record = RunRecord(learning_rate=0.0, env_steps=0, train_s=0.0, form="full")
   if not is_compact(state):
-    ours["learning_rate"] = float(state["optimizer_state_dict"]["param_groups"][0]["lr"])
-  if "learning_rate" not in ours:
-    raise ValueError("the checkpoint records no learning rate (neither optimiser nor infos)")
-  ours["form"] = "compact"
-  infos[INFOS_KEY] = ours
+    # The optimiser's rate is the one in effect (the record's is the same for FastStair's own).
+    lr = float(state["optimizer_state_dict"]["param_groups"][0]["lr"])
+    record = replace(record, learning_rate=lr)
+  infos[INFOS_KEY] = replace(record, form="compact").to_infos()
   return {
     "actor_state_dict": state["actor_state_dict"],
     "critic_state_dict": state["critic_state_dict"],
@@ -91,7 +164,48 @@ def write_compact(checkpoint: Path, dst: Path) -> Path:
 
   from faststair.utils.io import atomic_path
 
-  state = compact_state(load_checkpoint(checkpoint))
+  state = compact_state(load_checkpoint(checkpoint), checkpoint)
   with atomic_path(Path(dst)) as tmp:
     torch.save(state, tmp)
   return Path(dst)
+
+
+# --- a stage directory's checkpoints --------------------------------------------------------
+CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
+"""A checkpoint's file name; the group is its iteration."""
+
+
+def list_checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
+  """(iteration, ``model_<iter>.pt``) of `stage_dir`, newest first."""
+  paths = Path(stage_dir).glob("model_*.pt")
+  return sorted(((int(m[1]), p) for p in paths if (m := CHECKPOINT.match(p.name))), reverse=True)
+
+
+def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
+  """The newest ``model_<iter>.pt`` in `stage_dir` and its iteration, or None."""
+  found = list_checkpoints(stage_dir)
+  return (found[0][1], found[0][0]) if found else None
+
+
+def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
+  """The newest checkpoint of `stage_dir` that loads, and its iteration. A damaged newest one
+  (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
+  ``*.damaged`` and the one before it used; two damaged in a row is an error: nothing more is
+  skipped without a word."""
+  found = list_checkpoints(stage_dir)
+  damaged = []
+  for it, path in found[:2]:
+    try:
+      load_checkpoint(path)
+    except ValueError as e:
+      damaged.append((path, str(e)))
+      continue
+    for bad, why in damaged:
+      # Renamed aside, kept for inspection: left in place it would become the stage's
+      # "newest" checkpoint again (and the next stage's init) if this run ends before it.
+      bad.rename(bad.with_name(bad.name + ".damaged"))
+      print(f"[faststair] {why}; moved to {bad.name}.damaged, resuming from {path.name}")
+    return path, it
+  if damaged:
+    raise FastStairInputError(f"cannot resume {stage_dir}: " + "; ".join(w for _, w in damaged))
+  return None

@@ -4,7 +4,7 @@ between other work), continued from the run committed under ``checkpoints/<robot
 ``faststair chunk run STAGE --minutes M`` (what ``scripts/gpu/train_chunk.sh`` calls in a GPU
 job) copies the committed run to a work directory, measures the env throughput beside
 mjlab's rough G1 task, trains STAGE with ``--resume --max-minutes`` for what is left of M, and
-writes to ``--out``: the compact checkpoint, its ``kind.json``, the stage's ``progress.csv``
+writes to ``--out``: the compact checkpoint, its ``contract.json``, the stage's ``progress.csv``
 and a ``chunk.json`` (`ChunkReport`). ``faststair chunk commit DIR`` puts such a return into
 ``checkpoints/<robot>/<stage>/`` (one checkpoint per stage: the previous one is replaced),
 appends the report to the stage's ``chunks.json`` and renders ``MODEL_CARD.md`` and
@@ -13,7 +13,6 @@ appends the report to the stage's ``chunks.json`` and renders ``MODEL_CARD.md`` 
 
 from __future__ import annotations
 
-import json
 import math
 import shutil
 import statistics
@@ -24,11 +23,14 @@ from pathlib import Path
 import tyro
 
 from faststair.engines import EngineOption, ThreadsOption
+from faststair.rl.bench_result import BenchEnvResult
 from faststair.rl.checkpoints import is_compact, load_checkpoint
-from faststair.rl.contract import CONTRACT_FILE, PolicyContract
+from faststair.rl.contract import PolicyContract, contract_path
 from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
+from faststair.utils.errors import FastStairInputError, InputFileNotFound
+from faststair.utils.fields import FieldError, Fields, read_json, reading
 from faststair.utils.io import atomic_path, write_json_atomic
 from faststair.utils.lock import run_dir_lock
 
@@ -76,7 +78,7 @@ class ChunkReport:
   throughput_vs_mjlab: float | None
   """FastStair / mjlab's rough velocity task env-steps/s, same robot, N and device."""
   bench: dict | None = None
-  """The benchmark's full result (``faststair bench env``)."""
+  """The benchmark's full result (``faststair bench env``, `BenchEnvResult.to_json`)."""
   checkpoint: str
   resumed_from: str | None
   date: str
@@ -85,16 +87,52 @@ class ChunkReport:
     return asdict(self)
 
   @classmethod
-  def from_json(cls, data: dict) -> ChunkReport:
-    names = {f.name for f in fields(cls)}
-    unknown, missing = set(data) - names, {n for n in names if n not in data} - {"bench"}
-    if unknown or missing:
-      raise ValueError(f"not a chunk report: unknown {sorted(unknown)}, missing {sorted(missing)}")
-    return cls(**data)
+  def from_json(cls, data: dict, path: str = "") -> ChunkReport:
+    """The report in `data` (at `path` in its file); every field typed, none filled in except
+    ``bench`` (reports written before benchmarks were recorded have none)."""
+    f = Fields(data, path)
+    unknown = set(f.keys()) - {x.name for x in fields(cls)}
+    if unknown:
+      raise FieldError(f"{path or 'the report'} has unknown fields {sorted(unknown)}")
+    bench = f.raw("bench") if "bench" in f else None
+    if bench is not None and not isinstance(bench, dict):
+      raise FieldError(f"{f.name('bench')} must be an object or null, got {bench!r}")
+    return cls(
+      stage=f.text("stage"),
+      robot=f.text("robot"),
+      first_iteration=f.integer("first_iteration", minimum=0),
+      last_iteration=f.integer("last_iteration", minimum=0),
+      env_steps=f.integer("env_steps", minimum=0),
+      chunk_env_steps=f.integer("chunk_env_steps", minimum=0),
+      num_envs=f.integer("num_envs", minimum=1),
+      minutes=f.number("minutes"),
+      wall_s=f.number("wall_s"),
+      train_s=f.number("train_s"),
+      device=f.text("device"),
+      gpu_name=f.text_or_none("gpu_name"),
+      env_steps_per_s=f.number("env_steps_per_s"),
+      planner_ms_per_step=f.number_or_none("planner_ms_per_step"),
+      gpu_mem_peak_mib=f.number_or_none("gpu_mem_peak_mib"),
+      gpu_mem_used_mib=f.number_or_none("gpu_mem_used_mib"),
+      throughput_vs_mjlab=f.number_or_none("throughput_vs_mjlab"),
+      bench=bench,
+      checkpoint=f.text("checkpoint"),
+      resumed_from=f.text_or_none("resumed_from"),
+      date=f.text("date"),
+    )
 
   @classmethod
   def read(cls, path: Path) -> ChunkReport:
-    return cls.from_json(json.loads(Path(path).read_text()))
+    with reading(path):
+      return cls.from_json(read_json(path, "chunk report"))
+
+
+def read_reports(path: Path) -> list[ChunkReport]:
+  """The reports of a stage's ``chunks.json``, in order."""
+  with reading(path):
+    f = Fields(read_json(path, "chunk list"))
+    chunks = f.elements("chunks")
+    return [ChunkReport.from_json(chunks.raw(k), chunks.name(k)) for k in chunks.keys()]
 
 
 @dataclass(kw_only=True)
@@ -143,8 +181,31 @@ class ChunkCommitArgs:
     return commit_chunk(self.returned, self.checkpoints)
 
 
+@dataclass(kw_only=True)
+class ChunkCardArgs:
+  """Render a committed stage's MODEL_CARD.md and curve.png again (after adding evaluations)."""
+
+  stage: tyro.conf.Positional[Stage]
+  checkpoints: Path = Path("checkpoints/g1")
+
+  def run(self) -> Path:
+    return render_card(self.checkpoints / self.stage)
+
+
+def render_card(stage_dir: Path) -> Path:
+  """``MODEL_CARD.md`` of a committed stage from what it holds: its contract, ``chunks.json``,
+  ``progress.csv`` and its evaluations (``evals/<name>/results.json``, ``EVALUATION.md``)."""
+  stage_dir = Path(stage_dir)
+  if not (stage_dir / CHUNKS_FILE).is_file():
+    raise InputFileNotFound(f"{stage_dir} is not a committed stage: no {CHUNKS_FILE}")
+  contract = PolicyContract.read(contract_path(stage_dir))
+  return write_model_card(
+    stage_dir, contract, _read_reports(stage_dir), read_progress(stage_dir / PROGRESS_FILE)
+  )
+
+
 def newest(stage_dir: Path) -> Path | None:
-  from faststair.rl.train import latest_checkpoint
+  from faststair.rl.checkpoints import latest_checkpoint
 
   found = latest_checkpoint(stage_dir)
   return found[0] if found else None
@@ -176,7 +237,7 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
   for s in stage_spec(stage).init_from:
     ckpt = newest(run_dir / s)
     if ckpt is None:
-      raise ValueError(
+      raise FastStairInputError(
         f"stage {stage!r} starts from {s!r}, but {checkpoints / s} holds no checkpoint: "
         f"train {s} first"
       )
@@ -192,11 +253,13 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
 
   started = process_started_monotonic()
   if not args.minutes > 0:
-    raise ValueError(f"--minutes must be > 0, got {args.minutes}")
+    raise FastStairInputError(f"--minutes must be > 0, got {args.minutes}")
   if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before any training, not at commit.
-    raise ValueError("the lora stage cannot be trained in chunks yet: its checkpoint is over 10 MB")
+    raise FastStairInputError(
+      "the lora stage cannot be trained in chunks yet: its checkpoint is over 10 MB"
+    )
   device = resolve_device(args.device)
   resolve_engine(args.engine, device)
   check_threads(args.threads)
@@ -206,9 +269,11 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   first, steps_before, train_s_before = _counters(resumed)
   budget = args.iterations or PRESETS["paper"].iterations.get(args.stage)
   if budget is None:
-    raise ValueError(f"the paper preset has no budget for {args.stage!r}: give --iterations")
+    raise FastStairInputError(
+      f"the paper preset has no budget for {args.stage!r}: give --iterations"
+    )
   if first >= budget:
-    raise ValueError(
+    raise FastStairInputError(
       f"{args.checkpoints / args.stage} already holds all {budget} iterations of {args.stage}: "
       "train the next stage"
     )
@@ -218,7 +283,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   # writing the return come after it.
   train_min = args.minutes - AFTER_STOP_S / 60.0
   if (time.monotonic() - started) / 60.0 >= train_min:
-    raise ValueError(f"start-up used the whole {args.minutes} min: no training")
+    raise FastStairInputError(f"start-up used the whole {args.minutes} min: no training")
   train_args = TrainArgs(
     num_envs=args.num_envs,
     iterations=budget,
@@ -265,13 +330,13 @@ class _ReturnContext:
   first: int
   steps_before: int
   train_s_before: float
-  bench: dict | None
+  bench: BenchEnvResult | None
   resumed: Path | None
   device: str
   started: float
 
   def write_return(self, checkpoint: Path) -> ChunkReport:
-    """`checkpoint` (compact), kind.json, progress.csv and chunk.json into ``--out``, each
+    """`checkpoint` (compact), contract.json, progress.csv and chunk.json into ``--out``, each
     atomically, replacing an earlier checkpoint there."""
     from faststair.rl.checkpoints import write_compact
 
@@ -280,7 +345,7 @@ class _ReturnContext:
     for old in out.glob("model_*.pt"):
       if old != compact:
         old.unlink()
-    PolicyContract.read(self.stage_dir / CONTRACT_FILE).write(out)
+    PolicyContract.read(contract_path(self.stage_dir)).write(out)
     with atomic_path(out / PROGRESS_FILE) as tmp:
       shutil.copyfile(self.stage_dir / PROGRESS_FILE, tmp)
     rows = [r for r in read_progress(self.stage_dir / PROGRESS_FILE) if r.iteration >= self.first]
@@ -299,11 +364,11 @@ class _ReturnContext:
       device=self.device,
       gpu_name=_gpu_name(self.device),
       env_steps_per_s=statistics.median(r.env_steps_per_s for r in rows) if rows else math.nan,
-      planner_ms_per_step=_bench_value(self.bench, "planner_ms_per_step"),
+      planner_ms_per_step=self.bench.planner_ms_per_step if self.bench is not None else None,
       gpu_mem_peak_mib=_finite_max(r.gpu_mem_peak_mib for r in rows),
       gpu_mem_used_mib=_finite_max(r.gpu_mem_used_mib for r in rows),
-      throughput_vs_mjlab=self.bench["ratio"] if self.bench else None,
-      bench=self.bench,
+      throughput_vs_mjlab=self.bench.ratio if self.bench is not None else None,
+      bench=self.bench.to_json() if self.bench is not None else None,
       checkpoint=compact.name,
       resumed_from=self.resumed.name if self.resumed else None,
       date=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -313,39 +378,32 @@ class _ReturnContext:
     return report
 
 
-def _read_bench(path: Path, args: ChunkRunArgs) -> dict:
+def _read_bench(path: Path, args: ChunkRunArgs) -> BenchEnvResult:
   """A `faststair bench env` result, checked to be of this chunk's robot and envs."""
   try:
-    bench = json.loads(Path(path).read_text())
-  except (OSError, json.JSONDecodeError) as e:
-    raise ValueError(f"--bench {path}: not a readable bench env result ({e})") from None
-  if not isinstance(bench, dict) or "ratio" not in bench or "tasks" not in bench:
-    raise ValueError(f"--bench {path}: not a `faststair bench env` result")
-  if (bench.get("robot"), bench.get("num_envs")) != (args.robot, args.num_envs):
-    raise ValueError(
-      f"--bench {path} timed {bench.get('robot')} at {bench.get('num_envs')} envs, this chunk "
+    bench = BenchEnvResult.read(path)
+  except FastStairInputError as e:  # the message names the file; the prefix, the option
+    raise type(e)(f"--bench: {e}") from None
+  if (bench.robot, bench.num_envs) != (args.robot, args.num_envs):
+    raise FastStairInputError(
+      f"--bench {path} timed {bench.robot} at {bench.num_envs} envs, this chunk "
       f"trains {args.robot} at {args.num_envs}"
     )
   return bench
 
 
 def _counters(checkpoint: Path | None) -> tuple[int, int, float]:
-  """(next iteration, env steps, training seconds) of the run `checkpoint` ends; zeros if None."""
+  """(next iteration, env steps, training seconds) of the run `checkpoint` ends; zeros if None.
+  A checkpoint without FastStair's record is refused: its counters are unknown."""
   if checkpoint is None:
     return 0, 0, 0.0
-  from faststair.rl.checkpoints import INFOS_KEY
+  from faststair.rl.checkpoints import RunRecord
 
   state = load_checkpoint(checkpoint)
-  ours = (state.get("infos") or {}).get(INFOS_KEY) or {}
-  return int(state["iter"]) + 1, int(ours.get("env_steps", 0)), float(ours.get("train_s", 0.0))
-
-
-def _bench_value(bench: dict | None, key: str) -> float | None:
-  if not bench:
-    return None
-  tasks = bench["tasks"]
-  values = [t[key] for t in tasks.values() if key in t]
-  return values[0] if values else None
+  record = RunRecord.of(state, checkpoint)
+  if record is None:
+    raise FastStairInputError(f"{checkpoint}: no FastStair run record in its infos")
+  return int(state["iter"]) + 1, record.env_steps, record.train_s
 
 
 def _finite_max(values) -> float | None:
@@ -368,23 +426,27 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
   committed-file limit, is of another robot, or does not continue the committed checkpoint
   (a return from an older state would throw committed training away)."""
   returned, checkpoints = Path(returned), Path(checkpoints)
-  for name in (REPORT_FILE, CONTRACT_FILE, PROGRESS_FILE):
-    if not (returned / name).is_file():
-      raise FileNotFoundError(f"{returned} is not a chunk's return: no {name}")
+  # Its policy contract under either name: a job started before the rename returns kind.json
+  # (committed below as contract.json).
+  for path in (returned / REPORT_FILE, contract_path(returned), returned / PROGRESS_FILE):
+    if not path.is_file():
+      raise InputFileNotFound(f"{returned} is not a chunk's return: no {path.name}")
   report = ChunkReport.read(returned / REPORT_FILE)
   ckpt = returned / report.checkpoint
   state = load_checkpoint(ckpt)
   if not is_compact(state):
-    raise ValueError(f"{ckpt} holds optimiser moments: commit the compact form (chunk run)")
+    raise FastStairInputError(
+      f"{ckpt} holds optimiser moments: commit the compact form (chunk run)"
+    )
   if ckpt.stat().st_size > MAX_COMMITTED_BYTES:
-    raise ValueError(
+    raise FastStairInputError(
       f"{ckpt} is {ckpt.stat().st_size / 1e6:.1f} MB, over the {MAX_COMMITTED_BYTES / 1e6:g} MB "
       "a committed checkpoint may have"
     )
   contract = PolicyContract.of_checkpoint(ckpt)
   if contract.stage != report.stage or contract.robot != report.robot:
-    raise ValueError(
-      f"{returned}: kind.json is {contract.robot}/{contract.stage}, chunk.json "
+    raise FastStairInputError(
+      f"{returned}: its policy contract is {contract.robot}/{contract.stage}, chunk.json "
       f"{report.robot}/{report.stage}"
     )
   stage_dir = checkpoints / report.stage
@@ -392,20 +454,22 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
   if committed is not None:
     committed_robot = PolicyContract.of_checkpoint(committed).robot
     if committed_robot != report.robot:
-      raise ValueError(f"{stage_dir} holds robot {committed_robot!r}, not {report.robot!r}")
+      raise FastStairInputError(
+        f"{stage_dir} holds robot {committed_robot!r}, not {report.robot!r}"
+      )
     next_it = int(load_checkpoint(committed)["iter"]) + 1
     if report.first_iteration != next_it:
-      raise ValueError(
+      raise FastStairInputError(
         f"{returned} trained from iteration {report.first_iteration}, but {committed} ends at "
         f"{next_it - 1}: it does not continue the committed run"
       )
   elif report.first_iteration != 0:
-    raise ValueError(
+    raise FastStairInputError(
       f"{stage_dir} is empty, but {returned} continues from iteration {report.first_iteration - 1}"
     )
   rows = read_progress(returned / PROGRESS_FILE)
   if not rows or rows[-1].iteration != report.last_iteration:
-    raise ValueError(
+    raise FastStairInputError(
       f"{returned / PROGRESS_FILE} does not end at iteration {report.last_iteration}"
     )
 
@@ -416,7 +480,7 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
   contract = contract.with_init_from(
     {s: _relative_init(p, checkpoints) for s, p in contract.init_from.items()}
   )
-  contract.write(stage_dir)
+  contract.write(stage_dir)  # contract.json; a legacy kind.json there is removed
   shutil.copy2(returned / PROGRESS_FILE, stage_dir / PROGRESS_FILE)
   reports = _read_reports(stage_dir) + [report]
   write_json_atomic(stage_dir / CHUNKS_FILE, {"chunks": [r.to_json() for r in reports]})
@@ -436,9 +500,13 @@ def _relative_init(path: str, checkpoints: Path) -> str:
 
 def _read_reports(stage_dir: Path) -> list[ChunkReport]:
   path = stage_dir / CHUNKS_FILE
-  if not path.is_file():
-    return []
-  return [ChunkReport.from_json(d) for d in json.loads(path.read_text())["chunks"]]
+  return read_reports(path) if path.is_file() else []
+
+
+EVALS_DIR = "evals"
+"""A committed stage's evaluations: ``evals/<name>/`` is one `faststair eval --out`."""
+EVALUATION_FILE = "EVALUATION.md"
+"""`faststair report` of a committed stage's ``evals/``."""
 
 
 def write_model_card(
@@ -448,7 +516,7 @@ def write_model_card(
   _plot_curves(rows, stage_dir / CURVE_FILE)
   last = rows[-1]
   gpus = sorted({r.gpu_name or r.device for r in reports})
-  evals = sorted(p.name for p in stage_dir.glob("eval_*.json"))
+  evals = sorted(p.parent.name for p in stage_dir.glob(f"{EVALS_DIR}/*/results.json"))
   lines = [
     f"# FastStair {contract.robot} / {contract.stage}",
     "",
@@ -484,7 +552,17 @@ def write_model_card(
       f"{_fmt(r.throughput_vs_mjlab, '.3f')} | {r.wall_s:.0f} |"
     )
   lines += ["", "## Evaluation", ""]
-  lines += [f"- `{e}`" for e in evals] or ["Not evaluated yet (`faststair eval success ...`)."]
+  if evals:
+    names = ", ".join(f"`{e}`" for e in evals)
+    lines.append(f"`{EVALS_DIR}/<name>/results.json`, each with its command line: {names}.")
+    if (stage_dir / EVALUATION_FILE).is_file():
+      lines.append(f"Gathered in [{EVALUATION_FILE}]({EVALUATION_FILE}) (`faststair report`).")
+  else:
+    lines += [
+      f"Not evaluated yet: `faststair eval ... --out {stage_dir.name}/{EVALS_DIR}/<name>`, then "
+      f"`faststair report {stage_dir.name}/{EVALS_DIR} --out {stage_dir.name}/{EVALUATION_FILE}` "
+      f"and `faststair chunk card {stage_dir.name}`."
+    ]
   path = stage_dir / CARD_FILE
   path.write_text("\n".join(lines) + "\n")
   return path

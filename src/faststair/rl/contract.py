@@ -1,16 +1,18 @@
 """The stage -> policy -> deployment contract: what a stage's checkpoints are, as one type.
 
-`faststair train` writes one `PolicyContract` per stage directory (``kind.json``, beside the
+`faststair train` writes one `PolicyContract` per stage directory (``contract.json``, beside the
 ``model_<iter>.pt`` files); export, eval, sim2sim (through the ONNX metadata export writes
-from it), bench and viz only read it. It names the stage and robot, the actor's architecture
-(`MlpActor` or the stage-3 `DualExpertActor`), the critic, the observation and action layout,
-the control rate and the deployment metadata, and it builds what it describes: the empty
-actor (`build_actor`), the PPO runner config (`runner_cfg`) and the ONNX metadata
-(`onnx_metadata`). Nothing else parses ``kind.json``.
+from it, `faststair.rl.export.PolicyMetadata`), bench and viz only read it. It names the stage
+and robot, the actor's architecture (`MlpActor` or the stage-3 `DualExpertActor`), the
+critic, the observation and action layout, the control rate and the deployment metadata, and
+it builds what it describes: the empty actor (`build_actor`) and the PPO runner config
+(`runner_cfg`). Nothing else parses ``contract.json``.
 
 Versions: ``faststair-policy/2`` (this one). Stage directories written before it
 (``faststair-checkpoint/1``) are migrated on reading (`_from_v1`: the same facts under other
-keys); any other format is a ValueError naming the file.
+keys); any other format is a `FastStairInputError` naming the file. The file was called
+``kind.json`` until it was renamed: a stage directory holding only that is read the same
+(`contract_path`), and the next `PolicyContract.write` there replaces it with ``contract.json``.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from faststair.tasks.stages import LORA_ALPHA, LORA_RANK, LORA_SWITCH_VX, Stage, stage_spec
+from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
 if TYPE_CHECKING:
   import torch
@@ -31,13 +34,16 @@ if TYPE_CHECKING:
 
   from faststair.robots import RobotSpec
 
-CONTRACT_FILE = "kind.json"
-"""The contract's file name in a stage directory (kept from version 1)."""
+CONTRACT_FILE = "contract.json"
+"""The policy contract's file name in a stage directory (what `PolicyContract.write` writes)."""
+LEGACY_CONTRACT_FILE = "kind.json"
+"""Its earlier name (version 1, and version 2 before the rename): read where no
+`CONTRACT_FILE` is (runs committed and started before), never written."""
 FORMAT = "faststair-policy/2"
 LEGACY_FORMAT = "faststair-checkpoint/1"
 
 
-class _Malformed(ValueError):
+class _Malformed(FastStairInputError):
   """A field of the wrong type or value (`from_json` names the file)."""
 
 
@@ -173,7 +179,7 @@ class ControlRate:
 
 @dataclass(kw_only=True, frozen=True)
 class PolicyContract:
-  """What a stage's checkpoints are, and what deploying them needs (``kind.json``)."""
+  """What a stage's checkpoints are, and what deploying them needs (``contract.json``)."""
 
   stage: Stage
   robot: str
@@ -256,14 +262,15 @@ class PolicyContract:
     }
 
   @classmethod
-  def from_json(cls, d: Any, source: Path | str = "kind.json") -> PolicyContract:
-    """The contract in `d` (a parsed ``kind.json``); a version-1 one is migrated. Anything
-    else (another format, a missing or malformed field) is a ValueError naming `source`."""
+  def from_json(cls, d: Any, source: Path | str = CONTRACT_FILE) -> PolicyContract:
+    """The contract in `d` (a parsed ``contract.json``); a version-1 one is migrated. Anything
+    else (another format, a missing or malformed field) is a `FastStairInputError` naming
+    `source`."""
     if not isinstance(d, dict):
-      raise ValueError(f"{source} holds a JSON {type(d).__name__}, not a checkpoint kind")
+      raise FastStairInputError(f"{source} holds a JSON {type(d).__name__}, not a policy contract")
     fmt = d.get("format")
     if fmt not in (FORMAT, LEGACY_FORMAT):
-      raise ValueError(
+      raise FastStairInputError(
         f"{source}: unknown checkpoint format {fmt!r}, expected {FORMAT} (or {LEGACY_FORMAT})"
       )
     try:
@@ -306,37 +313,47 @@ class PolicyContract:
         deployment=_dict(d["deployment"], "deployment"),
       )
     except KeyError as e:
-      raise ValueError(f"{source} lacks {e}: not a complete checkpoint kind") from None
-    except ValueError as e:  # _Malformed, and the dataclasses' own checks
-      raise ValueError(f"{source}: {e}") from None
+      raise FastStairInputError(f"{source} lacks {e}: not a complete policy contract") from None
+    except ValueError as e:  # _Malformed, and the dataclasses' checks of the file's values
+      raise FastStairInputError(f"{source}: {e}") from None
 
   def write(self, stage_dir: Path) -> Path:
-    """Write ``stage_dir/kind.json`` atomically; returns its path."""
+    """Write ``stage_dir/contract.json`` atomically and remove a legacy ``kind.json`` there
+    (one contract per stage directory, under its one name); returns its path."""
     from faststair.utils.io import write_json_atomic
 
     path = Path(stage_dir) / CONTRACT_FILE
     write_json_atomic(path, self.to_json())
+    (path.parent / LEGACY_CONTRACT_FILE).unlink(missing_ok=True)
     return path
 
   @classmethod
   def read(cls, path: Path) -> PolicyContract:
-    """The contract in a ``kind.json`` file."""
+    """The contract in a ``contract.json`` file (a stage directory: its `contract_path`; a
+    ``contract.json`` that is not there: the legacy ``kind.json`` beside it, if that is)."""
     path = Path(path)
+    if path.is_dir():
+      path = contract_path(path)
+    elif path.name == CONTRACT_FILE and not path.exists():
+      path = contract_path(path.parent)
+    if not path.is_file():
+      raise InputFileNotFound(f"no policy contract at {path}")
     try:
       d = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
-      raise ValueError(f"{path} is not valid JSON ({e})") from None
+      raise FastStairInputError(f"{path} is not valid JSON ({e})") from None
     return cls.from_json(d, path)
 
   @classmethod
   def of_checkpoint(cls, checkpoint: Path) -> PolicyContract:
-    """The contract of `checkpoint` (``model_<iter>.pt``), from the ``kind.json`` beside it."""
+    """The contract of `checkpoint` (``model_<iter>.pt``), from the ``contract.json`` (or a
+    legacy ``kind.json``) beside it."""
     checkpoint = Path(checkpoint)
     if not checkpoint.is_file():
-      raise FileNotFoundError(f"checkpoint not found: {checkpoint}")
-    path = checkpoint.parent / CONTRACT_FILE
+      raise InputFileNotFound(f"checkpoint not found: {checkpoint}")
+    path = contract_path(checkpoint.parent)
     if not path.is_file():
-      raise ValueError(
+      raise FastStairInputError(
         f"{checkpoint} is not a FastStair checkpoint: no {CONTRACT_FILE} beside it "
         f"(expected {path}, written by `faststair train`)"
       )
@@ -356,15 +373,17 @@ class PolicyContract:
     instead. A policy trained at 50 Hz and fine-tuned, resumed or evaluated at 100 Hz would
     see another MDP (and a resume would switch its rollout length and discount mid-run)."""
     if stage is not None and self.stage != stage:
-      raise ValueError(
+      raise FastStairInputError(
         f"{for_what or 'this'} needs a checkpoint of stage {stage!r} here, but {source} is of "
         f"stage {self.stage!r}"
       )
     if robot is not None and self.robot != robot:
-      raise ValueError(f"{source} was trained for robot {self.robot!r}, this run is for {robot!r}")
+      raise FastStairInputError(
+        f"{source} was trained for robot {self.robot!r}, this run is for {robot!r}"
+      )
     if control_dt is not None and abs(self.control.control_dt - control_dt) > 1e-9:
       dt = self.control.control_dt
-      raise ValueError(
+      raise FastStairInputError(
         f"{source} was trained at a {dt} s control period ({1 / dt:g} Hz); this robot's task "
         f"runs at {control_dt} s ({1 / control_dt:g} Hz)"
       )
@@ -373,7 +392,7 @@ class PolicyContract:
   def check_weights(self, state: Mapping, source: Path | str) -> None:
     """The checkpoint's weights have this contract's shapes: inputs (normaliser and first
     layer) of actor_obs_dim / critic_obs_dim, outputs of action_dim / 1, the hidden layers
-    and branches of its networks (one MLP, or the low and high experts). A kind copied from
+    and branches of its networks (one MLP, or the low and high experts). A contract copied from
     another stage or robot, or edited by hand, is named here, before its labels go into an
     export or a run (rather than as a size mismatch from inside torch)."""
     fused = isinstance(self.actor, DualExpertActor)
@@ -391,24 +410,24 @@ class PolicyContract:
         if m := _LAYER.match(name):
           nets.setdefault(m[1], []).append((int(m[2]), tuple(t.shape)))
         elif name.endswith("obs_normalizer._mean") and t.shape[-1] != n_in:
-          raise ValueError(self._mismatch(source, f"{key} {name} {tuple(t.shape)}", n_in))
+          raise FastStairInputError(self._mismatch(source, f"{key} {name} {tuple(t.shape)}", n_in))
       for net, layers in nets.items():
         layers.sort()
         if layers[0][1][1] != n_in or layers[-1][1][0] != n_out:
           got = f"{key} {net}: {layers[0][1][1]} inputs, {layers[-1][1][0]} outputs"
-          raise ValueError(self._mismatch(source, got, n_in, n_out))
+          raise FastStairInputError(self._mismatch(source, got, n_in, n_out))
         widths = [shape[0] for _, shape in layers[:-1]]
         if tuple(widths) != tuple(hidden):
           got = f"{key} {net}: hidden layers {widths}, the contract says {list(hidden)}"
-          raise ValueError(self._mismatch(source, got, n_in, n_out))
+          raise FastStairInputError(self._mismatch(source, got, n_in, n_out))
       if set(nets) != branches:
         got = f"{key} holds the networks {sorted(nets)}, a {self.actor.TAG} actor's are "
-        raise ValueError(self._mismatch(source, got + f"{sorted(branches)}", n_in, n_out))
+        raise FastStairInputError(self._mismatch(source, got + f"{sorted(branches)}", n_in, n_out))
 
   def _mismatch(self, source, got: str, n_in: int, n_out: int | None = None) -> str:
     want = f"{n_in} inputs" + (f", {n_out} outputs" if n_out is not None else "")
     return (
-      f"{source}: its weights do not match its kind.json ({self.robot} / {self.stage}, "
+      f"{source}: its weights do not match its policy contract ({self.robot} / {self.stage}, "
       f"{want}): {got}"
     )
 
@@ -447,7 +466,7 @@ class PolicyContract:
       # rsl_rl builds the runner's models from class name, hidden sizes, activation,
       # normalisation and distribution only: the switch and LoRA settings are the model's
       # defaults there. Refused rather than trained or played with other ones unannounced.
-      raise ValueError(
+      raise FastStairInputError(
         f"a runner config carries only the default switch and LoRA settings "
         f"({DualExpertActor(hidden_dims=self.actor.hidden_dims)}), this contract has "
         f"{self.actor}"
@@ -460,31 +479,6 @@ class PolicyContract:
     cfg.actor.distribution_cfg = dict(self.distribution)
     cfg.clip_actions = self.clip_actions
     return cfg
-
-  def onnx_metadata(self, checkpoint: Path) -> dict[str, str]:
-    """The exported policy's string metadata: every deployment field as JSON, the control
-    rate and layout, and the policy's identity (what `faststair sim2sim` and a robot read)."""
-    meta = {k: json.dumps(v) for k, v in self.deployment.items()}
-    control = self.control
-    meta.update(
-      action_joint_names=json.dumps(list(self.action_joint_names)),
-      observation_dims=json.dumps(list(self.actor_obs_dims)),
-      control_dt=json.dumps(control.control_dt),
-      physics_dt=json.dumps(control.physics_dt),
-      decimation=json.dumps(control.decimation),
-      clip_actions=json.dumps(self.clip_actions),
-      control_rate_hz=f"{control.hz:.1f}",
-      observation_layout=json.dumps([list(t) for t in self.actor_obs_layout]),
-      switch=json.dumps(
-        self.actor.to_json()["switch"] if isinstance(self.actor, DualExpertActor) else None
-      ),
-      faststair_stage=self.stage,
-      faststair_robot=self.robot,
-      faststair_robot_description=self.robot_description or "",
-      faststair_checkpoint=str(Path(checkpoint).resolve()),
-      faststair_contract=FORMAT,
-    )
-    return meta
 
   # --- how training makes one --------------------------------------------------------------
   @classmethod
@@ -556,11 +550,19 @@ class PolicyContract:
     return dataclasses.replace(self, robot_description=description)
 
 
+def contract_path(stage_dir: Path) -> Path:
+  """The policy contract file of `stage_dir`: its ``contract.json``, or the legacy
+  ``kind.json`` where only that is there (``contract.json`` where neither is)."""
+  path = Path(stage_dir) / CONTRACT_FILE
+  legacy = path.parent / LEGACY_CONTRACT_FILE
+  return legacy if not path.is_file() and legacy.is_file() else path
+
+
 _LAYER = re.compile(r"^(mlp\w*)\.(\d+)\.(?:base\.)?weight$")
 
 
 def _from_v1(d: dict) -> dict:
-  """A ``faststair-checkpoint/1`` kind in this version's layout (the same facts: version 1
+  """A ``faststair-checkpoint/1`` contract in this version's layout (the same facts: version 1
   kept the actor type in ``actor_class``, the rate and action joints in ``deployment``, and
   called the stage-1-only ablation ``pretrained``; it did not record the networks'
   activation, normalisation and distribution, which were FastStair's only ones)."""
@@ -596,7 +598,9 @@ def _from_v1(d: dict) -> dict:
       "deployment": dep,
     }
   except KeyError as e:
-    raise _Malformed(f"a {LEGACY_FORMAT} kind that lacks {e}, so it cannot be migrated") from None
+    raise _Malformed(
+      f"a {LEGACY_FORMAT} contract that lacks {e}, so it cannot be migrated"
+    ) from None
 
 
 def load_policy(checkpoint: Path, map_location: str = "cpu"):

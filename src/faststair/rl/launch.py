@@ -14,6 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
+from faststair.utils.errors import FastStairInputError
+
 GpuIds = list[int] | Literal["all", "auto"] | None
 
 
@@ -34,9 +36,11 @@ def resolve_device(device: str) -> str:
   if device == "auto":
     return "cuda:0" if torch.cuda.is_available() else "cpu"
   if device != "cpu" and not device.startswith("cuda"):
-    raise ValueError(f"--device must be cpu, cuda, cuda:N or auto, got {device!r}")
+    raise FastStairInputError(f"--device must be cpu, cuda, cuda:N or auto, got {device!r}")
   if device.startswith("cuda") and not torch.cuda.is_available():
-    raise ValueError(f"--device {device}: no CUDA device is available here (use --device cpu)")
+    raise FastStairInputError(
+      f"--device {device}: no CUDA device is available here (use --device cpu)"
+    )
   return device
 
 
@@ -45,7 +49,7 @@ def launch_plan(gpu_ids: GpuIds, device: str) -> LaunchPlan:
   if gpu_ids == "auto":
     return LaunchPlan(workers=1, cuda_visible_devices=None, device=resolve_device(device))
   if device != "auto":
-    raise ValueError(
+    raise FastStairInputError(
       f"--device {device} and --gpu-ids {gpu_ids} both choose the device: give one of them"
     )
   if gpu_ids is None:
@@ -56,16 +60,18 @@ def launch_plan(gpu_ids: GpuIds, device: str) -> LaunchPlan:
   else:
     bad = [i for i in gpu_ids if not 0 <= i < len(visible)]
     if bad or not gpu_ids:
-      raise ValueError(
+      raise FastStairInputError(
         f"--gpu-ids {gpu_ids}: {bad or 'none'} out of range; {len(visible)} GPUs are visible "
         f"(CUDA_VISIBLE_DEVICES={os.environ.get('CUDA_VISIBLE_DEVICES', '<unset>')})"
       )
     selected = [visible[i] for i in gpu_ids]
   indices = list(range(len(visible))) if gpu_ids == "all" else list(gpu_ids)
   if not selected:
-    raise ValueError(f"--gpu-ids {gpu_ids}: no GPU is visible here (use --gpu-ids None: CPU)")
+    raise FastStairInputError(
+      f"--gpu-ids {gpu_ids}: no GPU is visible here (use --gpu-ids None: CPU)"
+    )
   if len(set(selected)) != len(selected):
-    raise ValueError(f"--gpu-ids {gpu_ids} names a GPU twice: {selected}")
+    raise FastStairInputError(f"--gpu-ids {gpu_ids} names a GPU twice: {selected}")
   if len(selected) == 1:
     # One GPU: torch numbers the visible ones, so its index is the device; the environment is
     # left alone (a CUDA_VISIBLE_DEVICES set after CUDA started would be ignored).

@@ -23,6 +23,7 @@ from rsl_rl.modules import MLP
 from tensordict import TensorDict
 
 from faststair.tasks.stages import LORA_ALPHA, LORA_RANK, LORA_SWITCH_VX
+from faststair.utils.errors import FastStairInputError
 
 
 class LoRALinear(nn.Module):
@@ -46,14 +47,15 @@ class LoRALinear(nn.Module):
     return self.base(x) + self.scaling * ((x @ self.lora_A.T) @ self.lora_B.T)
 
 
-def add_lora(mlp: nn.Module, rank: int, alpha: float) -> nn.Module:
-  """Replace every ``nn.Linear`` inside `mlp` by a `LoRALinear` around it (in place)."""
-  for name, child in mlp.named_children():
-    if isinstance(child, nn.Linear):
-      setattr(mlp, name, LoRALinear(child, rank, alpha))
-    else:
-      add_lora(child, rank, alpha)
-  return mlp
+def with_lora(mlp: nn.Sequential, rank: int, alpha: float) -> nn.Sequential:
+  """A new ``nn.Sequential`` of `mlp`'s layers (rsl_rl's flat `MLP`), each ``nn.Linear``
+  wrapped in a `LoRALinear` (the layers themselves are shared, not copied). `mlp` is left as
+  it was; the child indices, so the state-dict keys (``<i>.base.weight``, ``<i>.lora_A``),
+  are the same."""
+  if any(isinstance(m, nn.Sequential) for m in mlp):
+    raise TypeError("with_lora takes a flat nn.Sequential (rsl_rl's MLP)")
+  layers = (LoRALinear(m, rank, alpha) if isinstance(m, nn.Linear) else m for m in mlp)
+  return nn.Sequential(*layers)
 
 
 class _Switched(nn.Module):
@@ -125,7 +127,10 @@ class DualExpertModel(MLPModel):
       for module in (self.mlp, self.mlp_high):
         for p in module.parameters():
           p.requires_grad_(False)
-        add_lora(module, lora_rank, lora_alpha)
+      # This subclass's own branches, built around the MLPs (rsl_rl's MLPModel has no hook
+      # for the MLP it builds; its MLP objects are not altered).
+      self.mlp = with_lora(self.mlp, lora_rank, lora_alpha)
+      self.mlp_high = with_lora(self.mlp_high, lora_rank, lora_alpha)
     for norm in (self.obs_normalizer, self.obs_normalizer_high):
       for p in norm.parameters():
         p.requires_grad_(False)
@@ -216,16 +221,16 @@ def _load_linear_weights(mlp: nn.Module, plain: dict[str, torch.Tensor]) -> None
     wrapped = f"{idx}.base.{param}"
     name = wrapped if wrapped in target else key
     if name not in target:
-      raise ValueError(f"expert weight {key!r} has no place in the fused branch")
+      raise FastStairInputError(f"expert weight {key!r} has no place in the fused branch")
     if target[name].shape != value.shape:
-      raise ValueError(
+      raise FastStairInputError(
         f"expert weight {key!r} has shape {tuple(value.shape)}, the fused branch expects "
         f"{tuple(target[name].shape)}: the experts were trained with other hidden_dims"
       )
     mapped[name] = value
   missing = [k for k in target if "lora_" not in k and k not in mapped]
   if missing:
-    raise ValueError(f"expert checkpoint lacks {missing}")
+    raise FastStairInputError(f"expert checkpoint lacks {missing}")
   mlp.load_state_dict({**target, **mapped})
 
 

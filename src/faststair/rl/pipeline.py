@@ -3,19 +3,25 @@
 Each stage trains under ``RUN_DIR/<stage>/`` from the previous stages' final checkpoints; a
 stage that already reached its iteration budget is skipped, one that was interrupted resumes.
 The run ends with the unified policy exported to ``RUN_DIR/policy.onnx`` and a
-``RUN_DIR/pipeline.json`` listing each stage's final checkpoint.
+``RUN_DIR/pipeline.json`` (`PipelineSummary`) listing each stage's final checkpoint, which
+`faststair report` reads.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
 from faststair.tasks.stages import STAGES, stage_spec
+from faststair.utils.errors import FastStairInputError
+from faststair.utils.fields import Fields, read_json, reading
 from faststair.utils.io import write_json_atomic
+
+PIPELINE_FILE = "pipeline.json"
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -64,6 +70,57 @@ class PipelineArgs:
     return run_pipeline(self)
 
 
+@dataclass(kw_only=True, frozen=True)
+class PipelineSummary:
+  """What a finished `faststair pipeline` run trained and exported (``RUN_DIR/pipeline.json``)."""
+
+  preset: Literal["smoke", "paper"]
+  budgets: Mapping[str, int]
+  """PPO iterations per stage: the preset's, with ``--iterations``' overrides."""
+  stages: Mapping[str, str]
+  """Each stage's final checkpoint (its path), in training order."""
+  policy: str
+  """The exported unified policy's path."""
+
+  def __post_init__(self) -> None:
+    # Every stage trained was given its budget: a stage without one is another run's file.
+    if unbudgeted := [s for s in self.stages if s not in self.budgets]:
+      raise ValueError(f"stages {unbudgeted} have no entry in budgets")
+
+  def to_json(self) -> dict[str, Any]:
+    return {
+      "preset": self.preset,
+      "budgets": dict(self.budgets),
+      "stages": dict(self.stages),
+      "policy": self.policy,
+    }
+
+  @classmethod
+  def from_json(cls, d: Any, source: Path | str = PIPELINE_FILE) -> PipelineSummary:
+    """The summary in `d` (a parsed pipeline.json); a missing or malformed field is an error
+    naming `source` and the field."""
+    with reading(source):
+      f = Fields(d)
+      budgets, stages = f.obj("budgets"), f.obj("stages")
+      return cls(
+        preset=f.choice("preset", tuple(PRESETS)),
+        budgets={s: budgets.integer(s, minimum=0) for s in budgets.keys()},
+        stages={s: stages.text(s) for s in stages.keys()},
+        policy=f.text("policy"),
+      )
+
+  def write(self, run_dir: Path) -> Path:
+    """Write ``run_dir/pipeline.json`` atomically; returns its path."""
+    path = Path(run_dir) / PIPELINE_FILE
+    write_json_atomic(path, self.to_json())
+    return path
+
+  @classmethod
+  def read(cls, path: Path) -> PipelineSummary:
+    """The summary in a pipeline.json file."""
+    return cls.from_json(read_json(path, "pipeline summary"), path)
+
+
 def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
   from faststair.rl.export import export_policy
   from faststair.rl.train import TrainArgs, train_stage
@@ -71,7 +128,9 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
   preset = PRESETS[args.preset]
   unknown = set(args.iterations) - set(STAGES)
   if unknown:
-    raise ValueError(f"--iterations names unknown stages {sorted(unknown)}; stages: {list(STAGES)}")
+    raise FastStairInputError(
+      f"--iterations names unknown stages {sorted(unknown)}; stages: {list(STAGES)}"
+    )
   budgets = {**preset.iterations, **args.iterations}
   finals: dict[str, Path] = {}
   for stage in STAGES:
@@ -94,12 +153,11 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
     finals[stage] = train_stage(stage, train_args, {s: finals[s] for s in spec.init_from})
   # The last stage is the one deployed: the unified policy (stage 3).
   policy = export_policy(finals[STAGES[-1]], args.run_dir / "policy.onnx")
-  summary = {
-    "preset": args.preset,
-    "budgets": budgets,
-    "stages": {s: str(p) for s, p in finals.items()},
-    "policy": str(policy),
-  }
-  write_json_atomic(args.run_dir / "pipeline.json", summary)
+  PipelineSummary(
+    preset=args.preset,
+    budgets=budgets,
+    stages={s: str(p) for s, p in finals.items()},
+    policy=str(policy),
+  ).write(args.run_dir)
   print(f"[faststair pipeline] done: {policy}")
   return finals

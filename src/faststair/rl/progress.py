@@ -9,6 +9,8 @@ import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+from faststair.utils.errors import FastStairInputError, InputFileNotFound
+
 PROGRESS_FILE = "progress.csv"
 
 
@@ -84,17 +86,23 @@ def read_progress(path: Path) -> list[ProgressRow]:
   """The rows of a progress CSV; a header that is not `ProgressRow`'s is an error naming it."""
   path = Path(path)
   if not path.is_file():
-    raise FileNotFoundError(f"no training progress at {path}")
+    raise InputFileNotFound(f"no training progress at {path}")
   with path.open(newline="") as f:
     reader = csv.DictReader(f)
     if reader.fieldnames != ProgressRow.columns():
-      raise ValueError(
+      raise FastStairInputError(
         f"{path}: columns {reader.fieldnames} are not a FastStair progress file's "
         f"{ProgressRow.columns()}"
       )
     types = {f.name: f.type for f in fields(ProgressRow)}
     conv = {"int": int, "float": float, "str": str}
-    return [ProgressRow(**{k: conv[types[k]](v) for k, v in r.items()}) for r in reader]
+    rows = []
+    for line, r in enumerate(reader, start=2):
+      try:
+        rows.append(ProgressRow(**{k: conv[types[k]](v) for k, v in r.items()}))
+      except (TypeError, ValueError) as e:  # a cut-short or hand-edited row
+        raise FastStairInputError(f"{path}, line {line}: a malformed row ({e})") from None
+    return rows
 
 
 def nan_if_none(x: float | None) -> float:

@@ -1,68 +1,251 @@
-"""The training runner: mjlab's rsl_rl runner with atomic checkpoints, run counters that survive
-resumes, and resumes from the compact (optimiser-free) checkpoint form."""
+"""The training runner: mjlab's rsl_rl runner with named hook points, atomic checkpoints, run
+counters that survive resumes, and resumes from the compact (optimiser-free) checkpoint form.
+
+What training does beyond rsl_rl's loop is a `RunnerHook` passed to `FastStairRunner`
+(progress rows, the wall-time budget, a chunk's return: `faststair.rl.train`) or an override
+here (the lr-0 moments update of a compact resume, the checkpoint record). No method of an
+rsl_rl or mjlab object is replaced at run time."""
 
 from __future__ import annotations
 
 import errno
+import os
 import shutil
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import torch
 from mjlab.rl import MjlabOnPolicyRunner
+from rsl_rl.utils import check_nan
 
-from faststair.rl.checkpoints import INFOS_KEY, is_compact, load_checkpoint
-from faststair.utils.console import quiet_stdout, silenced
+from faststair.rl.checkpoints import INFOS_KEY, RunRecord, is_compact, load_checkpoint
+from faststair.utils.console import quiet_stdout
+from faststair.utils.errors import DiskFull, FastStairInputError
 from faststair.utils.io import atomic_path
 
 
+@dataclass(frozen=True, kw_only=True)
+class Iteration:
+  """One finished PPO iteration, as the hooks see it."""
+
+  it: int
+  """Its index (the run's count, resumes included)."""
+  start_it: int
+  """The first iteration of this `learn` call."""
+  total_it: int
+  """One past the last iteration this `learn` call would run."""
+  collect_s: float
+  """Wall time of the rollout [s]."""
+  learn_s: float
+  """Wall time of the returns and the update [s]."""
+  env_steps: int
+  """Env steps this iteration collected, over every GPU worker."""
+  loss: dict
+  """The update's losses (rsl_rl's ``loss_dict``; empty for none)."""
+  learning_rate: float
+  """The learning rate after the update."""
+
+
+class RunnerHook:
+  """Named hook points of `FastStairRunner.learn`. Subclass and override the ones you need;
+  the runner calls each hook's methods in the order the hooks were passed, on every GPU
+  worker (rank 0 alone writes files: test ``runner.logger.writer is not None``)."""
+
+  def on_iteration(self, runner: FastStairRunner, iteration: Iteration) -> None:
+    """After the iteration's update, the run's counters and rsl_rl's log; before the
+    periodic checkpoint."""
+
+  def should_stop(self, runner: FastStairRunner, iteration: Iteration) -> bool:
+    """After the periodic checkpoint: True ends training now, with a checkpoint of this
+    iteration. Rank 0's answer is every worker's."""
+    return False
+
+  def on_checkpoint(self, runner: FastStairRunner, path: Path) -> None:
+    """After ``model_<it>.pt`` was written (rank 0 only)."""
+
+
 class FastStairRunner(MjlabOnPolicyRunner):
-  """Writes every checkpoint to a temporary file first and renames it into place, so an
-  interruption (Ctrl-C, a pre-empted job) never leaves a truncated ``model_<iter>.pt``.
+  """mjlab's runner with:
+
+  - `learn`: rsl_rl's loop with the `RunnerHook` points, in this order per iteration:
+    rollout, returns, update (`_update`), counters, rsl_rl's log, ``on_iteration``, the
+    periodic checkpoint, ``should_stop``; then the final checkpoint.
+  - `save`: every checkpoint goes to a temporary file first and is renamed into place, so an
+    interruption (Ctrl-C, a pre-empted job) never leaves a truncated ``model_<iter>.pt``; the
+    `RunRecord` rides in its infos.
+  - `load`: checkpoints are read with ``weights_only=True``; a compact one re-estimates Adam's
+    moments (`_reestimate_moments`); the counters and the terrain curriculum come back.
 
   ``env_steps`` and ``train_s`` count env steps and training wall time over the whole run,
-  resumes included (kept in the checkpoint's infos); the learning rate the adaptive schedule
-  has reached is recorded beside them so the compact form can restore it.
+  resumes included. ``stopped_at`` is the iteration a hook stopped at, None otherwise.
 
   ``verbose=False`` (`faststair train` without ``--verbose``) keeps rsl_rl's prints off the
   console: its observation sets and both networks at construction, the git-diff note and
   the ~40-line block it prints per iteration (the tensorboard scalars are still written);
-  `faststair.rl.train` prints one line per iteration instead."""
+  a hook prints FastStair's one line per iteration instead."""
 
-  def __init__(self, *args, verbose: bool = True, **kwargs):
+  def __init__(
+    self, *args, verbose: bool = True, hooks: Sequence[RunnerHook] = (), **kwargs
+  ) -> None:
     with quiet_stdout(not verbose):
       super().__init__(*args, **kwargs)
-    if not verbose:
-      # Per instance, around rsl_rl's own methods: its Logger has no switch for the print.
-      self.logger.log = silenced(self.logger.log)
-      self.logger.init_logging_writer = silenced(self.logger.init_logging_writer)
+    self.verbose = verbose
+    self.hooks = tuple(hooks)
     self.env_steps = 0
     self.train_s = 0.0
+    self.last_save_s = 5.0
+    """Wall time of the last checkpoint write and its ``on_checkpoint`` hooks [s] (5 s until
+    one is timed): budgets use it."""
+    self.stopped_at: int | None = None
+    self._moments_only_update = False
+    self._saved_it: int | None = None
+
+  # -- the loop -------------------------------------------------------------------------
+
+  def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
+    """rsl_rl 5.4's ``OnPolicyRunner.learn``, step for step, with the hook points (see the
+    class docstring). rsl_rl's loop has no hook of its own; rsl-rl-lib is pinned to 5.4 in
+    pyproject.toml, and tests/rl/test_runner.py compares this loop's rollout with rsl_rl's."""
+    env, alg, cfg = self.env, self.alg, self.cfg
+    if init_at_random_ep_len:
+      env.episode_length_buf = torch.randint_like(
+        env.episode_length_buf, high=int(env.max_episode_length)
+      )
+    obs = env.get_observations().to(self.device)
+    alg.train_mode()
+    if self.is_distributed:
+      alg.broadcast_parameters()
+    with quiet_stdout(not self.verbose):
+      self.logger.init_logging_writer()
+    rnd = bool(cfg["algorithm"]["rnd_cfg"])
+    start_it = self.current_learning_iteration
+    total_it = start_it + num_learning_iterations
+    self.stopped_at = None
+    for it in range(start_it, total_it):
+      start = time.time()
+      with torch.inference_mode():
+        for _ in range(cfg["num_steps_per_env"]):
+          actions = alg.act(obs)
+          obs, rewards, dones, extras = env.step(actions.to(env.device))
+          if cfg.get("check_for_nan", True):
+            check_nan(obs, rewards, dones)
+          obs, rewards = obs.to(self.device), rewards.to(self.device)
+          dones = dones.to(self.device)
+          alg.process_env_step(obs, rewards, dones, extras)
+          intrinsic = alg.intrinsic_rewards if rnd else None
+          self.logger.process_env_step(rewards, dones, extras, intrinsic)
+        collect_s = time.time() - start
+        start = time.time()
+        alg.compute_returns(obs)
+      loss = self._update()
+      learn_s = time.time() - start
+      self.current_learning_iteration = it
+      steps = cfg["num_steps_per_env"] * env.num_envs * self.gpu_world_size
+      self.env_steps += steps
+      self.train_s += collect_s + learn_s
+      with quiet_stdout(not self.verbose):
+        self.logger.log(
+          it=it,
+          start_it=start_it,
+          total_it=total_it,
+          collect_time=collect_s,
+          learn_time=learn_s,
+          loss_dict=loss,
+          learning_rate=alg.learning_rate,
+          action_std=alg.get_policy().output_std,
+          rnd_weight=alg.rnd.weight if rnd else None,
+        )
+      done = Iteration(
+        it=it,
+        start_it=start_it,
+        total_it=total_it,
+        collect_s=collect_s,
+        learn_s=learn_s,
+        env_steps=steps,
+        loss=dict(loss),
+        learning_rate=float(alg.learning_rate),
+      )
+      for hook in self.hooks:
+        hook.on_iteration(self, done)
+      if self.logger.writer is not None and it % cfg["save_interval"] == 0:
+        self.save(self._checkpoint_path(it))
+      if self._agree([hook.should_stop(self, done) for hook in self.hooks]):
+        self.stopped_at = it
+        break
+    if self.logger.writer is not None:
+      if self._saved_it != self.current_learning_iteration:
+        self.save(self._checkpoint_path(self.current_learning_iteration))
+      self.logger.stop_logging_writer()
+
+  def _checkpoint_path(self, it: int) -> str:
+    return os.path.join(self.logger.log_dir, f"model_{it}.pt")
+
+  def _agree(self, answers: list[bool]) -> bool:
+    """Whether any hook asked to stop, as rank 0 sees it: every GPU worker must leave the same
+    iteration (a worker that stopped alone would hang the others' all-reduce)."""
+    stop = any(answers)
+    if self.is_distributed:
+      flag = torch.tensor([float(stop)], device=self.device)
+      torch.distributed.broadcast(flag, src=0)
+      stop = bool(flag.item())
+    return stop
+
+  def _update(self) -> dict:
+    """rsl_rl's PPO update; after a compact resume, the first one at lr 0
+    (`_reestimate_moments`)."""
+    alg = self.alg
+    if not self._moments_only_update:
+      return alg.update()
+    self._moments_only_update = False
+    lr, desired_kl = float(alg.learning_rate), alg.desired_kl
+    for group in alg.optimizer.param_groups:
+      group["lr"] = 0.0
+    # The adaptive schedule would lift lr 0 to its 1e-5 floor on a KL above 2x the target
+    # (the rollout's normaliser updates alone can cause one): off for this update.
+    alg.learning_rate, alg.desired_kl = 0.0, None
+    try:
+      return alg.update()
+    finally:
+      alg.learning_rate, alg.desired_kl = lr, desired_kl
+      for group in alg.optimizer.param_groups:
+        group["lr"] = lr
+
+  # -- checkpoints ------------------------------------------------------------------------
 
   def save(self, path: str, infos=None) -> None:
-    ours = {
-      "learning_rate": float(self.alg.learning_rate),
-      "env_steps": int(self.env_steps),
-      "train_s": float(self.train_s),
-      "form": "full",
-    }
     terrain = self.env.unwrapped.scene.terrain
-    if terrain is not None and getattr(terrain, "terrain_origins", None) is not None:
-      ours["terrain_levels"] = terrain.terrain_levels.to("cpu", torch.int16)
-      ours["terrain_types"] = terrain.terrain_types.to("cpu", torch.int16)
+    curriculum = terrain is not None and getattr(terrain, "terrain_origins", None) is not None
+    record = RunRecord(
+      learning_rate=float(self.alg.learning_rate),
+      env_steps=int(self.env_steps),
+      train_s=float(self.train_s),
+      form="full",
+      terrain_levels=terrain.terrain_levels.to("cpu", torch.int16) if curriculum else None,
+      terrain_types=terrain.terrain_types.to("cpu", torch.int16) if curriculum else None,
+    )
+    started = time.monotonic()
     try:
       with atomic_path(Path(path)) as tmp:
-        super().save(str(tmp), {**(infos or {}), INFOS_KEY: ours})
+        super().save(str(tmp), {**(infos or {}), INFOS_KEY: record.to_infos()})
     except RuntimeError as e:
       # torch reports a short write (a full disk, a quota) as "unexpected pos" or "file write
       # failed"; the previous checkpoints are untouched and the temporary is gone.
       if "unexpected pos" not in str(e) and "file write failed" not in str(e):
         raise
       free = shutil.disk_usage(Path(path).parent).free
-      raise OSError(
+      raise DiskFull(
         errno.ENOSPC,
         f"no space left on device writing {path} ({free / 2**20:.0f} MiB free; the earlier "
         "checkpoints are intact, resume once there is room)",
       ) from None
+    self._saved_it = self.current_learning_iteration
+    for hook in self.hooks:
+      hook.on_checkpoint(self, Path(path))
+    # With its hooks (a chunk's return writes the compact form beside it): a budget stop pays
+    # for both.
+    self.last_save_s = time.monotonic() - started
 
   def load(
     self,
@@ -80,20 +263,24 @@ class FastStairRunner(MjlabOnPolicyRunner):
     reestimate = bool(load_cfg.get("optimizer")) and is_compact(state)
     if reestimate:
       load_cfg = {**load_cfg, "optimizer": False}
+    record = RunRecord.of(state, path)
     resumed = self.alg.load(state, load_cfg, strict)
     if resumed:
       self.current_learning_iteration = state["iter"]
+    if reestimate:
+      if record is None:
+        raise FastStairInputError(
+          f"{path}: a compact checkpoint without infos.{INFOS_KEY}.learning_rate"
+        )
+      self._reestimate_moments(path, record)
+    if resumed and record is not None:
+      self.env_steps, self.train_s = record.env_steps, record.train_s
+      if record.terrain_levels is not None:
+        self._restore_terrain_levels(record.terrain_levels, record.terrain_types)
     infos = state.get("infos") or {}
     if "env_state" in infos:
+      # After the curriculum's restore: that reset relies on the fresh env's counter of 0.
       self.env.unwrapped.common_step_counter = infos["env_state"]["common_step_counter"]
-    ours = infos.get(INFOS_KEY) or {}
-    if reestimate:
-      self._reestimate_moments(path, ours)
-    if resumed:
-      self.env_steps = int(ours.get("env_steps", 0))
-      self.train_s = float(ours.get("train_s", 0.0))
-      if "terrain_levels" in ours:
-        self._restore_terrain_levels(ours["terrain_levels"], ours["terrain_types"])
     return infos
 
   def _restore_terrain_levels(self, levels: torch.Tensor, types: torch.Tensor) -> None:
@@ -101,7 +288,8 @@ class FastStairRunner(MjlabOnPolicyRunner):
     hundred iterations, and restarting every env at a random initial level each time would
     undo the curriculum. Same envs: each env its level; another number of envs: each env a
     level drawn from those the saved envs of its terrain type had reached."""
-    terrain = self.env.unwrapped.scene.terrain
+    env = self.env.unwrapped
+    terrain = env.scene.terrain
     if terrain is None or getattr(terrain, "terrain_origins", None) is None:
       return
     rows, cols = terrain.terrain_origins.shape[:2]
@@ -110,6 +298,11 @@ class FastStairRunner(MjlabOnPolicyRunner):
     if int(levels.max()) >= rows or int(types.max()) >= cols:
       print(f"[faststair] terrain grid changed ({rows} x {cols}): curriculum levels not restored")
       return
+    if env.common_step_counter != 0:
+      # mjlab's terrain curriculum holds the levels on a reset only before the first step
+      # (`terrain_levels_vel`): later, the reset below would score the jump to the restored
+      # origins as distance walked and move every env up a level.
+      raise RuntimeError("terrain levels are restored into a fresh env only (no step yet)")
     mine = terrain.terrain_types
     if levels.shape == mine.shape and torch.equal(types, mine):
       new = levels
@@ -122,49 +315,27 @@ class FastStairRunner(MjlabOnPolicyRunner):
     terrain.terrain_levels[:] = new
     terrain.env_origins[:] = terrain.terrain_origins[new, mine]
     # The robots still stand on the sub-terrains of the levels drawn at construction: reset
-    # them onto the restored origins. Without a curriculum step: it would score that reset's
-    # "distance walked" from the old origin to the new one and move every env up a level.
-    env = self.env.unwrapped
-    env.curriculum_manager.compute = lambda env_ids=None: None
-    try:
-      env.reset()
-    finally:
-      del env.curriculum_manager.compute
+    # them onto the restored origins (the curriculum holds still: the counter is 0).
+    env.reset()
+    if not torch.equal(terrain.terrain_levels, new):
+      raise RuntimeError("the reset after restoring the terrain levels moved them")
 
-  def _reestimate_moments(self, path: str, ours: dict) -> None:
+  def _reestimate_moments(self, path: str, record: RunRecord) -> None:
     """Resume without Adam's moments. rsl_rl's default would restart the learning rate at its
     configured value, while the adaptive schedule may have brought it 100x lower: measured on
     a G1 stage-1 run (8 envs, lr 1e-5 reached), the first resumed update then moved the actor
     ~25x as far as an exact resume's did. So the adapted rate is restored (that alone removes
-    the spike), and the first update runs at lr = 0: its 20 minibatch steps (5 epochs x 4)
-    fill the moments from real gradients without moving the policy, so learning resumes with
-    averaged moments rather than fresh Adam's sign-like steps (each parameter moved by lr
-    whatever its gradient's scale); the next update's step then matched the exact resume's
-    to 1 %. It costs one iteration of learning per resume."""
-    lr = ours.get("learning_rate")
-    if lr is None:
-      raise ValueError(f"{path}: a compact checkpoint without infos.{INFOS_KEY}.learning_rate")
-    alg = self.alg
-    alg.learning_rate = float(lr)
-    update = alg.update
-
-    def moments_only_update() -> dict:
-      for group in alg.optimizer.param_groups:
-        group["lr"] = 0.0
-      # The adaptive schedule would lift lr 0 to its 1e-5 floor on a KL above 2x the target
-      # (the rollout's normaliser updates alone can cause one): off for this update.
-      alg.learning_rate, desired_kl, alg.desired_kl = 0.0, alg.desired_kl, None
-      try:
-        return update()
-      finally:
-        alg.learning_rate, alg.desired_kl = float(lr), desired_kl
-        for group in alg.optimizer.param_groups:
-          group["lr"] = float(lr)
-        del alg.update
-
-    alg.update = moments_only_update
+    the spike), and the first update runs at lr = 0 (`_update`): its 20 minibatch steps (5
+    epochs x 4) fill the moments from real gradients without moving the policy, so learning
+    resumes with averaged moments rather than fresh Adam's sign-like steps (each parameter
+    moved by lr whatever its gradient's scale); the next update's step then matched the exact
+    resume's to 1 %. It costs one iteration of learning per resume."""
+    self.alg.learning_rate = record.learning_rate
+    self._moments_only_update = True
     print(
       f"[faststair] {Path(path).name} is compact (no optimiser moments): learning rate "
-      f"{float(lr):.3g} restored, the first update re-estimates Adam's moments at lr 0",
+      f"{record.learning_rate:.3g} restored, the first update re-estimates Adam's moments at "
+      "lr 0",
       flush=True,
     )
+

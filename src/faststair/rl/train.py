@@ -1,7 +1,7 @@
 """`faststair train <stage>`: PPO on the stair task through mjlab's rsl_rl runner.
 
 Each stage writes ``RUN_DIR/<stage>/``: the resolved configs (``params/env.yaml``,
-``params/agent.yaml``), its `PolicyContract` (``kind.json``: what the checkpoints are and what
+``params/agent.yaml``), its `PolicyContract` (``contract.json``: what the checkpoints are and what
 a deployment needs), tensorboard events and ``model_<iter>.pt`` checkpoints, written
 atomically. ``--resume`` continues from the newest checkpoint to the requested total.
 
@@ -13,17 +13,13 @@ the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_fuse
 from __future__ import annotations
 
 import contextlib
-import math
-import re
-import statistics
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from faststair.engines import EngineOption, ThreadsOption, check_threads, make_env, resolve_engine
-from faststair.rl.checkpoints import load_checkpoint
-from faststair.rl.contract import CONTRACT_FILE, PolicyContract
+from faststair.rl.checkpoints import latest_checkpoint, load_checkpoint, resumable_checkpoint
+from faststair.rl.contract import PolicyContract, contract_path
 from faststair.rl.launch import (
   GpuIds,
   LaunchPlan,
@@ -31,13 +27,12 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
-from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row, progress_line, restart_at
+from faststair.rl.progress import PROGRESS_FILE, restart_at
 from faststair.robots import RobotDescription, robot_spec
 from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
+from faststair.utils.errors import FastStairInputError
 from faststair.utils.lock import run_dir_lock
-
-CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
 
 
 @dataclass(kw_only=True)
@@ -138,42 +133,6 @@ class TrainStage1OnlyArgs(TrainArgs):
     return train_stage("stage1-only", self)
 
 
-def checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
-  """(iteration, ``model_<iter>.pt``) of `stage_dir`, newest first."""
-  paths = Path(stage_dir).glob("model_*.pt")
-  return sorted(((int(m[1]), p) for p in paths if (m := CHECKPOINT.match(p.name))), reverse=True)
-
-
-def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
-  """The newest ``model_<iter>.pt`` in `stage_dir` and its iteration, or None."""
-  found = checkpoints(stage_dir)
-  return (found[0][1], found[0][0]) if found else None
-
-
-def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
-  """The newest checkpoint of `stage_dir` that loads, and its iteration. A damaged newest one
-  (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
-  ``*.damaged`` and the one before it used; two damaged in a row is an error: nothing more is
-  skipped without a word."""
-  found = checkpoints(stage_dir)
-  damaged = []
-  for it, path in found[:2]:
-    try:
-      load_checkpoint(path)
-    except ValueError as e:
-      damaged.append((path, str(e)))
-      continue
-    for bad, why in damaged:
-      # Renamed aside, kept for inspection: left in place it would become the stage's
-      # "newest" checkpoint again (and the next stage's init) if this run ends before it.
-      bad.rename(bad.with_name(bad.name + ".damaged"))
-      print(f"[faststair] {why}; moved to {bad.name}.damaged, resuming from {path.name}")
-    return path, it
-  if damaged:
-    raise ValueError(f"cannot resume {stage_dir}: " + "; ".join(w for _, w in damaged))
-  return None
-
-
 def _remove_orphans(stage_dir: Path) -> None:
   """Temporaries of saves that a kill -9 interrupted (``atomic_path`` names them
   ``.<name>.<random>.tmp``): up to a checkpoint's size each, and never renamed into place."""
@@ -220,21 +179,23 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
 
   spec = stage_spec(stage)
   if args.max_minutes is not None and not args.max_minutes > 0:
-    raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
+    raise FastStairInputError(f"--max-minutes must be > 0, got {args.max_minutes}")
   for option, value in (
     ("--init-std", args.init_std),
     ("--output-init-gain", args.output_init_gain),
   ):
     if value is not None and not 0 < value <= 10:
-      raise ValueError(f"{option} must be in (0, 10], got {value}")
+      raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
-    raise ValueError(
+    raise FastStairInputError(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
       f"{args.num_envs}, {args.iterations}, {args.save_interval}"
     )
   require_dir_path("--run-dir", stage_dir)
   if set(inits) != set(spec.init_from):
-    raise ValueError(f"stage {stage!r} starts from {list(spec.init_from)}, got {list(inits)}")
+    raise FastStairInputError(
+      f"stage {stage!r} starts from {list(spec.init_from)}, got {list(inits)}"
+    )
   robot = robot_spec(
     args.robot, args.robot_description or _recorded_description(args, stage_dir, inits)
   )
@@ -243,7 +204,7 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
     contract = PolicyContract.of_checkpoint(path).require(
       path, stage=s, robot=robot.name, control_dt=robot.control_dt, for_what=f"stage {stage!r}"
     )
-    # Damaged, foreign or of another kind: said now, not after the env build.
+    # Damaged, foreign or of another contract: said now, not after the env build.
     contract.check_weights(load_checkpoint(path), path)
     init_contracts[s] = contract
   if spec.fuses_experts:
@@ -261,65 +222,25 @@ def _train_stage(
   checked: tuple,
   on_checkpoint: Callable[[Path], None] | None = None,
 ) -> Path:
+  """One process's training of `stage`: where it resumes, its configs, its env, its runner
+  and hooks, then rsl_rl's loop. Returns the final checkpoint (rank 0) or `stage_dir`."""
   rank, local_rank, _ = worker_rank()
   spec, robot, init_contracts = checked
   device = plan.device if plan is not None else f"cuda:{local_rank}"
   engine = resolve_engine(args.engine, device)
   if rank == 0:
     _remove_orphans(stage_dir)
-  previous = resumable_checkpoint(stage_dir) if args.resume else latest_checkpoint(stage_dir)
-  resumed: PolicyContract | None = None
-  if args.resume and previous is not None and (stage_dir / CONTRACT_FILE).is_file():
-    # The run being resumed is this stage's, robot's and rate's, and its weights are what its
-    # contract says: checked before the env is built and kind.json rewritten.
-    resumed = PolicyContract.of_checkpoint(previous[0]).require(
-      previous[0], stage=stage, robot=robot.name, control_dt=robot.control_dt,
-      for_what=f"resuming stage {stage!r}",
-    )  # fmt: skip
-    resumed.check_weights(load_checkpoint(previous[0]), previous[0])
-  if previous is not None and not args.resume:
-    raise ValueError(
-      f"{stage_dir} already holds {previous[0].name}; pass --resume to continue it, or choose "
-      "another --run-dir (nothing is overwritten)"
-    )
-  if args.resume and previous is None:
-    print(f"[faststair] --resume: no checkpoint in {stage_dir} yet, starting fresh")
+  previous, resumed = _resume_point(stage, args, stage_dir, robot)
   start_iter = previous[1] + 1 if (args.resume and previous) else 0
   if start_iter >= args.iterations:
     print(f"[faststair] {stage}: {start_iter} of {args.iterations} iterations already done")
     return previous[0]
+  env_cfg, agent_cfg = _stage_cfgs(stage, args, robot, resumed, init_contracts, inits, start_iter)
 
   from mjlab.rl import RslRlVecEnvWrapper
-  from mjlab.utils.os import dump_yaml
 
-  from faststair.rl.ppo_cfg import shrink_actor_output, stairs_ppo_cfg
+  from faststair.rl.hooks import BudgetHook, CheckpointCallback, ProgressHook
   from faststair.rl.runner import FastStairRunner
-  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
-
-  env_cfg = stairs_env_cfg(robot, stage)
-  env_cfg.scene.num_envs = args.num_envs
-  # Each GPU worker its own seed, as in mjlab's train (different rollouts per rank), and each
-  # resume another one: a chunked run would otherwise replay the same random streams.
-  env_cfg.seed = args.seed + rank + start_iter
-  if resumed is not None:
-    # The networks the checkpoint holds, whatever today's defaults are.
-    agent_cfg = resumed.runner_cfg()
-  else:
-    agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
-    if spec.fuses_experts:
-      # Each branch is an expert: the experts' own networks.
-      low = init_contracts[spec.init_from[0]]
-      agent_cfg.actor.hidden_dims = tuple(low.actor.hidden_dims)
-      agent_cfg.critic.hidden_dims = tuple(low.critic_hidden_dims)
-  fresh = resumed is None and not inits
-  if fresh and args.init_std is not None:
-    agent_cfg.actor.distribution_cfg = {
-      **agent_cfg.actor.distribution_cfg,
-      "init_std": args.init_std,
-    }
-  agent_cfg.seed = env_cfg.seed
-  agent_cfg.max_iterations = args.iterations
-  agent_cfg.save_interval = args.save_interval
 
   if rank == 0:
     print(
@@ -328,56 +249,25 @@ def _train_stage(
     )
   env = make_env(env_cfg, device, engine=engine, threads=args.threads, verbose=args.verbose)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
-  stage_dir.mkdir(parents=True, exist_ok=True)
-  if rank == 0:
-    dump_yaml(stage_dir / "params" / "env.yaml", asdict(env_cfg))
-    dump_yaml(stage_dir / "params" / "agent.yaml", asdict(agent_cfg))
-  train_cfg = asdict(agent_cfg)
-  contract = PolicyContract.from_env(robot, stage, env, agent_cfg, inits)
-  for s, c in init_contracts.items():
-    if (c.actor_obs_layout, c.action_dim) != (contract.actor_obs_layout, contract.action_dim):
-      raise ValueError(
-        f"{inits[s]} has actor observations {c.actor_obs_layout} and {c.action_dim} actions, "
-        f"this task has {contract.actor_obs_layout} and {contract.action_dim}"
-      )
-  if rank == 0:
-    contract.write(stage_dir)
-
-  runner = FastStairRunner(vec_env, train_cfg, str(stage_dir), device, verbose=args.verbose)
-  if start_iter:
-    print(f"[faststair] resuming {stage} from {previous[0]}")
-    runner.load(str(previous[0]))
-    runner.current_learning_iteration = start_iter
-  elif spec.fuses_experts:
-    _init_fused(runner, inits, spec.init_from, device)
-  elif inits:
-    (path,) = inits.values()
-    print(f"[faststair] {stage}: initialising actor and critic from {path}")
-    runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
-  elif args.output_init_gain != 1.0:
-    shrink_actor_output(runner.alg.actor, args.output_init_gain)
+  _write_run_files(stage, robot, stage_dir, env, env_cfg, agent_cfg, inits, init_contracts)
+  budget = (
+    BudgetHook(started, 60.0 * args.max_minutes) if args.max_minutes is not None else None
+  )
+  hooks = [ProgressHook(env, stage_dir, stage)]
+  hooks += [budget] if budget is not None else []
+  hooks += [CheckpointCallback(on_checkpoint)] if on_checkpoint is not None and rank == 0 else []
+  runner = FastStairRunner(
+    vec_env, asdict(agent_cfg), str(stage_dir), device, verbose=args.verbose, hooks=hooks
+  )
+  _initialise(runner, stage, args, inits, previous if start_iter else None, device)
   if rank == 0:
     restart_at(stage_dir / PROGRESS_FILE, start_iter)
-  _print_progress_lines(runner, env, stage_dir, stage)
-  if on_checkpoint is not None and rank == 0:
-    save = runner.save
-
-    def save_and_report(path, infos=None):
-      save(path, infos)
-      on_checkpoint(Path(path))
-
-    runner.save = save_and_report
-  if args.max_minutes is not None:
-    _stop_within(runner, stage_dir, started, 60.0 * args.max_minutes)
-  try:
-    runner.learn(num_learning_iterations=args.iterations - start_iter, init_at_random_ep_len=True)
-  except _BudgetSpent as stop:
-    if runner.logger.writer is not None:
-      runner.logger.writer.close()
+  runner.learn(num_learning_iterations=args.iterations - start_iter, init_at_random_ep_len=True)
+  if runner.stopped_at is not None and budget is not None:
     print(
       f"[faststair] {stage}: --max-minutes {args.max_minutes:g} reached after iteration "
-      f"{stop.iteration} ({stop.elapsed_s:.0f} s); wrote {stop.path.name}, continue with "
-      "--resume",
+      f"{runner.stopped_at} ({budget.elapsed_s:.0f} s); wrote model_{runner.stopped_at}.pt, "
+      "continue with --resume",
       flush=True,
     )
   env.close()
@@ -389,56 +279,129 @@ def _train_stage(
   return final[0]
 
 
+def _resume_point(
+  stage: Stage, args: TrainArgs, stage_dir: Path, robot
+) -> tuple[tuple[Path, int] | None, PolicyContract | None]:
+  """(the checkpoint this run continues and its iteration, its contract), each None for a
+  fresh start. A stage directory with checkpoints and no ``--resume`` is refused: nothing is
+  overwritten."""
+  previous = resumable_checkpoint(stage_dir) if args.resume else latest_checkpoint(stage_dir)
+  resumed: PolicyContract | None = None
+  if args.resume and previous is not None and contract_path(stage_dir).is_file():
+    # The run being resumed is this stage's, robot's and rate's, and its weights are what its
+    # contract says: checked before the env is built and the contract rewritten.
+    resumed = PolicyContract.of_checkpoint(previous[0]).require(
+      previous[0], stage=stage, robot=robot.name, control_dt=robot.control_dt,
+      for_what=f"resuming stage {stage!r}",
+    )  # fmt: skip
+    resumed.check_weights(load_checkpoint(previous[0]), previous[0])
+  if previous is not None and not args.resume:
+    raise FastStairInputError(
+      f"{stage_dir} already holds {previous[0].name}; pass --resume to continue it, or choose "
+      "another --run-dir (nothing is overwritten)"
+    )
+  if args.resume and previous is None:
+    print(f"[faststair] --resume: no checkpoint in {stage_dir} yet, starting fresh")
+  return previous, resumed
+
+
+def _stage_cfgs(
+  stage: Stage,
+  args: TrainArgs,
+  robot,
+  resumed: PolicyContract | None,
+  init_contracts: dict[str, PolicyContract],
+  inits: dict[str, Path],
+  start_iter: int,
+):
+  """The env and PPO configs of this process's run of `stage` (resolved: both are dumped)."""
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  rank, _, _ = worker_rank()
+  env_cfg = stairs_env_cfg(robot, stage)
+  env_cfg.scene.num_envs = args.num_envs
+  # Each GPU worker its own seed, as in mjlab's train (different rollouts per rank), and each
+  # resume another one: a chunked run would otherwise replay the same random streams.
+  env_cfg.seed = args.seed + rank + start_iter
+  if resumed is not None:
+    # The networks the checkpoint holds, whatever today's defaults are.
+    agent_cfg = resumed.runner_cfg()
+  else:
+    agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
+    if stage_spec(stage).fuses_experts:
+      # Each branch is an expert: the experts' own networks.
+      low = init_contracts[stage_spec(stage).init_from[0]]
+      agent_cfg.actor.hidden_dims = tuple(low.actor.hidden_dims)
+      agent_cfg.critic.hidden_dims = tuple(low.critic_hidden_dims)
+  if resumed is None and not inits and args.init_std is not None:
+    agent_cfg.actor.distribution_cfg = {
+      **agent_cfg.actor.distribution_cfg,
+      "init_std": args.init_std,
+    }
+  agent_cfg.seed = env_cfg.seed
+  agent_cfg.max_iterations = args.iterations
+  agent_cfg.save_interval = args.save_interval
+  return env_cfg, agent_cfg
+
+
+def _write_run_files(
+  stage: Stage,
+  robot,
+  stage_dir: Path,
+  env,
+  env_cfg,
+  agent_cfg,
+  inits: dict[str, Path],
+  init_contracts: dict[str, PolicyContract],
+) -> None:
+  """The resolved configs (``params/env.yaml``, ``params/agent.yaml``) and the stage's
+  `PolicyContract`, once the env tells the observation layout (rank 0 writes). An init whose
+  observations or actions differ from this task's is refused here, before any training."""
+  from mjlab.utils.os import dump_yaml
+
+  rank, _, _ = worker_rank()
+  contract = PolicyContract.from_env(robot, stage, env, agent_cfg, inits)
+  for s, c in init_contracts.items():
+    if (c.actor_obs_layout, c.action_dim) != (contract.actor_obs_layout, contract.action_dim):
+      raise FastStairInputError(
+        f"{inits[s]} has actor observations {c.actor_obs_layout} and {c.action_dim} actions, "
+        f"this task has {contract.actor_obs_layout} and {contract.action_dim}"
+      )
+  stage_dir.mkdir(parents=True, exist_ok=True)
+  if rank == 0:
+    dump_yaml(stage_dir / "params" / "env.yaml", asdict(env_cfg))
+    dump_yaml(stage_dir / "params" / "agent.yaml", asdict(agent_cfg))
+    contract.write(stage_dir)
+
+
+def _initialise(
+  runner, stage: Stage, args: TrainArgs, inits: dict[str, Path], previous, device: str
+) -> None:
+  """The runner's starting weights: the checkpoint it resumes (`previous`), else the fused
+  experts (stage 3), else the stage it starts from (stage 2), else a fresh actor (its output
+  layer shrunk by ``--output-init-gain``)."""
+  from faststair.rl.ppo_cfg import shrink_actor_output
+
+  spec = stage_spec(stage)
+  if previous is not None:
+    print(f"[faststair] resuming {stage} from {previous[0]}")
+    runner.load(str(previous[0]))
+    runner.current_learning_iteration = previous[1] + 1
+  elif spec.fuses_experts:
+    _init_fused(runner, inits, spec.init_from, device)
+  elif inits:
+    (path,) = inits.values()
+    print(f"[faststair] {stage}: initialising actor and critic from {path}")
+    runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
+  elif args.output_init_gain != 1.0:
+    shrink_actor_output(runner.alg.actor, args.output_init_gain)
+
+
 def _train_worker(stage: Stage, args: TrainArgs, inits, started: float, on_checkpoint) -> Path:
   """One torchrunx worker: the same stage on ``cuda:LOCAL_RANK``, the budget counted from the
   launcher's start."""
   return train_stage(stage, args, inits, started=started, on_checkpoint=on_checkpoint)
-
-
-class _BudgetSpent(Exception):
-  """Raised from the per-iteration log once the next iteration would overrun the budget."""
-
-  def __init__(self, iteration: int, path: Path, elapsed_s: float):
-    super().__init__(iteration)
-    self.iteration, self.path, self.elapsed_s = iteration, path, elapsed_s
-
-
-def _stop_within(runner, stage_dir: Path, started: float, budget_s: float) -> None:
-  """After each iteration's log: if another iteration and a checkpoint write (each timed on
-  the last one, with a 50 % margin) would not fit in `budget_s` since `started`, write
-  ``model_<it>.pt`` and stop. Under torchrun the decision is rank 0's, broadcast, so every
-  rank leaves the same iteration (a rank that stopped alone would hang the others' all-reduce);
-  only rank 0 writes."""
-  log = runner.logger.log
-  save = runner.save
-  save_s = [5.0]
-  """The last checkpoint write's seconds (5 s until one is timed)."""
-
-  def timed_save(path, infos=None):
-    t = time.monotonic()
-    save(path, infos)
-    save_s[0] = time.monotonic() - t
-
-  runner.save = timed_save
-
-  def log_then_check(*, it, collect_time, learn_time, **kw):
-    log(it=it, collect_time=collect_time, learn_time=learn_time, **kw)
-    elapsed = time.monotonic() - started
-    stop = elapsed + 1.5 * (collect_time + learn_time + save_s[0]) >= budget_s
-    if runner.is_distributed:
-      import torch
-
-      flag = torch.tensor([float(stop)], device=runner.device)
-      torch.distributed.broadcast(flag, src=0)
-      stop = bool(flag.item())
-    if not stop:
-      return
-    path = stage_dir / f"model_{it}.pt"
-    if runner.logger.writer is not None:
-      runner.save(str(path))
-    raise _BudgetSpent(it, path, time.monotonic() - started)
-
-  runner.logger.log = log_then_check
 
 
 def _recorded_description(args: TrainArgs, stage_dir: Path, inits: dict[str, Path]) -> str | None:
@@ -446,8 +409,8 @@ def _recorded_description(args: TrainArgs, stage_dir: Path, inits: dict[str, Pat
   starts from (for robots read from a path), so later stages and resumes need not repeat
   ``--robot-description``. Only contracts of the same robot and paths that still exist count (a
   moved description falls back to the environment); the rest is checked later."""
-  paths = [stage_dir / CONTRACT_FILE] if args.resume else []
-  paths += [Path(p).parent / CONTRACT_FILE for p in inits.values()]
+  paths = [contract_path(stage_dir)] if args.resume else []
+  paths += [contract_path(Path(p).parent) for p in inits.values()]
   for path in paths:
     if path.is_file():
       contract = PolicyContract.read(path)
@@ -461,7 +424,7 @@ def _check_experts_match(contracts: dict[str, PolicyContract]) -> None:
   low, high = contracts.values()
   for key in ("actor", "critic_hidden_dims", "actor_obs_dims", "action_dim"):
     if getattr(low, key) != getattr(high, key):
-      raise ValueError(
+      raise FastStairInputError(
         f"the experts differ in {key}: {low.stage} {getattr(low, key)} vs {high.stage} "
         f"{getattr(high, key)}"
       )
@@ -478,98 +441,3 @@ def _init_fused(runner, inits: dict[str, Path], order: tuple[str, ...], device: 
   print(f"[faststair] fusing {inits[order[0]]} and {inits[order[1]]}")
   runner.alg.actor.load_experts(low["actor_state_dict"], high["actor_state_dict"])
   runner.alg.critic.load_experts(low["critic_state_dict"], high["critic_state_dict"])
-
-
-def _print_progress_lines(runner, env, stage_dir: Path, stage: Stage) -> None:
-  """After each iteration one FastStair line (`progress_line`: a progress bar, the ETA and the
-  numbers that matter; rsl_rl's own block before it only with ``--verbose``) and the same
-  numbers as a row of ``progress.csv`` (rank 0 only: the other ranks' loggers write nothing)."""
-  import torch
-
-  log = runner.logger.log
-  cmd = env.command_manager.get_term("foothold")
-  cuda = str(runner.device).startswith("cuda")
-  nvml = _nvml_handle(runner.device) if cuda else None
-  began: float | None = None
-  """When this process's first iteration began (monotonic), for the ETA."""
-
-  def log_and_summarise(
-    *, it, start_it, total_it, collect_time, learn_time, loss_dict, learning_rate, **kw
-  ):
-    nonlocal began
-    if began is None:
-      began = time.monotonic() - (collect_time + learn_time)
-    log(
-      it=it,
-      start_it=start_it,
-      total_it=total_it,
-      collect_time=collect_time,
-      learn_time=learn_time,
-      loss_dict=loss_dict,
-      learning_rate=learning_rate,
-      **kw,
-    )
-    steps = runner.cfg["num_steps_per_env"] * env.num_envs * runner.gpu_world_size
-    runner.env_steps += steps
-    runner.train_s += collect_time + learn_time
-    if runner.logger.writer is None:
-      return
-    buf = runner.logger
-    terrain = env.scene.terrain
-    row = ProgressRow(
-      iteration=it,
-      env_steps=runner.env_steps,
-      train_s=round(runner.train_s, 3),
-      env_steps_per_s=steps / (collect_time + learn_time),
-      mean_reward=statistics.mean(buf.rewbuffer) if buf.rewbuffer else math.nan,
-      mean_episode_s=statistics.mean(buf.lenbuffer) * env.step_dt if buf.lenbuffer else math.nan,
-      terrain_level=terrain.terrain_levels.float().mean().item() if terrain else math.nan,
-      foothold_r=torch.exp(-10.0 * cmd.metrics["foot_to_reference_m"]).mean().item(),
-      planner_ms=cmd.planner_ms,
-      value_loss=loss_dict.get("value", math.nan),
-      surrogate_loss=loss_dict.get("surrogate", math.nan),
-      entropy=loss_dict.get("entropy", math.nan),
-      learning_rate=float(learning_rate),
-      action_std=runner.alg.get_policy().output_std.mean().item(),
-      gpu_mem_peak_mib=torch.cuda.max_memory_allocated(runner.device) / 2**20 if cuda else math.nan,
-      gpu_mem_used_mib=_nvml_used_mib(nvml),
-      time=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    )
-    append_row(stage_dir / PROGRESS_FILE, row)
-    line = progress_line(
-      stage,
-      it,
-      total_it,
-      start=start_it,
-      elapsed_s=time.monotonic() - began,
-      env_steps_per_s=row.env_steps_per_s,
-      mean_reward=row.mean_reward,
-      terrain_level=row.terrain_level,
-      foothold_r=row.foothold_r,
-      planner_ms=row.planner_ms,
-    )
-    print(line, flush=True)
-
-  runner.logger.log = log_and_summarise
-
-
-def _nvml_handle(device: str):
-  """An NVML handle of `device`'s GPU, or None where NVML (nvidia-ml-py) is not there."""
-  try:
-    import pynvml
-    import torch
-
-    pynvml.nvmlInit()
-    # By UUID: NVML numbers the physical GPUs, torch those CUDA_VISIBLE_DEVICES lists.
-    uuid = str(torch.cuda.get_device_properties(torch.device(device)).uuid)
-    return pynvml.nvmlDeviceGetHandleByUUID(uuid if uuid.startswith("GPU-") else f"GPU-{uuid}")
-  except Exception:  # device-wide memory is a nicety: training goes on without it
-    return None
-
-
-def _nvml_used_mib(handle) -> float:
-  if handle is None:
-    return math.nan
-  import pynvml
-
-  return pynvml.nvmlDeviceGetMemoryInfo(handle).used / 2**20

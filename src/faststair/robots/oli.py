@@ -33,6 +33,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from faststair.utils.errors import FastStairInputError, InputFileNotFound
+
 OLI_DESCRIPTION_ENV = "FASTSTAIR_OLI_DESCRIPTION"
 """Environment variable with the path of ``HU_D04_description`` (or `--robot-description`)."""
 
@@ -76,7 +78,7 @@ def resolve_description(path: str | os.PathLike | None = None) -> Path:
   """The description directory from `path` or $FASTSTAIR_OLI_DESCRIPTION, checked."""
   raw = path if path is not None else (os.environ.get(OLI_DESCRIPTION_ENV) or None)
   if raw is None:
-    raise FileNotFoundError(
+    raise InputFileNotFound(
       f"no LimX Oli description given: pass --robot-description PATH or set {OLI_DESCRIPTION_ENV} "
       "to the HU_D04_description directory"
     )
@@ -90,16 +92,24 @@ def resolve_description(path: str | os.PathLike | None = None) -> Path:
     "meshes/HU_D04_01",
   ):
     if not (root / rel).exists():
-      raise FileNotFoundError(
+      raise InputFileNotFound(
         f"LimX Oli description at {root} is incomplete: {root / rel} is missing"
       )
   return root
 
 
+def _xml_root(path: Path) -> ET.Element:
+  """The root element of a description's XML file; a malformed one is an input error."""
+  try:
+    return ET.parse(path).getroot()
+  except ET.ParseError as e:
+    raise FastStairInputError(f"{path} is not well-formed XML ({e})") from None
+
+
 def joint_limits(urdf: Path) -> dict[str, tuple[float, float]]:  # (effort, velocity)
   """Joint -> (effort [N m], velocity [rad/s]) from the URDF's <limit> tags."""
   out = {}
-  for joint in ET.parse(urdf).getroot().iter("joint"):
+  for joint in _xml_root(urdf).iter("joint"):
     limit = joint.find("limit")
     if limit is not None and "effort" in limit.attrib:
       out[joint.attrib["name"]] = (float(limit.attrib["effort"]), float(limit.attrib["velocity"]))
@@ -109,7 +119,7 @@ def joint_limits(urdf: Path) -> dict[str, tuple[float, float]]:  # (effort, velo
 def reflected_inertia(srdf: Path) -> dict[str, float]:
   """Joint -> armature [kg m^2] = rotor inertia x gear ratio^2 (the SRDF's rotor_params)."""
   out = {}
-  for joint in ET.parse(srdf).getroot().iter("joint"):
+  for joint in _xml_root(srdf).iter("joint"):
     if "gear_ratio" in joint.attrib:
       out[joint.attrib["name"]] = (
         float(joint.attrib["mass"]) * float(joint.attrib["gear_ratio"]) ** 2
@@ -159,7 +169,7 @@ def _serial_spec(path: str | os.PathLike | None) -> mujoco.MjSpec:
   try:
     spec = mujoco.MjSpec.from_string(xml)
   except ValueError as e:
-    raise ValueError(f"LimX Oli description at {root} does not parse: {e}") from e
+    raise FastStairInputError(f"LimX Oli description at {root} does not parse: {e}") from e
   spec.meshdir = str((root / "meshes/HU_D04_01").resolve())
   # The linkages' mass stays on the robot: each one's subtree mass goes to its parent body
   # (as a point mass at the parent's CoM: the rods are light and close to it).
@@ -177,7 +187,7 @@ def _serial_spec(path: str | os.PathLike | None) -> mujoco.MjSpec:
       spec.delete(sensor)
   missing = [j for j in OLI_JOINTS if j not in kept]
   if missing:
-    raise ValueError(f"LimX Oli description at {root} lacks the joints {missing}")
+    raise FastStairInputError(f"LimX Oli description at {root} lacks the joints {missing}")
   armature = reflected_inertia(root / "urdf/HU_D04_01.srdf")
   for name in OLI_JOINTS:
     spec.joint(name).armature = armature[name]
@@ -194,7 +204,7 @@ def actuator_params(path: str | os.PathLike | None = None) -> dict[str, tuple[fl
   out = {}
   for name in OLI_JOINTS:
     if name not in armature or name not in limits:
-      raise ValueError(f"LimX Oli description at {root}: no rotor/limit data for {name}")
+      raise FastStairInputError(f"LimX Oli description at {root}: no rotor/limit data for {name}")
     a = armature[name]
     out[name] = (a, a * NATURAL_FREQ**2, 2 * DAMPING_RATIO * a * NATURAL_FREQ, *limits[name])
   return out

@@ -9,6 +9,7 @@ import os
 from collections.abc import Callable
 
 from faststair.robots.spec import RobotSpec
+from faststair.utils.errors import FastStairInputError
 
 
 def g1(description: str | os.PathLike | None = None) -> RobotSpec:
@@ -18,7 +19,7 @@ def g1(description: str | os.PathLike | None = None) -> RobotSpec:
   sites 0.237 m apart, sole capsules spanning ~0.19 m x 0.07 m, pelvis 0.76 m over the soles.
   """
   if description is not None:
-    raise ValueError(
+    raise FastStairInputError(
       f"--robot-description {description}: the G1 comes with mjlab and takes no description"
     )
   from mjlab.asset_zoo.robots import get_g1_robot_cfg
@@ -61,7 +62,7 @@ ROBOTS: dict[str, Callable[..., RobotSpec]] = {"g1": g1, "oli": oli}
 
 def robot_spec(name: str, description: str | os.PathLike | None = None) -> RobotSpec:
   """The spec of robot `name` (built from `description` for robots read from a path), or a
-  ValueError listing the known robots."""
+  `FastStairInputError` listing the known robots."""
   if name not in ROBOTS:
-    raise ValueError(f"unknown robot {name!r}; known robots: {sorted(ROBOTS)}")
+    raise FastStairInputError(f"unknown robot {name!r}; known robots: {sorted(ROBOTS)}")
   return ROBOTS[name](description)

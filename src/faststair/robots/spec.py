@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING, Annotated
 
 import tyro
 
+from faststair.utils.errors import FastStairInputError
+
 if TYPE_CHECKING:
   # mjlab and the planner (torch) are imported by the factories: every command's options
   # (RobotDescription) come from here, and `faststair ... --help` must not wait for torch.
@@ -82,7 +84,9 @@ def control_decimation(control_dt: float, physics_dt: float) -> int:
   steps is an error naming both."""
   n = round(control_dt / physics_dt)
   if n < 1 or abs(n * physics_dt - control_dt) > 1e-9:
-    raise ValueError(
+    # Its non-constant callers pass a policy's recorded rate (policy contract, ONNX metadata) and a
+    # robot description's timestep: input, not a bug.
+    raise FastStairInputError(
       f"control_dt {control_dt} s is not a whole number of physics steps of {physics_dt} s"
     )
   return n

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from faststair.utils.errors import FastStairInputError
+
 
 @dataclass(kw_only=True, frozen=True)
 class Stance:
@@ -70,7 +72,10 @@ def measure_stance(
 ) -> Stance:
   """Measure `model` (free-floating base) standing upright at `joint_pos` (see module)."""
   if model.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE:
-    raise ValueError("measure_stance needs a model whose first joint is the free base joint")
+    # The model is a robot description (Oli's is the user's copy): its fault, not a bug.
+    raise FastStairInputError(
+      "measure_stance needs a model whose first joint is the free base joint"
+    )
   data = mujoco.MjData(model)
   data.qpos[:] = joint_qpos(model, joint_pos)
   data.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
@@ -87,7 +92,9 @@ def measure_stance(
   foot_body = model.site_bodyid[site]
   on_left = [g for g in ids if model.geom_bodyid[g] == foot_body]
   if not on_left:
-    raise ValueError(f"none of the sole geoms {list(sole_geoms)} is on {foot_sites[0]}'s body")
+    raise FastStairInputError(
+      f"none of the sole geoms {list(sole_geoms)} is on {foot_sites[0]}'s body"
+    )
   pts_w = np.concatenate([_sole_corners_w(model, data, g) for g in on_left])
   pts_site = (pts_w - data.site_xpos[site]) @ data.site_xmat[site].reshape(3, 3)
   extent = pts_site.max(axis=0) - pts_site.min(axis=0)

@@ -13,10 +13,15 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from faststair.robots.spec import RobotDescription
+from faststair.utils.errors import FastStairInputError
 from faststair.utils.video_options import VIDEO_FPS
+
+if TYPE_CHECKING:
+  from faststair.rl.export import PolicyMetadata
+  from faststair.rl.sim2sim_result import Sim2SimResult
 
 
 @dataclass(kw_only=True)
@@ -51,26 +56,25 @@ class Sim2SimArgs:
   """--video's frame rate, rounded to a whole number of control steps per frame so the clip
   plays in real time (30 -> 25 fps at the G1's 50 Hz)."""
 
-  def run(self) -> dict:
+  def run(self) -> Sim2SimResult:
     return run_sim2sim(self)
 
 
-def _warn_untrained(args: Sim2SimArgs, meta: dict) -> None:
+def _warn_untrained(args: Sim2SimArgs, meta: PolicyMetadata) -> None:
   """One line for a legal command outside what the policy was trained on (its stage's
   forward-speed band, the task's gait-frequency range)."""
   from faststair.tasks.mdp.foothold_command import FootholdCommandCfg
   from faststair.tasks.stages import canonical_stage, stage_spec
   from faststair.utils.checks import warn_outside
 
-  stage = canonical_stage(meta.get("faststair_stage") or "")  # an older export's name too
-  if stage:
-    band = stage_spec(stage).lin_vel_x
-    warn_outside("--max-speed", args.max_speed, band, f"the {stage} policy's trained v_x band")
+  stage = canonical_stage(meta.stage)  # an older export's name too
+  band = stage_spec(stage).lin_vel_x
+  warn_outside("--max-speed", args.max_speed, band, f"the {stage} policy's trained v_x band")
   freq = FootholdCommandCfg.__dataclass_fields__["gait_freq_range"].default
   warn_outside("--gait-freq", args.gait_freq, freq, "the trained gait frequencies")
 
 
-def run_sim2sim(args: Sim2SimArgs) -> dict:
+def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
   """The run `args` asks for: SCENE.json, SCENE.csv and SCENE.png in ``--out``."""
   import numpy as np
 
@@ -82,11 +86,13 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
     require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
   require_range("--gait-freq", args.gait_freq, 0.0, 4.0, lo_open=True, unit="Hz")
   require_range("--max-speed", args.max_speed, 0.0, 5.0, unit="m/s")
-  from faststair.rl.export import read_metadata
+  from faststair.rl.export import PolicyMetadata
 
-  control_dt = float(read_metadata(args.policy).get("control_dt") or 0.02)
+  control_dt = PolicyMetadata.from_onnx(args.policy).control.control_dt
   if args.duration is not None and args.duration < control_dt:
-    raise ValueError(f"--duration {args.duration} is shorter than one control step ({control_dt})")
+    raise FastStairInputError(
+      f"--duration {args.duration} is shorter than one control step ({control_dt})"
+    )
   output_dir("--out", args.out)
   if args.video is not None:
     from faststair.utils.video import probe_renderer
@@ -120,59 +126,72 @@ def run_sim2sim(args: Sim2SimArgs) -> dict:
       )
     rows, computes, fell_at, top_at, wall = _rollout(args, sim, steps, video)
   computes_ms = 1e3 * np.array(computes)
+  from faststair.rl.sim2sim_result import (
+    MapQuality,
+    Sim2SimResult,
+    Sim2SimVideo,
+    StairsOutcome,
+    TowerOutcome,
+  )
   from faststair.utils.provenance import command_line
 
-  result = {
-    "scene": args.scene,
-    "command": command_line(),
-    "policy": str(args.policy),
-    "simulated_s": rows[-1][0] if rows else 0.0,
-    "fell_at_s": fell_at,
-    "control_rate_hz": 1.0 / sim.control_dt,
-    "real_time_factor": (rows[-1][0] if rows else 0.0) / wall,
-    "compute_ms_mean": float(computes_ms.mean()),
-    "compute_ms_max": float(computes_ms.max()),
-    "deadline_misses": int((computes_ms > 1e3 * sim.control_dt).sum()),
-    "peak_speed_mps": float(max(r[2] for r in rows)),
-    "fell": fell_at is not None,
-    "perception": args.perception,
-  }
-  if video is not None:
-    result.update(
-      video=str(args.video),
-      video_fps=video.fps,
-      video_frames=video.frames,
-      render_ms_mean=1e3 * video.render_s / max(video.frames, 1),
-    )
-  if isinstance(sim.layout, TowerLayout):
-    result.update(
-      steps=sim.layout.steps,
-      rise_m=sim.layout.rise,
+  layout = sim.layout
+  outcome: StairsOutcome | TowerOutcome
+  if isinstance(layout, TowerLayout):
+    outcome = TowerOutcome(
+      steps=layout.steps,
+      rise_m=layout.rise,
       reached_top=top_at is not None,
       time_to_top_s=top_at,
       paper_time_to_top_s=12.0,
     )
   else:
-    result.update(
-      rise_m=sim.layout.rise,
+    outcome = StairsOutcome(
+      rise_m=layout.rise,
       final_x_m=float(rows[-1][3]),
-      passed_descent=bool(rows[-1][3] > sim.layout.end_x),
+      passed_descent=bool(rows[-1][3] > layout.end_x),
     )
+  clip = None
+  if video is not None:
+    clip = Sim2SimVideo(
+      path=str(args.video),
+      fps=video.fps,
+      frames=video.frames,
+      render_ms_mean=1e3 * video.render_s / max(video.frames, 1),
+    )
+  quality = None
   if sim.map_errors:
     err = np.array(sim.map_errors)
-    result.update(
-      map_rmse_m=float(np.nanmean(err[:, 0])),
-      map_coverage=float(err[:, 1].mean()),
+    quality = MapQuality(
+      rmse_m=float(np.nanmean(err[:, 0])),
+      coverage=float(err[:, 1].mean()),
       perception_ms_mean=float(np.mean(sim.perception_ms)),
     )
+  result = Sim2SimResult(
+    scene=args.scene,
+    command=command_line(),
+    policy=str(args.policy),
+    perception=args.perception,
+    simulated_s=rows[-1][0] if rows else 0.0,
+    fell_at_s=fell_at,
+    control_rate_hz=1.0 / sim.control_dt,
+    real_time_factor=(rows[-1][0] if rows else 0.0) / wall,
+    compute_ms_mean=float(computes_ms.mean()),
+    compute_ms_max=float(computes_ms.max()),
+    deadline_misses=int((computes_ms > 1e3 * sim.control_dt).sum()),
+    peak_speed_mps=float(max(r[2] for r in rows)),
+    outcome=outcome,
+    video=clip,
+    map_quality=quality,
+  )
   args.out.mkdir(parents=True, exist_ok=True)
   with open(args.out / f"{args.scene}.csv", "w", newline="") as f:
     w = csv.writer(f)
     w.writerow(("t_s", "cmd_vx_mps", "meas_vx_mps", "x_m", "y_m", "z_m"))
     w.writerows(rows)
-  (args.out / f"{args.scene}.json").write_text(json.dumps(result, indent=2) + "\n")
+  result.write(args.out)
   _plot(args, rows, result)
-  print(json.dumps(result, indent=2))
+  print(json.dumps(result.to_json(), indent=2))
   return result
 
 
@@ -209,7 +228,7 @@ def _rollout(args: Sim2SimArgs, sim, steps: int, video) -> tuple:
   return rows, computes, fell_at, top_at, wall
 
 
-def _plot(args: Sim2SimArgs, rows: list, result: dict) -> None:
+def _plot(args: Sim2SimArgs, rows: list, result: Sim2SimResult) -> None:
   import matplotlib
 
   matplotlib.use("Agg")
@@ -227,10 +246,11 @@ def _plot(args: Sim2SimArgs, rows: list, result: dict) -> None:
     axes[1].plot(a[:, 0], a[:, 5])
     axes[1].set_ylabel("base height [m]")
     axes[1].set_xlabel("time [s]")
-    top = "reached the top" if result["reached_top"] else "did not reach the top"
+    tower = result.outcome
+    top = "reached the top" if tower.reached_top else "did not reach the top"
     fig.suptitle(
       f"Tower: 33 steps x 17 cm, {top}"
-      + (f" in {result['time_to_top_s']:.1f} s" if result["reached_top"] else "")
+      + (f" in {tower.time_to_top_s:.1f} s" if tower.reached_top else "")
     )
   else:
     axes[1].plot(a[:, 3], a[:, 5])

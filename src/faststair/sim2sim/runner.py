@@ -32,19 +32,8 @@ from faststair.perception.map_obs import relative_map
 from faststair.robots.spec import RobotSpec
 from faststair.sim2sim.raycast import MujocoMapScan
 from faststair.sim2sim.scenes import StairsLayout, TowerLayout, add_stairs, add_tower
+from faststair.utils.errors import FastStairInputError
 from faststair.utils.frames import quat_of_yaw, world_to_yaw_xy, yaw_of_matrix, yaw_of_quat
-
-REQUIRED_METADATA = (
-  "joint_names",
-  "default_joint_pos",
-  "action_scale",
-  "action_joint_names",
-  "observation_layout",
-  "observation_terms_scale",
-  "control_dt",
-  "physics_dt",
-  "faststair_robot",
-)
 
 
 def stairs_profile(t: float, v_max: float) -> float:
@@ -78,15 +67,10 @@ class Sim2Sim:
     group 0), used as it is: the parity test runs sim2sim on mjlab's own terrain."""
     import onnxruntime as ort
 
-    from faststair.rl.export import read_metadata
-    from faststair.robots.spec import control_decimation
+    from faststair.rl.export import PolicyMetadata
 
-    if not Path(policy).is_file():
-      raise FileNotFoundError(f"policy not found: {policy}")
-    self.meta = read_metadata(policy)
-    missing = [k for k in REQUIRED_METADATA if k not in self.meta]
-    if missing:
-      raise ValueError(f"{policy} lacks the metadata {missing}: export it with `faststair export`")
+    # Every entry used below is there and well-formed, or this names the file and the entry.
+    self.meta = PolicyMetadata.from_onnx(policy)
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
     self.policy_runtime = ort.InferenceSession(
@@ -98,31 +82,27 @@ class Sim2Sim:
 
     # The robot the policy was exported for, from the description it was trained on unless
     # another copy is given.
-    if robot is not None and robot != self.meta["faststair_robot"]:
-      raise ValueError(
-        f"{policy} was exported for robot {self.meta['faststair_robot']!r}, --robot is {robot!r}"
+    if robot is not None and robot != self.meta.robot:
+      raise FastStairInputError(
+        f"{policy} was exported for robot {self.meta.robot!r}, --robot is {robot!r}"
       )
-    recorded = self.meta.get("faststair_robot_description") or None
-    self.robot = robot_spec(self.meta["faststair_robot"], robot_description or recorded)
+    self.robot = robot_spec(self.meta.robot, robot_description or self.meta.robot_description)
     if isinstance(scene, mujoco.MjModel):
       self.model, self.layout = scene, None
     else:
       self.model, self.layout = build_model(self.robot, scene)
-    self.control_dt = float(self.meta["control_dt"])
-    if abs(self.model.opt.timestep - float(self.meta["physics_dt"])) > 1e-9:
-      raise ValueError(
-        f"the policy was trained at a {self.meta['physics_dt']} s physics step, the robot's "
+    control = self.meta.control
+    self.control_dt = control.control_dt
+    if abs(self.model.opt.timestep - control.physics_dt) > 1e-9:
+      raise FastStairInputError(
+        f"the policy was trained at a {control.physics_dt} s physics step, the robot's "
         f"task now uses {self.model.opt.timestep} s"
       )
-    # Physics steps per policy step as in training; a period that is no whole number of
-    # physics steps is refused rather than rounded (the policy would run at another rate).
-    self.decimation = control_decimation(self.control_dt, self.model.opt.timestep)
-    if self.decimation != self.meta.get("decimation", self.decimation):
-      raise ValueError(
-        f"{policy} was trained at decimation {self.meta['decimation']}, its control_dt "
-        f"{self.control_dt} s is {self.decimation} physics steps of {self.model.opt.timestep} s"
-      )
-    self.clip_actions = self.meta.get("clip_actions")
+    # Physics steps per policy step as in training. The metadata's rate is whole (`ControlRate`
+    # refuses a period that is no whole number of physics steps, or a decimation that
+    # contradicts it), and its physics step is this model's.
+    self.decimation = control.decimation
+    self.clip_actions = self.meta.clip_actions
     self._check_observation_processing()
     self.data = mujoco.MjData(self.model)
     self.gait_freq = gait_freq
@@ -140,19 +120,19 @@ class Sim2Sim:
   def _index(self) -> None:
     m = self.model
     jid = {m.joint(i).name.removeprefix("robot/"): i for i in range(m.njnt)}
-    names = self.meta["joint_names"]
+    names = self.meta.joint_names
     unknown = [n for n in names if n not in jid]
     if unknown:
-      raise ValueError(f"the policy's joints {unknown} are not in the robot model")
+      raise FastStairInputError(f"the policy's joints {unknown} are not in the robot model")
     self.qadr = np.array([m.jnt_qposadr[jid[n]] for n in names])
     self.vadr = np.array([m.jnt_dofadr[jid[n]] for n in names])
-    self.default = np.array(self.meta["default_joint_pos"], dtype=np.float64)
+    self.default = np.array(self.meta.default_joint_pos, dtype=np.float64)
     act_of_joint = {int(m.actuator_trnid[a, 0]): a for a in range(m.nu)}
-    self.act_names = self.meta["action_joint_names"]
+    self.act_names = list(self.meta.action_joint_names)
     self.act_ids = np.array([act_of_joint[jid[n]] for n in self.act_names])
     default_by_name = dict(zip(names, self.default, strict=True))
     self.act_default = np.array([default_by_name[n] for n in self.act_names])
-    scale = self.meta["action_scale"]
+    scale = self.meta.action_scale
     self.act_scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), (len(self.act_names),))
     self.gyro = self.model.sensor("robot/imu_ang_vel")
     # The map hangs from the base body's frame, as mjlab's ray sensor does.
@@ -162,14 +142,16 @@ class Sim2Sim:
   def _check_observation_processing(self) -> None:
     """mjlab's pipeline per term is compute, noise, clip, scale, delay, history; sim2sim does
     the clip and the scale (noise is training-only), and refuses a history it would not keep."""
-    names = [n for n, _ in self.meta["observation_layout"]]
-    history = self.meta.get("observation_terms_history_length") or [0] * len(names)
+    names = self.meta.observation_names
+    history = self.meta.observation_terms_history_length
     kept = {n: h for n, h in zip(names, history, strict=True) if h}
     if kept:
-      raise ValueError(f"sim2sim keeps no observation history; the policy's terms have {kept}")
-    clips = self.meta.get("observation_terms_clip") or [None] * len(names)
+      raise FastStairInputError(
+        f"sim2sim keeps no observation history; the policy's terms have {kept}"
+      )
     self.obs_clip = [
-      None if c is None or (c[0] == -math.inf and c[1] == math.inf) else tuple(c) for c in clips
+      None if (c[0] == -math.inf and c[1] == math.inf) else c
+      for c in self.meta.observation_terms_clip
     ]
 
   def reset(self) -> None:
@@ -266,11 +248,11 @@ class Sim2Sim:
       "elevation_map": self.map_observation,
     }
     out = {}
-    scales = self.meta["observation_terms_scale"]
-    layout = self.meta["observation_layout"]
+    scales = self.meta.observation_terms_scale
+    layout = self.meta.observation_layout
     for (name, dim), scale, clip in zip(layout, scales, self.obs_clip, strict=True):
       if name not in terms:
-        raise ValueError(f"sim2sim cannot build the observation term {name!r}")
+        raise FastStairInputError(f"sim2sim cannot build the observation term {name!r}")
       value = np.asarray(terms[name](), dtype=np.float64)
       if clip is not None:
         value = np.clip(value, *clip)

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from faststair.utils.errors import FastStairInputError
+
 Stage = Literal["pretrain", "expert-low", "expert-high", "lora", "baseline", "stage1-only"]
 STAGES: tuple[Stage, ...] = ("pretrain", "expert-low", "expert-high", "lora")
 """FastStair's three stages, in pipeline order."""
@@ -119,8 +121,10 @@ def canonical_stage(stage: str) -> str:
 
 
 def stage_spec(stage: str) -> StageSpec:
-  """The spec of `stage`, or a ValueError that lists the stages."""
+  """The spec of `stage`, or a `FastStairInputError` that lists the stages."""
   if stage not in STAGE_SPECS:
     renamed = f" (renamed {LEGACY_STAGES[stage]!r})" if stage in LEGACY_STAGES else ""
-    raise ValueError(f"unknown stage {stage!r}{renamed}; the stages are {list(STAGES + BASELINES)}")
+    raise FastStairInputError(
+      f"unknown stage {stage!r}{renamed}; the stages are {list(STAGES + BASELINES)}"
+    )
   return STAGE_SPECS[stage]  # type: ignore[index]

@@ -23,6 +23,7 @@ from mjlab.sensor import ContactMatch, ContactSensorCfg, ObjRef, RayCastSensorCf
 from mjlab.tasks.velocity import mdp as vel_mdp
 from mjlab.tasks.velocity.mdp import UniformVelocityCommandCfg
 from mjlab.terrains import TerrainEntityCfg
+from mjlab.terrains.config import flat
 from mjlab.utils.noise import UniformNoiseCfg as Unoise
 
 from faststair.robots import RobotSpec
@@ -322,6 +323,23 @@ def single_staircase(
       border_width=border_width,
     )
   }
+  return _one_patch(cfg, size, num_cols)
+
+
+def flat_ground(
+  cfg: ManagerBasedRlEnvCfg, *, size: tuple[float, float] | None = None, num_cols: int = 1
+) -> ManagerBasedRlEnvCfg:
+  """Put the task on flat ground instead of the curriculum grid (in place; returns `cfg`):
+  `single_staircase`'s layout (one row of `num_cols` patches of `size`, curriculum off, robots
+  at a patch's centre) with mjlab's flat box as every patch; the map scans it as on stairs."""
+  cfg.scene.terrain.terrain_generator.sub_terrains = {"flat": flat(proportion=1.0)}
+  return _one_patch(cfg, size, num_cols)
+
+
+def _one_patch(
+  cfg: ManagerBasedRlEnvCfg, size: tuple[float, float] | None, num_cols: int
+) -> ManagerBasedRlEnvCfg:
+  gen = cfg.scene.terrain.terrain_generator
   if size is not None:
     gen.size = size
   gen.num_rows, gen.num_cols = 1, num_cols

@@ -6,6 +6,13 @@ import math
 import os
 from pathlib import Path
 
+from faststair.utils.errors import (
+  FastStairInputError,
+  InputIsADirectory,
+  InputNotADirectory,
+  InputNotWritable,
+)
+
 
 def require_range(
   option: str,
@@ -16,15 +23,17 @@ def require_range(
   lo_open: bool = False,
   unit: str = "",
 ) -> float:
-  """`value` finite and within [lo, hi] ((lo, hi] with `lo_open`), else a ValueError that names
-  `option`; returns it."""
+  """`value` finite and within [lo, hi] ((lo, hi] with `lo_open`), else a `FastStairInputError`
+  that names `option`; returns it."""
   v = float(value)
   ok = math.isfinite(v)
   ok = ok and (lo is None or (v > lo if lo_open else v >= lo)) and (hi is None or v <= hi)
   if not ok:
-    bounds = f"{'(' if lo_open else '['}{'-inf' if lo is None else lo:g}, "
-    bounds += f"{'inf' if hi is None else hi:g}]"
-    raise ValueError(f"{option} {value!r} is outside {bounds}{' ' + unit if unit else ''}")
+    # (Each bound formatted on its own: a format spec after the conditional would apply to
+    # the 'inf' string too.)
+    bounds = f"{'(' if lo_open else '['}{'-inf' if lo is None else format(lo, 'g')}, "
+    bounds += f"{'inf' if hi is None else format(hi, 'g')}]"
+    raise FastStairInputError(f"{option} {value!r} is outside {bounds}{' ' + unit if unit else ''}")
   return v
 
 
@@ -43,7 +52,7 @@ def require_dir_path(option: str, path: Path) -> Path:
   path = Path(path)
   for p in (path, *path.parents):
     if p.exists() and not p.is_dir():
-      raise NotADirectoryError(f"{option} {path}: {p} is a file, not a directory")
+      raise InputNotADirectory(f"{option} {path}: {p} is a file, not a directory")
   return path
 
 
@@ -53,9 +62,9 @@ def output_dir(option: str, path: Path) -> Path:
   try:
     path.mkdir(parents=True, exist_ok=True)
   except PermissionError:
-    raise PermissionError(f"{option} {path}: cannot create it (permission denied)") from None
+    raise InputNotWritable(f"{option} {path}: cannot create it (permission denied)") from None
   if not os.access(path, os.W_OK):
-    raise PermissionError(f"{option} {path}: not writable")
+    raise InputNotWritable(f"{option} {path}: not writable")
   return path
 
 
@@ -63,6 +72,6 @@ def output_file(option: str, path: Path) -> Path:
   """`path` usable as an output file: not a directory, in a writable directory (created)."""
   path = Path(path)
   if path.is_dir():
-    raise IsADirectoryError(f"{option} {path} is a directory; give a file name")
+    raise InputIsADirectory(f"{option} {path} is a directory; give a file name")
   output_dir(option, path.parent)
   return path

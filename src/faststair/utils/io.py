@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+
+from faststair.utils.errors import DiskFull
 
 
 @contextlib.contextmanager
@@ -27,7 +30,8 @@ def atomic_path(path: Path) -> Iterator[Path]:
       with open(tmp, "rb") as f:
         os.fsync(f.fileno())
     except OSError as e:  # ENOSPC surfaces here on some filesystems (NFS): name the file
-      raise OSError(e.errno, f"{e.strerror} writing {path}") from None
+      full = e.errno in (errno.ENOSPC, errno.EDQUOT)
+      raise (DiskFull if full else OSError)(e.errno, f"{e.strerror} writing {path}") from None
     os.replace(tmp, path)
     # Some network and FUSE filesystems refuse a directory fsync (EINVAL) after a good write.
     with contextlib.suppress(OSError):

@@ -14,6 +14,8 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+from faststair.utils.errors import FastStairInputError
+
 LOCK_FILE = ".lock"
 
 
@@ -39,7 +41,10 @@ def run_dir_lock(directory: Path) -> Iterator[Path]:
         "another --run-dir"
       ) from None
     except OSError as e:
-      raise OSError(e.errno, f"cannot lock {path}: {e.strerror} (NFS without locks?)") from None
+      # The run directory's filesystem is the user's choice (--run-dir): not a bug.
+      raise FastStairInputError(
+        f"cannot lock {path}: {e.strerror} (NFS without locks?); choose another --run-dir"
+      ) from None
     os.ftruncate(fd, 0)
     since = time.strftime("%Y-%m-%dT%H:%M:%S")
     os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()} since {since}\n".encode(), 0)

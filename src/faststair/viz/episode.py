@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from faststair.robots.spec import RobotDescription
+from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
 if TYPE_CHECKING:
   from faststair.rl.contract import PolicyContract
@@ -54,7 +55,7 @@ def episode_env_cfg(args: PlotEpisodeArgs, contract: PolicyContract | None = Non
   from faststair.terrain.generators import STEP_HEIGHT_RANGE
 
   if contract is not None and contract.robot != args.robot:
-    raise ValueError(
+    raise FastStairInputError(
       f"{args.checkpoint} was trained for robot {contract.robot!r}, --robot is {args.robot!r}"
     )
   recorded = contract.robot_description if contract is not None else None
@@ -66,7 +67,7 @@ def episode_env_cfg(args: PlotEpisodeArgs, contract: PolicyContract | None = Non
   cfg.seed = args.seed
   lo, hi = STEP_HEIGHT_RANGE
   if not lo <= args.rise <= hi:
-    raise ValueError(f"--rise must be within {STEP_HEIGHT_RANGE} m, got {args.rise}")
+    raise FastStairInputError(f"--rise must be within {STEP_HEIGHT_RANGE} m, got {args.rise}")
   single_staircase(cfg, rise=args.rise, up=False, platform_width=1.0)
   fixed_forward_command(cfg, args.speed)
   return cfg, robot
@@ -83,7 +84,7 @@ def rollout(args: PlotEpisodeArgs) -> dict:
 
   contract = actor = None
   if args.checkpoint is not None:
-    # Any kind (stage 1, an expert, the unified LoRA policy, a baseline): the actor its
+    # Of any stage (stage 1, an expert, the unified LoRA policy, a baseline): the actor its
     # contract describes, in the play task of its own stage.
     actor, contract = load_policy(args.checkpoint, args.device)
   cfg, robot = episode_env_cfg(args, contract)
@@ -145,7 +146,7 @@ def plot_episode(args: PlotEpisodeArgs) -> dict:
   import numpy as np
 
   if args.checkpoint is not None and not args.checkpoint.is_file():
-    raise FileNotFoundError(f"--checkpoint {args.checkpoint}: no such file")
+    raise InputFileNotFound(f"--checkpoint {args.checkpoint}: no such file")
   rec = rollout(args)
   hits = np.concatenate(rec["hits"])
   base = np.array(rec["base"])

@@ -45,7 +45,16 @@ class PlotPlannerArgs:
 
   def run(self) -> Path:
     from faststair.planner import PlannerCfg
+    from faststair.utils.checks import output_file, require_range
 
+    # Checked here, naming the option: the planner's own checks would read as a bug.
+    require_range("--steps", self.steps, 1)
+    require_range("--swing-time", self.swing_time, 0.0, lo_open=True, unit="s")
+    require_range("--tread", self.tread, 0.0, lo_open=True, unit="m")
+    for option, value in (("--speed", self.speed), ("--rise", self.rise)):
+      require_range(option, value)  # finite
+    require_range("--first-edge", self.first_edge)
+    output_file("--out", self.out)
     walk = walk_stairs(PlannerCfg(), self)
     return draw(PlannerCfg(), self, walk)
 

@@ -1,16 +1,16 @@
 """`faststair play CHECKPOINT`: a trained policy climbing stairs, in the browser or as an MP4.
 
 Any FastStair checkpoint (stage 1, either expert, the unified LoRA policy, a baseline) for
-either robot: its ``kind.json`` names the stage and robot, and the play task of that stage
+either robot: its policy contract names the stage and robot, and the play task of that stage
 (no observation noise, pushes or curriculum) is built on one inverted-pyramid staircase, a
 few robots each in its own pit with flights leading up on every side. Without ``--video`` it
 opens mjlab's browser viewer (viser, `faststair.viz.viewer.PlayViewer`) at
 http://localhost:PORT: playback controls, the twist command's joystick sliders (Commands >
 Twist > Enable), the command terms' debug visuals (velocity arrows, the planner's footholds),
-the reward plots and the stage directory's other checkpoints. With ``--video`` it records
-``--steps`` control steps headless instead, a frame after each through mjlab's offscreen
-renderer with the debug visuals, robot 0 seen as `faststair eval --video` sees it
-(`faststair.tasks.env.offscreen_video_cfg`), to an MP4.
+the reward plots and the stage directory's other checkpoints. With ``--video PATH`` it records
+``--video-seconds`` of the run headless instead, into that one MP4, through mjlab's offscreen
+renderer with the debug visuals, robot 0 seen as `faststair eval --video-dir` sees it
+(`faststair.tasks.env.offscreen_video_cfg`).
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import tyro
 
 from faststair.robots.spec import RobotDescription
+from faststair.utils.errors import FastStairInputError, InputFileNotFound, InputIsADirectory
 
 if TYPE_CHECKING:  # torch, mjlab and viser are imported where they run: `--help` must not wait
   import torch
@@ -44,7 +45,7 @@ class PlayArgs:
   mjlab engine only: the viewer and the renderer read MuJoCo Warp's model)."""
 
   checkpoint: tyro.conf.Positional[Path]
-  """RUN/<stage>/model_<iter>.pt of any stage; the kind.json beside it names stage and robot."""
+  """RUN/<stage>/model_<iter>.pt of any stage; the contract.json beside it names stage and robot."""
   port: int = 8080
   """The viewer's port, http://localhost:PORT (taken: the next free one; 0: any free one)."""
   rise: float = 0.15
@@ -58,9 +59,10 @@ class PlayArgs:
   """cpu, cuda, cuda:N, or auto (cuda:0 when CUDA is available)."""
   robot_description: RobotDescription = None
   video: Path | None = None
-  """Record an MP4 here, headless, instead of opening the viewer."""
-  steps: int = 250
-  """With --video: control steps recorded (one frame each, at the policy's rate)."""
+  """Record the run into this MP4 (*.mp4), headless, instead of opening the viewer."""
+  video_seconds: float = 5.0
+  """With --video: seconds recorded [s], at the policy's rate (a clip that
+  plays in real time)."""
   video_width: int = 640
   """With --video: frame width [px] (a multiple of 16)."""
   video_height: int = 480
@@ -78,33 +80,36 @@ def check_args(args: PlayArgs) -> None:
 
   ckpt = Path(args.checkpoint)
   if ckpt.is_dir():
-    raise IsADirectoryError(f"checkpoint {ckpt} is a directory; give its model_<iter>.pt")
+    raise InputIsADirectory(f"checkpoint {ckpt} is a directory; give its model_<iter>.pt")
   if not ckpt.is_file():
-    raise FileNotFoundError(f"checkpoint {ckpt}: no such file")
+    raise InputFileNotFound(f"checkpoint {ckpt}: no such file")
   if ckpt.suffix.lower() == ".onnx":
-    raise ValueError(
+    raise FastStairInputError(
       f"checkpoint {ckpt} is an exported ONNX policy; play runs the torch checkpoint it was "
       "exported from (RUN/<stage>/model_<iter>.pt), `faststair sim2sim --policy` runs ONNX"
     )
   if not 0 <= args.port <= 65535:
-    raise ValueError(f"--port {args.port} is outside [0, 65535]")
+    raise FastStairInputError(f"--port {args.port} is outside [0, 65535]")
   if not 1 <= args.num_envs <= 4096:
-    raise ValueError(f"--num-envs {args.num_envs} is outside [1, 4096]")
+    raise FastStairInputError(f"--num-envs {args.num_envs} is outside [1, 4096]")
   require_range("--rise", args.rise, 0.0, MAX_RISE_M, lo_open=True, unit="m")
   if args.speed is not None:
     require_range("--speed", args.speed, -MAX_SPEED_MPS, MAX_SPEED_MPS, unit="m/s")
   from faststair.utils.video_options import refuse_unused
 
-  refuse_unused(args, ("steps", "video_width", "video_height"), args.video is not None)
+  refuse_unused(args, ("video_seconds", "video_width", "video_height"), args.video is not None)
   if args.video is not None:
+    from faststair.rl.contract import PolicyContract
     from faststair.utils.video import probe_renderer
-    from faststair.utils.video_options import check_frame_size, check_video_path
+    from faststair.utils.video_options import (
+      check_frame_size,
+      check_video_path,
+      check_video_seconds,
+    )
 
-    if args.steps < 1:
-      raise ValueError(f"--steps {args.steps}: record at least 1 step")
+    # At least one of the policy's control steps (its contract, a small JSON file: read now).
+    check_video_seconds(args.video_seconds, PolicyContract.of_checkpoint(ckpt).control.control_dt)
     check_frame_size(args.video_width, args.video_height)
-    if Path(args.video).is_dir():  # before the name's suffix, which a directory lacks
-      raise IsADirectoryError(f"--video {args.video} is a directory; give a file name")
     check_video_path(args.video)
     probe_renderer()  # no OpenGL: say so now, not after loading and building
 
@@ -154,9 +159,9 @@ def _check_layout(env, contract: PolicyContract, checkpoint: Path) -> None:
   dims = (int(d[0]) for d in om.group_obs_term_dim["actor"])
   layout = tuple(zip(om.active_terms["actor"], dims, strict=True))
   if layout != contract.actor_obs_layout:
-    raise ValueError(
+    raise FastStairInputError(
       f"{checkpoint}: the {contract.stage} play task's actor observation {layout} is not the "
-      f"one its kind.json records {contract.actor_obs_layout}"
+      f"one its policy contract records {contract.actor_obs_layout}"
     )
 
 
@@ -169,16 +174,16 @@ def _load(checkpoint: Path, device: str) -> tuple[torch.nn.Module, PolicyContrac
 
 def _checkpoint_manager(checkpoint: Path, device: str):
   """The viewer's Checkpoints tab: the stage directory's ``model_<iter>.pt`` files, in
-  iteration order, any of which can replace the running policy (same kind.json)."""
+  iteration order, any of which can replace the running policy (same policy contract)."""
   from mjlab.viewer.viser.viewer import CheckpointManager, format_time_ago
 
-  from faststair.rl.train import checkpoints
+  from faststair.rl.checkpoints import list_checkpoints
 
   stage_dir = Path(checkpoint).parent
 
   def available() -> list[tuple[str, str]]:
     now = time.time()
-    found = reversed(checkpoints(stage_dir))  # oldest first
+    found = reversed(list_checkpoints(stage_dir))  # oldest first
     return [(p.name, format_time_ago(int(now - p.stat().st_mtime))) for _, p in found]
 
   return CheckpointManager(
@@ -230,7 +235,7 @@ def open_viewer(args: PlayArgs) -> PlayViewer:
 
 
 def record_video(args: PlayArgs) -> dict:
-  """``args.steps`` control steps of the play task into the MP4 ``args.video``: an offscreen
+  """``args.video_seconds`` of the play task into the MP4 ``args.video``: an offscreen
   frame (the command terms' debug visuals drawn) before each step that starts a frame period,
   at the nearest whole division of the control rate to 30 fps, as eval's and sim2sim's clips
   (`frame_stride`): real time."""
@@ -241,7 +246,9 @@ def record_video(args: PlayArgs) -> dict:
 
   actor, contract, cfg, device = _prepare(args)
   t0 = time.perf_counter()
-  stride = frame_stride(contract.control.control_dt)
+  control_dt = contract.control.control_dt
+  steps = round(args.video_seconds / control_dt)  # >= 1: `check_args`'s `check_video_seconds`
+  stride = frame_stride(control_dt)
   fps = contract.control.hz / stride
   with Mp4Writer(args.video, fps=fps) as writer:
     vec = _vec_env(cfg, contract, args.checkpoint, device, render_mode="rgb_array")
@@ -250,7 +257,7 @@ def record_video(args: PlayArgs) -> dict:
       built = time.perf_counter()
       obs = vec.get_observations()
       with torch.inference_mode():
-        for step in range(args.steps):
+        for step in range(steps):
           if step % stride == 0:
             writer.append(env.render())
           obs, *_ = vec.step(actor(obs))
@@ -259,7 +266,7 @@ def record_video(args: PlayArgs) -> dict:
   done = time.perf_counter()
   print(
     f"wrote {args.video} ({writer.frames} frames, {args.video_width} x {args.video_height}, "
-    f"{fps:.3g} fps; {done - built:.1f} s for {args.steps} steps)"
+    f"{fps:.3g} fps; {done - built:.1f} s for {steps} steps of {control_dt:g} s)"
   )
   return {
     "video": str(args.video),

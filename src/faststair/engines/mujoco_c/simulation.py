@@ -40,6 +40,7 @@ from mjlab.sim.sim import Simulation
 from mjlab.sim.sim_data import WarpBridge
 
 from faststair.engines.mujoco_c.terrain_rays import StaticTerrainCaster
+from faststair.utils.errors import FastStairInputError
 
 INPUT_FIELDS = (
   "qpos",
@@ -281,12 +282,12 @@ class MujocoCSimulation(Simulation):
 
   def set_sensor_context(self, ctx) -> None:
     if ctx.has_cameras:
-      raise ValueError("camera sensors run on the mjlab engine only (--engine mjlab)")
+      raise FastStairInputError("camera sensors run on the mjlab engine only (--engine mjlab)")
     mujoco.mj_forward(self._mj_model, self._mj_data)
     casters = []
     for sensor in ctx.raycast_sensors:
       if not _casts_straight_down(sensor):
-        raise ValueError(
+        raise FastStairInputError(
           f"ray-cast sensor {sensor.cfg.name!r}: the MuJoCo C engine casts vertical rays onto "
           "static terrain only (the camera-perception variant runs on --engine mjlab)"
         )

@@ -170,8 +170,8 @@ class FootholdCommand(CommandTerm):
     self.target_history_w = torch.full((n, 2, HISTORY_LEN, 3), torch.nan, device=dev)
     """Targets of the (left, right) foot's last swings, newest first, world
     ``[B, 2, HISTORY_LEN, 3]`` (NaN: none yet this episode). Kept only with `cfg.debug_vis`."""
-    self._nominal_yaw = torch.zeros(n, 2, device=dev)
-    """Nominal target stance + [L_nom, W_nom] of the last plan, map frame ``[B, 2]``."""
+    self._nominal_target_yaw = torch.zeros(n, 2, device=dev)
+    """Nominal target (stance + [L_nom, W_nom]) of the last plan, in its yaw frame ``[B, 2]``."""
     self._xi_w = torch.zeros(n, 2, device=dev)
     """DCM xi of the last plan, world ``[B, 2]``."""
     self._stance_w = torch.zeros(n, 3, device=dev)
@@ -379,7 +379,7 @@ class FootholdCommand(CommandTerm):
       torch.cuda.synchronize(self._heights_w.device)
     self.planner_ms = 1e3 * (time.perf_counter() - start)
     # Kept for the debug visuals: references to tensors computed anyway, no copies.
-    self._nominal_yaw, self._xi_w, self._stance_w = nominal, xi_w, stance_w
+    self._nominal_target_yaw, self._xi_w, self._stance_w = nominal, xi_w, stance_w
     self._base_w, self._yaw = base, yaw
     target_xy = base[:, :2] + yaw_to_world_xy(out.xy, yaw)
     target_z = torch.where(out.valid, out.z, stance_w[:, 2])
@@ -433,7 +433,7 @@ class FootholdCommand(CommandTerm):
     # window's half cells around the cell nearest the nominal target (through the centres of
     # its outermost candidates), in the yaw frame, turned into the world, at the map height of
     # the nominal target (the stance sole's where it is unobserved).
-    nominal = self._nominal_yaw[ids]
+    nominal = self._nominal_target_yaw[ids]
     centre = torch.stack(cell_coords(cfg, *cell_index(cfg, nominal, clamp=False)), -1)
     hx, hy = (n * cfg.resolution for n in cfg.window_half_cells)
     half = torch.tensor([[hx, hy], [hx, -hy], [-hx, -hy], [-hx, hy]], device=self.device)

@@ -1,0 +1,194 @@
+"""The result of one `faststair bench env` run (its ``--out`` JSON), as one type.
+
+`faststair bench env` (`faststair.bench.env`) writes it; `faststair chunk run --bench`
+(`faststair.rl.chunk`) reads it and folds it into the chunk's report. It lives here, in the
+layer below both, because rl sits below bench (tests/test_layers.py). The file::
+
+  {"device", "num_envs", "robot", "engine", "threads" (the MuJoCo C engine only),
+   "tasks": {task id: {"engine", "env_steps_per_s", "ms_per_step",
+                       "phase_ms_per_step" (the MuJoCo C engine), "planner_ms_per_step"
+                       (a task with the foothold planner)}},
+   "ratio", "engine_ratio" (the MuJoCo C engine only),
+   "g1": {"tasks", "ratio", "engine_ratio", "faststair_throughput_vs_g1"} (a robot other
+         than the G1, timed beside it)}
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from faststair.utils.fields import Fields, read_json, reading
+from faststair.utils.io import write_json_atomic
+
+ENGINES = ("mjlab", "mujoco")
+"""The engines a task runs on (`faststair.engines.resolve_engine`'s answers)."""
+
+
+@dataclass(kw_only=True, frozen=True)
+class TaskThroughput:
+  """One task's timing."""
+
+  engine: Literal["mjlab", "mujoco"]
+  env_steps_per_s: float
+  ms_per_step: float
+  """Wall time of one step of every env [ms]."""
+  phase_ms_per_step: Mapping[str, float] | None = None
+  """The step split into phases (physics, sync, rays, managers) [ms]: the MuJoCo C engine
+  only, else None."""
+  planner_ms_per_step: float | None = None
+  """The foothold planner's call alone, CUDA-synchronised [ms]; None for a task without it."""
+
+  def to_json(self) -> dict[str, Any]:
+    out: dict[str, Any] = {
+      "engine": self.engine,
+      "env_steps_per_s": self.env_steps_per_s,
+      "ms_per_step": self.ms_per_step,
+    }
+    if self.phase_ms_per_step is not None:
+      out["phase_ms_per_step"] = dict(self.phase_ms_per_step)
+    if self.planner_ms_per_step is not None:
+      out["planner_ms_per_step"] = self.planner_ms_per_step
+    return out
+
+  @classmethod
+  def from_json(cls, f: Fields) -> TaskThroughput:
+    phases = None
+    if "phase_ms_per_step" in f:
+      p = f.obj("phase_ms_per_step")
+      phases = {k: p.number(k) for k in p.keys()}
+    return cls(
+      engine=f.choice("engine", ENGINES),
+      env_steps_per_s=f.number("env_steps_per_s"),
+      ms_per_step=f.number("ms_per_step"),
+      phase_ms_per_step=phases,
+      planner_ms_per_step=(f.number("planner_ms_per_step") if "planner_ms_per_step" in f else None),
+    )
+
+
+def _tasks(f: Fields) -> dict[str, TaskThroughput]:
+  tasks = f.obj("tasks")
+  return {name: TaskThroughput.from_json(tasks.obj(name)) for name in tasks.keys()}
+
+
+@dataclass(kw_only=True, frozen=True)
+class RobotThroughput:
+  """One robot's tasks: mjlab's rough velocity task, FastStair's stair task on mjlab and, with
+  the MuJoCo C engine, the stair task on it."""
+
+  tasks: Mapping[str, TaskThroughput]
+  """Task id -> its timing, in the order timed."""
+  ratio: float
+  """FastStair / the velocity task, env-steps/s, both on mjlab."""
+  engine_ratio: float | None = None
+  """FastStair on the MuJoCo C engine / on mjlab, env-steps/s; None on mjlab alone."""
+
+  def _json(self) -> dict[str, Any]:
+    out: dict[str, Any] = {
+      "tasks": {name: t.to_json() for name, t in self.tasks.items()},
+      "ratio": self.ratio,
+    }
+    if self.engine_ratio is not None:
+      out["engine_ratio"] = self.engine_ratio
+    return out
+
+
+@dataclass(kw_only=True, frozen=True)
+class G1Throughput(RobotThroughput):
+  """The G1's tasks, timed beside another robot's."""
+
+  faststair_throughput_vs_g1: float
+  """The other robot's stair task / the G1's, env-steps/s."""
+
+  def to_json(self) -> dict[str, Any]:
+    return self._json() | {"faststair_throughput_vs_g1": self.faststair_throughput_vs_g1}
+
+  @classmethod
+  def from_json(cls, f: Fields) -> G1Throughput:
+    return cls(
+      tasks=_tasks(f),
+      ratio=f.number("ratio"),
+      engine_ratio=f.number("engine_ratio") if "engine_ratio" in f else None,
+      faststair_throughput_vs_g1=f.number("faststair_throughput_vs_g1"),
+    )
+
+
+@dataclass(kw_only=True, frozen=True)
+class BenchEnvResult(RobotThroughput):
+  """What one `faststair bench env` run timed: its robot's tasks (`RobotThroughput`'s fields)
+  and the set-up they share."""
+
+  device: str
+  num_envs: int
+  robot: str
+  engine: Literal["mjlab", "mujoco"]
+  """The engine ``--engine`` resolved to."""
+  threads: int | None = None
+  """The MuJoCo C engine's threads; None on mjlab."""
+  g1: G1Throughput | None = None
+  """The G1's tasks, for a robot other than the G1 (``--beside-g1``); else None."""
+
+  def __post_init__(self) -> None:
+    # The MuJoCo C engine's fields come with it and only with it.
+    on_c = self.engine == "mujoco"
+    fields = [("threads", self.threads), ("engine_ratio", self.engine_ratio)]
+    if self.g1 is not None:
+      fields.append(("g1.engine_ratio", self.g1.engine_ratio))
+    for name, value in fields:
+      if on_c != (value is not None):
+        raise ValueError(
+          f"{name} is written with the mujoco engine and only then; this run's is {self.engine}"
+        )
+
+  @property
+  def planner_ms_per_step(self) -> float | None:
+    """The planner's ms per step of the first task that times it (the stair task on mjlab);
+    None if none does."""
+    timed = (t.planner_ms_per_step for t in self.tasks.values())
+    return next((ms for ms in timed if ms is not None), None)
+
+  # --- the file ----------------------------------------------------------------------------
+  def to_json(self) -> dict[str, Any]:
+    out: dict[str, Any] = {
+      "device": self.device,
+      "num_envs": self.num_envs,
+      "robot": self.robot,
+      "engine": self.engine,
+    }
+    if self.threads is not None:
+      out["threads"] = self.threads
+    out |= self._json()
+    if self.g1 is not None:
+      out["g1"] = self.g1.to_json()
+    return out
+
+  @classmethod
+  def from_json(cls, d: Any, source: Path | str = "bench_env.json") -> BenchEnvResult:
+    """The result in `d` (a parsed bench env JSON); a missing or malformed field is an error
+    naming `source` and the field."""
+    with reading(source):
+      f = Fields(d)
+      return cls(
+        device=f.text("device"),
+        num_envs=f.integer("num_envs", minimum=1),
+        robot=f.text("robot"),
+        engine=f.choice("engine", ENGINES),
+        threads=f.integer("threads", minimum=1) if "threads" in f else None,
+        tasks=_tasks(f),
+        ratio=f.number("ratio"),
+        engine_ratio=f.number("engine_ratio") if "engine_ratio" in f else None,
+        g1=G1Throughput.from_json(f.obj("g1")) if "g1" in f else None,
+      )
+
+  def write(self, path: Path) -> Path:
+    """Write the result to `path` (``--out``) atomically; returns it."""
+    path = Path(path)
+    write_json_atomic(path, self.to_json())
+    return path
+
+  @classmethod
+  def read(cls, path: Path) -> BenchEnvResult:
+    """The result in a `faststair bench env` JSON file."""
+    return cls.from_json(read_json(path, "`faststair bench env` result"), path)

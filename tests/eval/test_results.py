@@ -1,0 +1,191 @@
+"""An eval's ``results.json`` as a type (`EvalResults`): each kind written and read back
+equal; a missing or malformed field is an error naming the file and the field."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from faststair.eval.results import (
+  EvalResults,
+  FootholdEval,
+  FootholdPoint,
+  SpeedsRun,
+  SuccessEval,
+  SuccessPoint,
+  VelocityEval,
+  VelocityRun,
+)
+
+ARGS = {
+  "policy": ["a=a.pt", "b=b.pt"],
+  "num_robots": 10,
+  "duration": 20.0,
+  "step_height": 0.25,
+  "tread": 0.3,
+  "out": "eval",
+  "perception": "ground-truth",
+  "device": "cpu",
+  "seed": 0,
+}
+
+
+def _results(experiment, **args) -> EvalResults:
+  return EvalResults.of_run("faststair eval ...", ARGS | args, experiment)
+
+
+SUCCESS = _results(
+  SuccessEval(
+    direction="down",
+    policies={
+      "a": SpeedsRun(
+        checkpoint="a.pt",
+        perception="ground-truth",
+        by_speed={
+          0.5: SuccessPoint(success_ratio=1.0, fall_ratio=0.0, video="videos/a_0.5mps.mp4"),
+          2.0: SuccessPoint(success_ratio=0.3, fall_ratio=0.6),
+        },
+      ),
+      "b (camera)": SpeedsRun(
+        checkpoint="b.pt",
+        perception="camera",
+        by_speed={
+          0.5: SuccessPoint(success_ratio=0.9, fall_ratio=0.1),
+          2.0: SuccessPoint(success_ratio=0.0, fall_ratio=1.0),
+        },
+      ),
+    },
+  ),
+  direction="down",
+  speeds=[0.5, 2.0],
+)
+VELOCITY = _results(
+  VelocityEval(
+    vx_range=(-0.3, 1.6),
+    resample_s=3.0,
+    terrain="flat",
+    policies={
+      "a": VelocityRun(
+        checkpoint="a.pt", perception="ground-truth", mae=(0.1, 0.3, 0.2), median_mae=0.2,
+        mean_mae=0.2, fall_ratio=0.1,
+      )
+    },
+  ),
+  vx_range=(-0.3, 1.6),
+  resample_s=3.0,
+  terrain="flat",
+)
+FOOTHOLD = _results(
+  FootholdEval(
+    policies={
+      "a": SpeedsRun(
+        checkpoint="a.pt",
+        perception="ground-truth",
+        by_speed={0.4: FootholdPoint(mean_m=0.05, touchdowns=40, late_touchdowns=2)},
+      )
+    }
+  ),
+  speeds=[0.4],
+)
+
+
+@pytest.mark.parametrize("results", [SUCCESS, VELOCITY, FOOTHOLD], ids=lambda r: r.kind)
+def test_the_file_round_trips(results, tmp_path):
+  path = results.write(tmp_path)
+  assert EvalResults.read(path) == results
+  d = json.loads(path.read_text())
+  # The layout the report and the figures read: every option under "args", the speeds as
+  # keys beside a policy's checkpoint and perception.
+  assert d["eval"] == results.kind and d["args"]["step_height"] == 0.25
+  assert set(d["args"]) == set(ARGS) | set(results.experiment.KEYS) | (
+    {"speeds"} if results.kind != "velocity" else set()
+  )
+  if results.kind == "success":
+    assert d["args"]["direction"] == "down"
+    assert set(d["policies"]["a"]) == {"checkpoint", "perception", "0.5", "2"}
+    assert d["policies"]["a"]["0.5"]["video"] == "videos/a_0.5mps.mp4"
+    assert "video" not in d["policies"]["a"]["2"]  # recorded without --video-dir
+  assert results.setup.num_robots == 10 and results.options["device"] == "cpu"
+
+
+def test_a_foothold_speed_without_touchdowns_reads_back_as_nan(tmp_path):
+  run = FOOTHOLD.policies["a"]
+  none = FootholdPoint(mean_m=math.nan, touchdowns=0, late_touchdowns=0)
+  results = _results(
+    FootholdEval(policies={"a": SpeedsRun(**{**vars(run), "by_speed": {0.4: none}})}),
+    speeds=[0.4],
+  )
+  point = EvalResults.read(results.write(tmp_path)).policies["a"].by_speed[0.4]
+  assert math.isnan(point.mean_m) and point.touchdowns == 0
+
+
+@pytest.mark.parametrize(
+  ("results", "path", "field"),
+  [
+    (SUCCESS, ("policies", "a", "2"), "success_ratio"),
+    (SUCCESS, ("args",), "direction"),
+    (SUCCESS, ("args",), "step_height"),
+    (VELOCITY, ("policies", "a"), "median_mae"),
+    (VELOCITY, ("policies", "a"), "fall_ratio"),
+    (VELOCITY, ("args",), "terrain"),
+    (VELOCITY, ("args",), "resample_s"),
+    (FOOTHOLD, ("policies", "a", "0.4"), "late_touchdowns"),
+    (FOOTHOLD, ("policies", "a"), "perception"),
+    (FOOTHOLD, (), "command"),
+  ],
+)
+def test_a_missing_field_names_the_file_and_the_field(results, path, field, tmp_path):
+  d = results.to_json()
+  node = d
+  for key in path:
+    node = node[key]
+  del node[field]
+  (tmp_path / "results.json").write_text(json.dumps(d))
+  name = ".".join((*path, field))
+  with pytest.raises(ValueError, match=rf"results\.json: the field '{name}' is missing"):
+    EvalResults.read(tmp_path / "results.json")
+
+
+@pytest.mark.parametrize(
+  ("results", "change", "message"),
+  [
+    (SUCCESS, {"eval": "agility"}, r"eval must be one of \['success', 'velocity', 'foothold'\]"),
+    (
+      SUCCESS,
+      {"policies": {"a": {"checkpoint": "a.pt", "perception": "ground-truth"}}},
+      r"policies.a holds no commanded speed",
+    ),
+    (
+      SUCCESS,
+      {"policies": {"a": {"checkpoint": "a.pt", "perception": "ground-truth", "fast": {}}}},
+      r"policies.a.fast: not a commanded speed",
+    ),
+    (
+      SUCCESS,
+      {
+        "policies": SUCCESS.to_json()["policies"]
+        | {
+          "c": {
+            "checkpoint": "c.pt",
+            "perception": "camera",
+            "0.5": {"success_ratio": 0.5, "fall_ratio": 0.5},
+          }
+        }
+      },
+      r"policies.c ran the speeds \[0.5\], not \[0.5, 2.0\]",
+    ),
+    (VELOCITY, {"policies": {}}, r"no policy was evaluated"),
+    (
+      FOOTHOLD,
+      {"args": FOOTHOLD.to_json()["args"] | {"num_robots": 0}},
+      r"args.num_robots must be an integer >= 1, got 0",
+    ),
+  ],
+  ids=["kind", "no-speed", "speed-key", "other-speeds", "no-policy", "num-robots"],
+)
+def test_a_malformed_field_names_the_file_and_the_field(results, change, message, tmp_path):
+  (tmp_path / "results.json").write_text(json.dumps(results.to_json() | change))
+  with pytest.raises(ValueError, match=r"results\.json: " + message):
+    EvalResults.read(tmp_path / "results.json")
