@@ -39,6 +39,11 @@ def test_lora_stage_names_its_models_so_rsl_rl_and_mjlab_play_rebuild_them():
   assert resolve_callable(cfg.actor.class_name) is DualExpertModel
   assert resolve_callable(cfg.critic.class_name) is DualExpertCritic
   assert stairs_ppo_cfg("pretrain").actor.class_name == "MLPModel"
+  # Every stage's algorithm is FastStair's PPO (a compact resume needs its refill_moments).
+  from faststair.rl.ppo import FastStairPPO
+
+  for stage in ("pretrain", "expert-high", "lora"):
+    assert resolve_callable(stairs_ppo_cfg(stage).algorithm.class_name) is FastStairPPO
 
 
 def test_rollout_and_discount_horizons_are_kept_in_seconds_at_100_hz():

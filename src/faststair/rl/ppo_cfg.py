@@ -69,10 +69,13 @@ def stairs_ppo_cfg(
     num_steps_per_env=round(24 / ratio),
     max_iterations=20_000,
   )
+  from faststair.rl.lora import DualExpertCritic, DualExpertModel, class_path
+  from faststair.rl.ppo import FastStairPPO
+
+  cfg.algorithm.class_name = class_path(FastStairPPO)
   if spec.fuses_experts:
     # The dual-expert models' defaults are the paper's: LoRA alpha 16, rank 8, switch on the
     # first observation column (the commanded v_x) at 0.8 m/s.
-    from faststair.rl.lora import DualExpertCritic, DualExpertModel, class_path
 
     cfg.actor.class_name = class_path(DualExpertModel)
     cfg.critic.class_name = class_path(DualExpertCritic)

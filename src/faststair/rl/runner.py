@@ -21,6 +21,8 @@ from mjlab.rl import MjlabOnPolicyRunner
 from rsl_rl.utils import check_nan
 
 from faststair.rl.checkpoints import INFOS_KEY, RunRecord, is_compact, load_checkpoint
+from faststair.rl.lora import class_path
+from faststair.rl.ppo import FastStairPPO
 from faststair.utils.console import quiet_stdout
 from faststair.utils.errors import DiskFull, FastStairInputError
 from faststair.utils.io import atomic_path
@@ -70,7 +72,7 @@ class FastStairRunner(MjlabOnPolicyRunner):
   """mjlab's runner with:
 
   - `learn`: rsl_rl's loop with the `RunnerHook` points, in this order per iteration:
-    rollout, returns, update (`_update`), counters, rsl_rl's log, ``on_iteration``, the
+    rollout, returns, update, counters, rsl_rl's log, ``on_iteration``, the
     periodic checkpoint, ``should_stop``; then the final checkpoint.
   - `save`: every checkpoint goes to a temporary file first and is renamed into place, so an
     interruption (Ctrl-C, a pre-empted job) never leaves a truncated ``model_<iter>.pt``; the
@@ -99,7 +101,6 @@ class FastStairRunner(MjlabOnPolicyRunner):
     """Wall time of the last checkpoint write and its ``on_checkpoint`` hooks [s] (5 s until
     one is timed): budgets use it."""
     self.stopped_at: int | None = None
-    self._moments_only_update = False
     self._saved_it: int | None = None
 
   # -- the loop -------------------------------------------------------------------------
@@ -139,7 +140,7 @@ class FastStairRunner(MjlabOnPolicyRunner):
         collect_s = time.time() - start
         start = time.time()
         alg.compute_returns(obs)
-      loss = self._update()
+      loss = alg.update()
       learn_s = time.time() - start
       self.current_learning_iteration = it
       steps = cfg["num_steps_per_env"] * env.num_envs * self.gpu_world_size
@@ -191,26 +192,6 @@ class FastStairRunner(MjlabOnPolicyRunner):
       torch.distributed.broadcast(flag, src=0)
       stop = bool(flag.item())
     return stop
-
-  def _update(self) -> dict:
-    """rsl_rl's PPO update; after a compact resume, the first one at lr 0
-    (`_reestimate_moments`)."""
-    alg = self.alg
-    if not self._moments_only_update:
-      return alg.update()
-    self._moments_only_update = False
-    lr, desired_kl = float(alg.learning_rate), alg.desired_kl
-    for group in alg.optimizer.param_groups:
-      group["lr"] = 0.0
-    # The adaptive schedule would lift lr 0 to its 1e-5 floor on a KL above 2x the target
-    # (the rollout's normaliser updates alone can cause one): off for this update.
-    alg.learning_rate, alg.desired_kl = 0.0, None
-    try:
-      return alg.update()
-    finally:
-      alg.learning_rate, alg.desired_kl = lr, desired_kl
-      for group in alg.optimizer.param_groups:
-        group["lr"] = lr
 
   # -- checkpoints ------------------------------------------------------------------------
 
@@ -325,13 +306,17 @@ class FastStairRunner(MjlabOnPolicyRunner):
     configured value, while the adaptive schedule may have brought it 100x lower: measured on
     a G1 stage-1 run (8 envs, lr 1e-5 reached), the first resumed update then moved the actor
     ~25x as far as an exact resume's did. So the adapted rate is restored (that alone removes
-    the spike), and the first update runs at lr = 0 (`_update`): its 20 minibatch steps (5
-    epochs x 4) fill the moments from real gradients without moving the policy, so learning
-    resumes with averaged moments rather than fresh Adam's sign-like steps (each parameter
-    moved by lr whatever its gradient's scale); the next update's step then matched the exact
-    resume's to 1 %. It costs one iteration of learning per resume."""
-    self.alg.learning_rate = record.learning_rate
-    self._moments_only_update = True
+    the spike), and the first update runs at lr = 0 (`FastStairPPO.refill_moments`): its 20
+    minibatch steps (5 epochs x 4) fill the moments from real gradients without moving the
+    policy, so learning resumes with averaged moments rather than fresh Adam's sign-like steps
+    (each parameter moved by lr whatever its gradient's scale); the next update's step then
+    matched the exact resume's to 1 %. It costs one iteration of learning per resume."""
+    if not isinstance(self.alg, FastStairPPO):
+      raise FastStairInputError(
+        f"{path} is compact: resuming it needs algorithm.class_name {class_path(FastStairPPO)}, "
+        f"the runner config names {type(self.alg).__name__}"
+      )
+    self.alg.refill_moments(record.learning_rate)
     print(
       f"[faststair] {Path(path).name} is compact (no optimiser moments): learning rate "
       f"{record.learning_rate:.3g} restored, the first update re-estimates Adam's moments at "
