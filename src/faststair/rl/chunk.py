@@ -558,10 +558,12 @@ def write_model_card(
     if (stage_dir / EVALUATION_FILE).is_file():
       lines.append(f"Gathered in [{EVALUATION_FILE}]({EVALUATION_FILE}) (`faststair report`).")
   else:
+    # The stage as the repository names it (checkpoints/g1/pretrain), not a machine's path.
+    here = stage_dir.as_posix() if not stage_dir.is_absolute() else stage_dir.name
     lines += [
-      f"Not evaluated yet: `faststair eval ... --out {stage_dir.name}/{EVALS_DIR}/<name>`, then "
-      f"`faststair report {stage_dir.name}/{EVALS_DIR} --out {stage_dir.name}/{EVALUATION_FILE}` "
-      f"and `faststair chunk card {stage_dir.name}`."
+      f"Not evaluated yet: `faststair eval ... --out {here}/{EVALS_DIR}/<name>`, then "
+      f"`faststair report {here}/{EVALS_DIR} --out {here}/{EVALUATION_FILE}` and "
+      f"`faststair chunk card {stage_dir.name}`."
     ]
   path = stage_dir / CARD_FILE
   path.write_text("\n".join(lines) + "\n")
