@@ -19,8 +19,8 @@ from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 NUM_ENVS = 6
 
 
-def _cfg():
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+def _cfg(robot=None):
+  cfg = stairs_env_cfg(robot or robot_spec("g1"), "pretrain")
   cfg.scene.num_envs = NUM_ENVS
   cfg.seed = 7
   gen = cfg.scene.terrain.terrain_generator
@@ -170,3 +170,30 @@ def test_fields_the_engine_does_not_compute_are_refused():
         getattr(env.sim.data, name)
   finally:
     env.close()
+
+
+def test_oli_one_control_step_agrees_within_its_contact_difference(oli_description):
+  """Oli's collision capsules and cylinders against the terrain's boxes are multi-contact
+  pairs that MuJoCo Warp caps at one contact each (its MULTICCD warning): on a 4-env reset
+  state MuJoCo C finds 10 contacts where MuJoCo Warp finds 5 (docs/engines.md). One control
+  step still agrees within 5e-4 rad in the joints and 1e-4 m in the base (measured on 4 envs:
+  1.0e-4 and 1.0e-5; the G1: 6e-8 and 1e-6); velocities, which the contact forces drive,
+  within 5e-2 and 1e-2 (measured 8e-3 and 1.3e-3)."""
+  pair = {
+    engine: make_env(_cfg(robot_spec("oli", oli_description)), "cpu", engine=engine)
+    for engine in ("mjlab", "mujoco")
+  }
+  try:
+    _reset(pair)
+    a, b = (env.scene["robot"].data for env in pair.values())
+    torch.testing.assert_close(a.joint_pos, b.joint_pos)
+    _step_both(pair)
+    assert float((a.joint_pos - b.joint_pos).abs().max()) < 5e-4
+    assert float((a.root_link_pos_w - b.root_link_pos_w).abs().max()) < 1e-4
+    assert float((a.joint_vel - b.joint_vel).abs().max()) < 5e-2
+    assert float((a.root_link_lin_vel_w - b.root_link_lin_vel_w).abs().max()) < 1e-2
+    # The step moved the robots (the comparison is not of two resting states).
+    assert float(a.joint_vel.abs().max()) > 0.1
+  finally:
+    for env in pair.values():
+      env.close()
