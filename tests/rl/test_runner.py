@@ -89,6 +89,7 @@ def _row(it: int) -> ProgressRow:
     mean_reward=nan, mean_episode_s=1.0, terrain_level=0.5, foothold_r=0.3, planner_ms=1.0,
     value_loss=1.0, surrogate_loss=0.0, entropy=40.0, learning_rate=1e-3, action_std=1.0,
     gpu_mem_peak_mib=nan, gpu_mem_used_mib=nan, time="2026-12-16T00:00:00Z",
+    episodes_ended=12.0, time_out_ratio=0.25,
   )  # fmt: skip
 
 
@@ -106,6 +107,26 @@ def test_progress_rows_continue_and_a_redo_replaces_the_tail(tmp_path):
   path.write_text("it,reward\n0,1\n")
   with pytest.raises(ValueError, match="not a FastStair progress file"):
     read_progress(path)
+
+
+def test_a_progress_file_from_before_the_termination_columns_reads_and_continues(tmp_path):
+  from faststair.rl.progress import LEGACY_COLUMNS
+
+  path = tmp_path / "progress.csv"
+  row = _row(0)
+  legacy = ",".join(LEGACY_COLUMNS) + "\n" + ",".join(
+    str(getattr(row, c)) for c in LEGACY_COLUMNS
+  ) + "\n"
+  path.write_text(legacy)
+  (old,) = read_progress(path)
+  assert old.iteration == 0 and math.isnan(old.episodes_ended) and math.isnan(old.time_out_ratio)
+  # A resume rewrites it with the full header before appending rows that have the columns.
+  restart_at(path, 1)
+  append_row(path, _row(1))
+  assert path.read_text().splitlines()[0] == ",".join(ProgressRow.columns())
+  rows = read_progress(path)
+  assert [r.iteration for r in rows] == [0, 1] and rows[1].time_out_ratio == 0.25
+  assert math.isnan(rows[0].time_out_ratio)
 
 
 def test_a_full_disk_is_named_and_loses_nothing(tmp_path, monkeypatch):
@@ -193,11 +214,12 @@ def test_the_hooked_loop_learns_exactly_as_rsl_rls_loop():
 def test_hooks_run_in_order_and_a_stop_writes_that_iterations_checkpoint(tmp_path):
   from faststair.rl.runner import RunnerHook
 
-  calls = []
+  calls, ended = [], []
 
   class Recorder(RunnerHook):
     def on_iteration(self, runner, iteration):
       calls.append(("iteration", iteration.it, runner.env_steps))
+      ended.append((iteration.episodes_ended, iteration.time_outs))
 
     def should_stop(self, runner, iteration):
       calls.append(("stop?", iteration.it))
@@ -215,6 +237,8 @@ def test_hooks_run_in_order_and_a_stop_writes_that_iterations_checkpoint(tmp_pat
     ("iteration", 3, 96), ("stop?", 3), ("checkpoint", "model_3.pt"),
   ]  # fmt: skip
   assert runner.stopped_at == 3
+  # 5-step episodes, 4 steps per iteration, 6 envs: they end (by time-out) at steps 5, 10, 15.
+  assert ended == [(0, 0), (6, 6), (6, 6), (6, 6)]
   assert sorted(p.name for p in tmp_path.glob("model_*.pt")) == [
     "model_0.pt", "model_2.pt", "model_3.pt"
   ]  # fmt: skip
@@ -229,7 +253,7 @@ def test_the_budget_stops_when_one_more_iteration_and_a_save_would_overrun():
   def iteration(collect_s):
     return Iteration(
       it=0, start_it=0, total_it=9, collect_s=collect_s, learn_s=2.0, env_steps=1, loss={},
-      learning_rate=1e-3,
+      learning_rate=1e-3, episodes_ended=0, time_outs=0,
     )  # fmt: skip
 
   runner = SimpleNamespace(last_save_s=1.0)

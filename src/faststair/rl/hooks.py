@@ -57,6 +57,10 @@ class ProgressHook(RunnerHook):
       gpu_mem_peak_mib=torch.cuda.max_memory_allocated(runner.device) / 2**20 if cuda else math.nan,
       gpu_mem_used_mib=_nvml_used_mib(self._nvml),
       time=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+      episodes_ended=float(iteration.episodes_ended),
+      time_out_ratio=(
+        iteration.time_outs / iteration.episodes_ended if iteration.episodes_ended else math.nan
+      ),
     )
     append_row(self.stage_dir / PROGRESS_FILE, row)
     line = progress_line(

@@ -45,10 +45,21 @@ class ProgressRow:
   """Device-wide used memory from NVML, torch and MuJoCo Warp together [MiB]; NaN if unknown."""
   time: str
   """Wall-clock time of the row (UTC, ISO 8601)."""
+  episodes_ended: float
+  """Episodes that ended during this iteration's rollout (this process's envs: rank 0's under
+  several GPUs; NaN in rows written before the column existed)."""
+  time_out_ratio: float
+  """The fraction of those that ended by the time-out, the rest by a termination (a fall):
+  0 while every episode ends in a fall; NaN when none ended."""
 
   @classmethod
   def columns(cls) -> list[str]:
     return [f.name for f in fields(cls)]
+
+
+LEGACY_COLUMNS = ProgressRow.columns()[:-2]
+"""The header of progress files written before the termination columns: read with NaN there,
+and rewritten with the full header by the next `restart_at`."""
 
 
 def append_row(path: Path, row: ProgressRow) -> None:
@@ -69,7 +80,10 @@ def restart_at(path: Path, iteration: int) -> None:
   if not path.is_file():
     return
   rows = read_progress(path)
-  if rows and rows[-1].iteration >= iteration:
+  with path.open(newline="") as f:
+    legacy = next(csv.reader(f), None) == LEGACY_COLUMNS
+  if legacy or (rows and rows[-1].iteration >= iteration):
+    # (A legacy file gets the full header before rows with the new columns are appended.)
     write_progress(path, [r for r in rows if r.iteration < iteration])
 
 
@@ -89,7 +103,8 @@ def read_progress(path: Path) -> list[ProgressRow]:
     raise InputFileNotFound(f"no training progress at {path}")
   with path.open(newline="") as f:
     reader = csv.DictReader(f)
-    if reader.fieldnames != ProgressRow.columns():
+    legacy = reader.fieldnames == LEGACY_COLUMNS
+    if reader.fieldnames != ProgressRow.columns() and not legacy:
       raise FastStairInputError(
         f"{path}: columns {reader.fieldnames} are not a FastStair progress file's "
         f"{ProgressRow.columns()}"
@@ -99,7 +114,10 @@ def read_progress(path: Path) -> list[ProgressRow]:
     rows = []
     for line, r in enumerate(reader, start=2):
       try:
-        rows.append(ProgressRow(**{k: conv[types[k]](v) for k, v in r.items()}))
+        values = {k: conv[types[k]](v) for k, v in r.items()}
+        if legacy:
+          values |= {"episodes_ended": math.nan, "time_out_ratio": math.nan}
+        rows.append(ProgressRow(**values))
       except (TypeError, ValueError) as e:  # a cut-short or hand-edited row
         raise FastStairInputError(f"{path}, line {line}: a malformed row ({e})") from None
     return rows

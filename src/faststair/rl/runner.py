@@ -48,6 +48,10 @@ class Iteration:
   """The update's losses (rsl_rl's ``loss_dict``; empty for none)."""
   learning_rate: float
   """The learning rate after the update."""
+  episodes_ended: int
+  """Episodes that ended during the rollout (this worker's envs)."""
+  time_outs: int
+  """Those of them that ended by the time-out (the rest by a termination)."""
 
 
 class RunnerHook:
@@ -126,6 +130,8 @@ class FastStairRunner(MjlabOnPolicyRunner):
     self.stopped_at = None
     for it in range(start_it, total_it):
       start = time.time()
+      ended = torch.zeros((), dtype=torch.long, device=self.device)
+      time_outs = torch.zeros((), dtype=torch.long, device=self.device)
       with torch.inference_mode():
         for _ in range(cfg["num_steps_per_env"]):
           actions = alg.act(obs)
@@ -137,6 +143,10 @@ class FastStairRunner(MjlabOnPolicyRunner):
           alg.process_env_step(obs, rewards, dones, extras)
           intrinsic = alg.intrinsic_rewards if rnd else None
           self.logger.process_env_step(rewards, dones, extras, intrinsic)
+          # Counted on the device, read once per iteration (no host sync per step).
+          ended += (dones > 0).sum()
+          if "time_outs" in extras:
+            time_outs += (extras["time_outs"].to(self.device) > 0).sum()
         collect_s = time.time() - start
         start = time.time()
         alg.compute_returns(obs)
@@ -167,6 +177,8 @@ class FastStairRunner(MjlabOnPolicyRunner):
         env_steps=steps,
         loss=dict(loss),
         learning_rate=float(alg.learning_rate),
+        episodes_ended=int(ended),
+        time_outs=int(time_outs),
       )
       for hook in self.hooks:
         hook.on_iteration(self, done)
