@@ -68,15 +68,18 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
       cells = (_fmt(r.by_speed[s].success_ratio, pct=True) for s in speeds)
       lines.append(f"| {name} | " + " | ".join(cells) + " |")
   elif isinstance(ex, VelocityEval):
+    ground = "flat ground" if ex.terrain == "flat" else f"{100 * setup.step_height:.0f} cm stairs"
     lines += [
-      f"### Velocity tracking, v_x ~ U{ex.vx_range} every {ex.resample_s:g} s, "
-      f"{100 * setup.step_height:.0f} cm stairs",
+      f"### Velocity tracking, v_x ~ U{ex.vx_range} every {ex.resample_s:g} s, {ground}",
       "",
-      "| policy | median MAE [m/s] | trials |",
-      "|---|---|---|",
+      "| policy | median MAE [m/s] | mean MAE [m/s] | fell | trials |",
+      "|---|---|---|---|---|",
     ]
     for name, r in ex.policies.items():
-      lines.append(f"| {name} | {_fmt(r.median_mae)} | {len(r.mae)} |")
+      lines.append(
+        f"| {name} | {_fmt(r.median_mae)} | {_fmt(r.mean_mae)} | {100 * r.fall_ratio:.1f} % | "
+        f"{len(r.mae)} |"
+      )
   else:
     assert isinstance(ex, FootholdEval)
     speeds = res.speeds()
