@@ -68,8 +68,12 @@ VELOCITY = _results(
     terrain="flat",
     policies={
       "a": VelocityRun(
-        checkpoint="a.pt", perception="ground-truth", mae=(0.1, 0.3, 0.2), median_mae=0.2,
-        mean_mae=0.2, fall_ratio=0.1,
+        checkpoint="a.pt",
+        perception="ground-truth",
+        mae=(0.1, 0.3, 0.2),
+        median_mae=0.2,
+        mean_mae=0.2,
+        fall_ratio=0.1,
       )
     },
   ),

@@ -151,9 +151,10 @@ def test_a_re_rendered_card_lists_the_stages_evaluations(flow):
   tmp, *_ = flow
   checkpoints = tmp / "checkpoints" / "g1"
   stage = checkpoints / "pretrain"
-  assert "Not evaluated yet: `faststair eval ... --out pretrain/evals/<name>`" in (
-    stage / "MODEL_CARD.md"
-  ).read_text()
+  assert (
+    "Not evaluated yet: `faststair eval ... --out pretrain/evals/<name>`"
+    in (stage / "MODEL_CARD.md").read_text()
+  )
   (stage / "evals" / "m1_flat").mkdir(parents=True)
   (stage / "evals" / "m1_flat" / "results.json").write_text("{}\n")
   (stage / "EVALUATION.md").write_text("# report\n")

@@ -114,9 +114,9 @@ def test_a_progress_file_from_before_the_termination_columns_reads_and_continues
 
   path = tmp_path / "progress.csv"
   row = _row(0)
-  legacy = ",".join(LEGACY_COLUMNS) + "\n" + ",".join(
-    str(getattr(row, c)) for c in LEGACY_COLUMNS
-  ) + "\n"
+  legacy = (
+    ",".join(LEGACY_COLUMNS) + "\n" + ",".join(str(getattr(row, c)) for c in LEGACY_COLUMNS) + "\n"
+  )
   path.write_text(legacy)
   (old,) = read_progress(path)
   assert old.iteration == 0 and math.isnan(old.episodes_ended) and math.isnan(old.time_out_ratio)
@@ -189,9 +189,7 @@ def _point_runner(log_dir=None, hooks=()):
   cfg.actor.hidden_dims = cfg.critic.hidden_dims = (8,)
   cfg.num_steps_per_env, cfg.save_interval, cfg.logger = 4, 2, "tensorboard"
   torch.manual_seed(0)
-  return FastStairRunner(
-    _PointEnv(), asdict(cfg), log_dir, "cpu", verbose=False, hooks=hooks
-  )
+  return FastStairRunner(_PointEnv(), asdict(cfg), log_dir, "cpu", verbose=False, hooks=hooks)
 
 
 def test_the_hooked_loop_learns_exactly_as_rsl_rls_loop():

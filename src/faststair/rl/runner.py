@@ -335,4 +335,3 @@ class FastStairRunner(MjlabOnPolicyRunner):
       "lr 0",
       flush=True,
     )
-

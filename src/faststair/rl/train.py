@@ -250,9 +250,7 @@ def _train_stage(
   env = make_env(env_cfg, device, engine=engine, threads=args.threads, verbose=args.verbose)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   _write_run_files(stage, robot, stage_dir, env, env_cfg, agent_cfg, inits, init_contracts)
-  budget = (
-    BudgetHook(started, 60.0 * args.max_minutes) if args.max_minutes is not None else None
-  )
+  budget = BudgetHook(started, 60.0 * args.max_minutes) if args.max_minutes is not None else None
   hooks = [ProgressHook(env, stage_dir, stage)]
   hooks += [budget] if budget is not None else []
   hooks += [CheckpointCallback(on_checkpoint)] if on_checkpoint is not None and rank == 0 else []
