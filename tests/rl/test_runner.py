@@ -150,54 +150,12 @@ def test_a_full_disk_is_named_and_loses_nothing(tmp_path, monkeypatch):
   assert sorted(p.name for p in tmp_path.iterdir()) == ["model_0.pt"]  # no temporary left
 
 
-class _PointEnv:
-  """A VecEnv stand-in for the loop tests: 1-D points pushed by the action, rewarded for
-  staying near 0, episodes of 5 steps; its own seeded generator, so two copies replay the
-  same rollout. ``unwrapped`` holds what `FastStairRunner.save` reads (no terrain)."""
-
-  num_envs, num_actions, max_episode_length, device = 6, 2, 5, "cpu"
-
-  def __init__(self, seed: int = 0):
-    from tensordict import TensorDict
-
-    self._td = TensorDict
-    self.gen = torch.Generator().manual_seed(seed)
-    self.x = torch.randn(self.num_envs, 2, generator=self.gen)
-    self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
-    self.cfg = {}
-    self.unwrapped = SimpleNamespace(scene=SimpleNamespace(terrain=None), common_step_counter=0)
-
-  def get_observations(self):
-    return self._td({"actor": self.x.clone(), "critic": self.x.clone()}, batch_size=[6])
-
-  def step(self, actions):
-    self.x = self.x + 0.1 * actions.clamp(-1, 1)
-    self.episode_length_buf += 1
-    rewards = -self.x.square().sum(1)
-    dones = (self.episode_length_buf >= self.max_episode_length).long()
-    self.x[dones > 0] = torch.randn(int(dones.sum()), 2, generator=self.gen)
-    self.episode_length_buf[dones > 0] = 0
-    return self.get_observations(), rewards, dones, {"time_outs": dones.clone()}
-
-
-def _point_runner(log_dir=None, hooks=()):
-  from dataclasses import asdict
-
-  from faststair.rl.ppo_cfg import stairs_ppo_cfg
-
-  cfg = stairs_ppo_cfg("pretrain")
-  cfg.actor.hidden_dims = cfg.critic.hidden_dims = (8,)
-  cfg.num_steps_per_env, cfg.save_interval, cfg.logger = 4, 2, "tensorboard"
-  torch.manual_seed(0)
-  return FastStairRunner(_PointEnv(), asdict(cfg), log_dir, "cpu", verbose=False, hooks=hooks)
-
-
-def test_the_hooked_loop_learns_exactly_as_rsl_rls_loop():
+def test_the_hooked_loop_learns_exactly_as_rsl_rls_loop(point_runner):
   """`FastStairRunner.learn` re-states rsl_rl's loop to add hook points: from the same seeds,
   the weights after three iterations are bit-identical to rsl_rl's own ``learn``'s."""
   from rsl_rl.runners import OnPolicyRunner
 
-  ours, theirs = _point_runner(), _point_runner()
+  ours, theirs = point_runner(), point_runner()
   torch.manual_seed(1)
   ours.learn(3)
   torch.manual_seed(1)
@@ -205,11 +163,11 @@ def test_the_hooked_loop_learns_exactly_as_rsl_rls_loop():
   a, b = ours.alg.actor.state_dict(), theirs.alg.actor.state_dict()
   assert a.keys() == b.keys()
   assert all(torch.equal(a[k], b[k]) for k in a)
-  assert not torch.equal(a["mlp.0.weight"], _point_runner().alg.actor.state_dict()["mlp.0.weight"])
+  assert not torch.equal(a["mlp.0.weight"], point_runner().alg.actor.state_dict()["mlp.0.weight"])
   assert ours.env_steps == 3 * 4 * 6 and ours.current_learning_iteration == 2
 
 
-def test_hooks_run_in_order_and_a_stop_writes_that_iterations_checkpoint(tmp_path):
+def test_hooks_run_in_order_and_a_stop_writes_that_iterations_checkpoint(tmp_path, point_runner):
   from faststair.rl.runner import RunnerHook
 
   calls, ended = [], []
@@ -226,7 +184,7 @@ def test_hooks_run_in_order_and_a_stop_writes_that_iterations_checkpoint(tmp_pat
     def on_checkpoint(self, runner, path):
       calls.append(("checkpoint", path.name))
 
-  runner = _point_runner(str(tmp_path), hooks=[Recorder()])
+  runner = point_runner(str(tmp_path), hooks=[Recorder()])
   runner.learn(10)
   assert calls == [
     ("iteration", 0, 24), ("checkpoint", "model_0.pt"), ("stop?", 0),

@@ -45,7 +45,13 @@ def test_refuses_to_overwrite_without_resume(run_dir):
 
 def test_resume_continues_to_the_total(run_dir, capsys):
   before = torch.load(run_dir / "pretrain" / "model_2.pt", weights_only=False)
-  TrainPretrainArgs(num_envs=8, iterations=5, device="cpu", run_dir=run_dir, resume=True).run()
+  agent_yaml = run_dir / "pretrain" / "params" / "agent.yaml"
+  assert "update_precision: fp32" in agent_yaml.read_text()
+  # The update's precision is a run option: a resume may switch it (the resolved config says so).
+  TrainPretrainArgs(
+    num_envs=8, iterations=5, device="cpu", run_dir=run_dir, resume=True, update_precision="bf16"
+  ).run()
+  assert "update_precision: bf16" in agent_yaml.read_text()
   out = capsys.readouterr().out
   assert "resuming pretrain from" in out and "[faststair] pretrain it 4/5 [########..]" in out
   # One line per iteration: rsl_rl's block and mjlab's manager tables only with --verbose.

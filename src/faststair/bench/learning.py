@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
+from faststair.rl.precision import UpdatePrecision
 from faststair.robots.spec import RobotDescription
 from faststair.utils.errors import FastStairInputError, InputNotADirectory
 
@@ -62,6 +63,8 @@ class BenchLearningArgs:
   """Override the preset's initial action std (the actor's Gaussian)."""
   output_init_gain: float | None = None
   """Override the preset's scale of the actor's initial last-layer weights."""
+  update_precision: UpdatePrecision = "fp32"
+  """`faststair train --update-precision`: the learned runs' PPO update in fp32 or bf16."""
   control: bool = True
   """Also run the frozen-policy control of every seed."""
   out: Path = Path("bench_learning")
@@ -177,6 +180,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
   env_cfg.scene.num_envs = args.num_envs
   env_cfg.seed = agent_cfg.seed = seed
   agent_cfg.logger = "tensorboard"
+  agent_cfg.algorithm.update_precision = args.update_precision
   env = make_env(env_cfg, device, engine=args.engine, threads=args.threads)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   torch.manual_seed(seed)
@@ -330,7 +334,7 @@ def bench_learning(args: BenchLearningArgs) -> dict:
   if args.out.exists() and not args.out.is_dir():
     raise InputNotADirectory(f"--out {args.out} exists and is not a directory")
   device = resolve_device(args.device)
-  resolve_engine(args.engine, device)
+  engine = resolve_engine(args.engine, device)
   check_threads(args.threads)
   args.out.mkdir(parents=True, exist_ok=True)
   robot = robot_spec(args.robot, args.robot_description)
@@ -359,6 +363,8 @@ def bench_learning(args: BenchLearningArgs) -> dict:
     "preset_values": asdict(preset),
     "robot": robot.name,
     "device": device,
+    "engine": engine,
+    "update_precision": args.update_precision,
     "num_envs": args.num_envs,
     "iterations": args.iterations,
     "env_steps_per_run": args.iterations * runs[str(args.seeds[0])]["learned"][0]["env_steps"],

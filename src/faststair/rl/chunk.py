@@ -26,6 +26,7 @@ from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.bench_result import BenchEnvResult
 from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import PolicyContract, contract_path
+from faststair.rl.precision import UpdatePrecision
 from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
@@ -162,6 +163,8 @@ class ChunkRunArgs:
   """`faststair train --init-std` (a fresh stage only)."""
   output_init_gain: float = 1.0
   """`faststair train --output-init-gain` (a fresh stage only)."""
+  update_precision: UpdatePrecision = "fp32"
+  """`faststair train --update-precision`."""
   verbose: bool = False
   """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
@@ -296,6 +299,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     seed=args.seed,
     init_std=args.init_std,
     output_init_gain=args.output_init_gain,
+    update_precision=args.update_precision,
     save_interval=50,
     max_minutes=train_min,
     verbose=args.verbose,

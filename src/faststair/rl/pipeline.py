@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
+from faststair.rl.precision import UpdatePrecision
 from faststair.robots.spec import RobotDescription
 from faststair.tasks.stages import STAGES, stage_spec
 from faststair.utils.errors import FastStairInputError
@@ -61,6 +62,8 @@ class PipelineArgs:
   """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
   robot_description: RobotDescription = None
   seed: int = 42
+  update_precision: UpdatePrecision = "fp32"
+  """`faststair train --update-precision`, for every stage."""
   iterations: dict[str, int] = field(default_factory=dict)
   """Override a preset's iterations per stage, e.g. --iterations pretrain 100 lora 50."""
   verbose: bool = False
@@ -147,6 +150,7 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
       robot=args.robot,
       robot_description=args.robot_description,
       seed=args.seed,
+      update_precision=args.update_precision,
       save_interval=max(1, min(50, budgets[stage] // 4)),
       verbose=args.verbose,
     )

@@ -1,19 +1,41 @@
-"""FastStair's PPO: rsl_rl's, with the one update a compact resume needs (`refill_moments`).
-Every FastStair runner config names it (`faststair.rl.ppo_cfg.stairs_ppo_cfg`)."""
+"""FastStair's PPO: rsl_rl's, with the one update a compact resume needs (`refill_moments`) and
+an optional bf16 update (`update_precision`). Every FastStair runner config names it
+(`faststair.rl.ppo_cfg.stairs_ppo_cfg`)."""
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
+import torch
 from rsl_rl.algorithms import PPO
+
+from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision
 
 
 class FastStairPPO(PPO):
-  """rsl_rl's PPO plus `refill_moments`: after a resume without Adam's moments (the compact
-  checkpoint form), restore the adapted learning rate and run the next update at lr 0, so
-  its minibatch steps fill the moments from real gradients without moving the policy
-  (`faststair.rl.runner.FastStairRunner._reestimate_moments` gives the measurements)."""
+  """rsl_rl's PPO plus
 
-  def __init__(self, *args, **kwargs) -> None:
+  - `refill_moments`: after a resume without Adam's moments (the compact checkpoint form),
+    restore the adapted learning rate and run the next update at lr 0, so its minibatch steps
+    fill the moments from real gradients without moving the policy
+    (`faststair.rl.runner.FastStairRunner._reestimate_moments` gives the measurements);
+  - ``update_precision="bf16"``: the update's matrix products in bfloat16 (autocast; AMX on
+    CPUs that have it, tensor cores on GPUs), everything else in fp32. The weights, Adam's
+    moments and the gradients applied stay fp32; every linear layer's output is cast back to
+    fp32, so the Gaussian's log-probabilities, the ratio exp(log pi - log pi_old), the KL of
+    the adaptive schedule and the value loss are computed in fp32 (in bf16 a 29-action
+    log-probability of magnitude ~30 would carry an error of ~0.1, i.e. a 10 % error in the
+    PPO ratio before any learning). Collection (`act`) stays fp32.
+  """
+
+  def __init__(self, *args, update_precision: UpdatePrecision = "fp32", **kwargs) -> None:
+    if update_precision not in UPDATE_PRECISIONS:
+      raise ValueError(
+        f"update_precision must be one of {UPDATE_PRECISIONS}, got {update_precision!r}"
+      )
     super().__init__(*args, **kwargs)
+    self.update_precision = update_precision
     self._moments_only = False
 
   def refill_moments(self, learning_rate: float) -> None:
@@ -23,8 +45,12 @@ class FastStairPPO(PPO):
     self._moments_only = True
 
   def update(self) -> dict:
-    if not self._moments_only:
-      return super().update()
+    with self._precision():
+      if not self._moments_only:
+        return super().update()
+      return self._moments_update()
+
+  def _moments_update(self) -> dict:
     self._moments_only = False
     lr, desired_kl = self.learning_rate, self.desired_kl
     for group in self.optimizer.param_groups:
@@ -38,3 +64,32 @@ class FastStairPPO(PPO):
       self.learning_rate, self.desired_kl = lr, desired_kl
       for group in self.optimizer.param_groups:
         group["lr"] = lr
+
+  @contextlib.contextmanager
+  def _precision(self) -> Iterator[None]:
+    """bf16 autocast over the update, with fp32 outputs from every linear layer (forward
+    hooks, removed on exit: the models are rsl_rl's or FastStair's, whichever the config
+    names, and their ``forward`` is not touched)."""
+    if self.update_precision == "fp32":
+      yield
+      return
+    device_type = torch.device(self.device).type
+    handles = [
+      module.register_forward_hook(_output_to_fp32)
+      for model in (self.actor, self.critic)
+      for module in model.modules()
+      if isinstance(module, torch.nn.Linear)
+    ]
+    try:
+      # No weight-cast cache: it keeps the first forward's bf16 copies of the weights for the
+      # whole region, and the region spans the optimiser steps, so every later minibatch
+      # would see the first one's policy (tests/rl/test_ppo.py catches exactly this).
+      with torch.autocast(device_type=device_type, dtype=torch.bfloat16, cache_enabled=False):
+        yield
+    finally:
+      for handle in handles:
+        handle.remove()
+
+
+def _output_to_fp32(module: torch.nn.Module, inputs, output: torch.Tensor) -> torch.Tensor:
+  return output.float()

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from mjlab.rl import RslRlModelCfg, RslRlOnPolicyRunnerCfg, RslRlPpoAlgorithmCfg
 
+from faststair.rl.precision import UpdatePrecision
 from faststair.tasks.stages import Stage, stage_spec
 
 EXPERT_HIDDEN = (512, 256, 128)
@@ -18,6 +21,15 @@ ACTION_DISTRIBUTION = {"class_name": "GaussianDistribution", "init_std": 1.0, "s
 (recorded in each checkpoint's contract; version-1 contracts did not record it)."""
 ACTIVATION = "elu"
 """Hidden-layer activation of every actor and critic (mjlab's G1 velocity networks')."""
+
+
+@dataclass(kw_only=True)
+class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
+  """mjlab's PPO settings plus the one `FastStairPPO` adds."""
+
+  update_precision: UpdatePrecision = "fp32"
+  """fp32, or bf16: the update's matrix products in bfloat16 under autocast, the losses, the
+  ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements)."""
 
 
 REFERENCE_CONTROL_DT = 0.02
@@ -47,7 +59,7 @@ def stairs_ppo_cfg(
       distribution_cfg=dict(ACTION_DISTRIBUTION),
     ),
     critic=RslRlModelCfg(hidden_dims=EXPERT_HIDDEN, activation=ACTIVATION, obs_normalization=True),
-    algorithm=RslRlPpoAlgorithmCfg(
+    algorithm=FastStairPpoAlgorithmCfg(
       value_loss_coef=1.0,
       use_clipped_value_loss=True,
       clip_param=0.2,

@@ -27,6 +27,7 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
+from faststair.rl.precision import UpdatePrecision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
 from faststair.robots import RobotDescription, robot_spec
 from faststair.tasks.stages import Stage, stage_spec
@@ -61,6 +62,9 @@ class TrainArgs:
   output_init_gain: float = 1.0
   """Scale of a fresh actor's last-layer weights (bias zeroed when not 1): 0.01 starts the
   policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
+  update_precision: UpdatePrecision = "fp32"
+  """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
+  weights stay fp32). A run option, not part of the policy: a resume may change it."""
   save_interval: int = 50
   """Iterations between checkpoints (the final one is always written)."""
   gpu_ids: GpuIds = "auto"
@@ -337,6 +341,7 @@ def _stage_cfgs(
       **agent_cfg.actor.distribution_cfg,
       "init_std": args.init_std,
     }
+  agent_cfg.algorithm.update_precision = args.update_precision
   agent_cfg.seed = env_cfg.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval

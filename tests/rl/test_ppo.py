@@ -1,0 +1,88 @@
+"""FastStairPPO's bf16 update: matrix products in bf16, the PPO arithmetic and the weights in
+fp32, and an update that moves the policy as the fp32 one does."""
+
+import pytest
+import torch
+
+from faststair.rl.ppo import FastStairPPO
+
+
+def _linear_output_dtypes(model: torch.nn.Module) -> tuple[list[torch.dtype], list]:
+  """Record the dtype each linear layer of `model` produces (a hook registered before the
+  update's, so it sees the raw output)."""
+  seen: list[torch.dtype] = []
+  handles = [
+    m.register_forward_hook(lambda m, i, o: seen.append(o.dtype))
+    for m in model.modules()
+    if isinstance(m, torch.nn.Linear)
+  ]
+  return seen, handles
+
+
+def _weights(runner) -> torch.Tensor:
+  return torch.cat([p.detach().flatten() for p in runner.alg.actor.parameters()])
+
+
+@pytest.mark.parametrize(
+  ("precision", "matmul_dtype"), [("fp32", torch.float32), ("bf16", torch.bfloat16)]
+)
+def test_the_update_multiplies_in_the_chosen_precision_and_keeps_fp32_outside(
+  point_runner, precision, matmul_dtype
+):
+  runner = point_runner(update_precision=precision)
+  alg = runner.alg
+  assert isinstance(alg, FastStairPPO) and alg.update_precision == precision
+  hooks_before = [len(m._forward_hooks) for m in alg.actor.modules()]
+  seen, handles = _linear_output_dtypes(alg.actor)
+  runner.learn(1)
+  for h in handles:
+    h.remove()
+  assert seen and set(seen[-4:]) == {matmul_dtype}  # the update's last forward passes
+  # Whatever the precision, the Gaussian the ratio and the KL are computed from is fp32 ...
+  dist_dtypes = {p.dtype for p in alg.actor.output_distribution_params}
+  assert dist_dtypes == {torch.float32}
+  # ... the weights stay fp32, and the update's hooks are gone.
+  assert {p.dtype for p in alg.actor.parameters()} == {torch.float32}
+  assert [len(m._forward_hooks) for m in alg.actor.modules()] == hooks_before
+  # Collection after the update is fp32 again.
+  alg.actor(runner.env.get_observations(), stochastic_output=True)
+  assert alg.actor.output_distribution_params[0].dtype == torch.float32
+
+
+def test_a_bf16_update_moves_the_policy_as_the_fp32_one_does(point_runner):
+  """Same seeds, same rollout, 20 minibatch steps: the change of the action mean and of the
+  value over the rollout's observations points the same way as in fp32 and has the same size
+  (a weight-cast cache kept across the optimiser steps gave a cosine of 0.85 and 30x the
+  change, the adaptive schedule reading a stale policy's KL)."""
+  hidden = (128, 128)
+  fresh = point_runner(hidden=hidden)
+  obs = fresh.env.get_observations()
+  with torch.no_grad():
+    start = torch.cat([fresh.alg.actor(obs).flatten(), fresh.alg.critic(obs).flatten()])
+  change = {}
+  for precision in ("fp32", "bf16"):
+    runner = point_runner(hidden=hidden, update_precision=precision)
+    torch.manual_seed(1)
+    runner.learn(1)
+    with torch.no_grad():
+      end = torch.cat([runner.alg.actor(obs).flatten(), runner.alg.critic(obs).flatten()])
+    change[precision] = end - start
+  a, b = change["fp32"], change["bf16"]
+  assert a.norm() > 1e-3
+  assert torch.nn.functional.cosine_similarity(a, b, dim=0) > 0.99
+  assert abs(b.norm() / a.norm() - 1) < 0.05
+
+
+def test_a_moments_only_update_in_bf16_still_leaves_the_policy_alone(point_runner):
+  runner = point_runner(update_precision="bf16")
+  before = _weights(runner)
+  runner.alg.refill_moments(3e-4)
+  runner.learn(1)
+  assert torch.equal(_weights(runner), before)
+  assert runner.alg.learning_rate == pytest.approx(3e-4)
+  assert any(s["exp_avg_sq"].abs().sum() > 0 for s in runner.alg.optimizer.state.values())
+
+
+def test_an_unknown_precision_is_named(point_runner):
+  with pytest.raises(ValueError, match="'fp16'"):
+    point_runner(update_precision="fp16")
