@@ -101,6 +101,14 @@ CASES = [
   (["plot", "episode", "--checkpoint", "{wrong}"], "weights do not match its policy contract"),
   (["train", "pretrain", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
   (["train", "pretrain", "--device", "cpu", "--threads", "999"], r"--threads must be in \[1, "),
+  (
+    ["train", "pretrain", "--device", "cpu", "--disturbance-scale", "1.5"],
+    r"--disturbance-scale must be in \[0, 1\], got 1.5",
+  ),
+  (
+    ["chunk", "run", "pretrain", "--device", "cpu", "--minutes", "5", "--disturbance-scale", "-1"],
+    r"--disturbance-scale must be in \[0, 1\], got -1",
+  ),
   (["pipeline", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
   (["bench", "env", "--device", "cpu", "--threads", "999"], r"--threads must be in \[1, "),
   (["bench", "learning", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from faststair.rl.chunk import ChunkReport, ChunkRunArgs, commit_chunk
+from faststair.rl.chunk import ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
 from faststair.rl.progress import read_progress
 from faststair.rl.train import TrainPretrainArgs
@@ -75,6 +75,10 @@ def test_a_chunk_returns_what_the_runbook_promises(flow):
   assert report.env_steps == report.chunk_env_steps == 2 * 24 * 4
   assert report.throughput_vs_mjlab > 0 and report.planner_ms_per_step > 0
   assert report.resumed_from is None and report.device == "cpu"
+  # The options it trained with: train_chunk.sh passes none, so the defaults.
+  assert report.recipe == ChunkRecipe(
+    init_std=None, output_init_gain=1.0, update_precision="fp32", disturbance_scale=1.0
+  )
   rows = read_progress(tmp / "out1" / "progress.csv")
   assert [r.iteration for r in rows] == [0, 1] and rows[-1].env_steps == 192
   assert "[faststair chunk] pretrain: iterations 0..1" in log1
@@ -101,6 +105,7 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert "iterations: 4 (checkpoint `model_3.pt`), env steps: 384" in card
   assert "engine of the latest chunk: `mujoco` (MuJoCo C in threads" in card  # a CPU chunk
   assert "| 0-1 |" in card and "| 2-3 |" in card
+  assert card.count("init std the checkpoint's, output gain 1, update fp32, disturbances x1") == 2
   # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
   px = figure(stage / "curve.png", size=(1280, 240), colours=("C0",))
   assert px.share("C0") > 4 * 100 / (1280 * 240)  # at least ~100 px of line per panel
@@ -182,3 +187,26 @@ def test_a_chunk_list_with_a_missing_or_malformed_field_is_named(tmp_path):
   path.write_text(json.dumps(good))
   with pytest.raises(ValueError, match=r"chunks.json: chunks.0.wall_s must be a number"):
     read_reports(path)
+
+
+def test_a_report_from_before_the_options_were_recorded_reads_without_them(tmp_path):
+  from faststair.rl.chunk import read_reports
+
+  committed = Path(__file__).parents[2] / "checkpoints" / "g1" / "pretrain" / "chunks.json"
+  legacy = json.loads(committed.read_text())["chunks"][0]
+  legacy.pop("recipe", None)
+  assert ChunkReport.from_json(legacy).recipe is None
+  assert "recipe" not in ChunkReport.from_json(legacy).to_json()  # written back as it was
+  recipe = {"init_std": 0.3, "output_init_gain": 0.01, "update_precision": "bf16"}
+  path = tmp_path / "chunks.json"
+  path.write_text(json.dumps({"chunks": [{**legacy, "recipe": recipe}]}))
+  with pytest.raises(ValueError, match=r"the field 'chunks.0.recipe.disturbance_scale' is missing"):
+    read_reports(path)
+  path.write_text(
+    json.dumps({"chunks": [{**legacy, "recipe": {**recipe, "disturbance_scale": 0.5}}]})
+  )
+  (report,) = read_reports(path)
+  assert report.recipe.summary() == (
+    "init std 0.3, output gain 0.01, update bf16, disturbances x0.5"
+  )
+  assert ChunkReport.from_json(report.to_json()) == report

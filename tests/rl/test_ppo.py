@@ -86,3 +86,31 @@ def test_a_moments_only_update_in_bf16_still_leaves_the_policy_alone(point_runne
 def test_an_unknown_precision_is_named(point_runner):
   with pytest.raises(ValueError, match="'fp16'"):
     point_runner(update_precision="fp16")
+
+
+def test_an_update_that_raises_leaves_no_hooks_and_no_autocast(point_runner, monkeypatch):
+  from rsl_rl.algorithms import PPO
+
+  runner = point_runner(update_precision="bf16")
+  before = [len(m._forward_hooks) for m in runner.alg.critic.modules()]
+
+  def broken(self):
+    assert torch.is_autocast_enabled("cpu")  # inside the bf16 region
+    raise RuntimeError("planted")
+
+  monkeypatch.setattr(PPO, "update", broken)
+  with pytest.raises(RuntimeError, match="planted"):
+    runner.alg.update()
+  assert not torch.is_autocast_enabled("cpu")
+  assert [len(m._forward_hooks) for m in runner.alg.critic.modules()] == before
+
+
+def test_the_precision_is_checked_before_any_env_with_its_name():
+  from faststair.rl.precision import check_update_precision
+
+  assert check_update_precision("fp32", "cpu") is None
+  with pytest.raises(ValueError, match="--update-precision must be one of fp32, bf16; got 'fp16'"):
+    check_update_precision("fp16", "cpu")
+  warning = check_update_precision("bf16", "cpu")
+  # A warning exactly where the CPU has no native bfloat16 (it still runs, emulated).
+  assert (warning is None) == torch.ops.mkldnn._is_mkldnn_bf16_supported()

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
-from faststair.rl.precision import UpdatePrecision
+from faststair.rl.precision import UpdatePrecision, check_update_precision
 from faststair.robots.spec import RobotDescription
 from faststair.utils.errors import FastStairInputError, InputNotADirectory
 
@@ -336,6 +336,9 @@ def bench_learning(args: BenchLearningArgs) -> dict:
   device = resolve_device(args.device)
   engine = resolve_engine(args.engine, device)
   check_threads(args.threads)
+  warning = check_update_precision(args.update_precision, device)
+  if warning:
+    print(f"[bench learning] warning: {warning}", flush=True)
   args.out.mkdir(parents=True, exist_ok=True)
   robot = robot_spec(args.robot, args.robot_description)
   preset = PRESET_DEFAULTS[args.preset]

@@ -26,7 +26,7 @@ from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.bench_result import BenchEnvResult
 from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import PolicyContract, contract_path
-from faststair.rl.precision import UpdatePrecision
+from faststair.rl.precision import UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
@@ -44,6 +44,48 @@ AFTER_STOP_S = 30.0
 the compact copy): the training's own budget is the chunk's minus these."""
 MAX_COMMITTED_BYTES = 10_000_000
 """A committed file's limit (and under what a job's output may hold)."""
+
+
+@dataclass(kw_only=True)
+class ChunkRecipe:
+  """The training options a chunk ran with (those that are not the stage's config)."""
+
+  init_std: float | None
+  """`--init-std` (applies to a fresh stage only)."""
+  output_init_gain: float
+  """`--output-init-gain` (a fresh stage only)."""
+  update_precision: str
+  disturbance_scale: float
+
+  @classmethod
+  def of(cls, args: ChunkRunArgs) -> ChunkRecipe:
+    return cls(
+      init_std=args.init_std,
+      output_init_gain=args.output_init_gain,
+      update_precision=args.update_precision,
+      disturbance_scale=args.disturbance_scale,
+    )
+
+  @classmethod
+  def from_json(cls, data: dict, path: str = "recipe") -> ChunkRecipe:
+    f = Fields(data, path)
+    unknown = set(f.keys()) - {x.name for x in fields(cls)}
+    if unknown:
+      raise FieldError(f"{path} has unknown fields {sorted(unknown)}")
+    return cls(
+      init_std=f.number_or_none("init_std"),
+      output_init_gain=f.number("output_init_gain"),
+      update_precision=f.text("update_precision"),
+      disturbance_scale=f.number("disturbance_scale"),
+    )
+
+  def summary(self) -> str:
+    """One line for the model card."""
+    std = "the checkpoint's" if self.init_std is None else f"{self.init_std:g}"
+    return (
+      f"init std {std}, output gain {self.output_init_gain:g}, update "
+      f"{self.update_precision}, disturbances x{self.disturbance_scale:g}"
+    )
 
 
 @dataclass(kw_only=True)
@@ -83,9 +125,15 @@ class ChunkReport:
   checkpoint: str
   resumed_from: str | None
   date: str
+  recipe: ChunkRecipe | None = None
+  """The options it trained with; None in reports written before they were recorded (those
+  chunks ran with full disturbances and fp32 updates: the options did not exist)."""
 
   def to_json(self) -> dict:
-    return asdict(self)
+    data = asdict(self)
+    if self.recipe is None:  # as the reports from before the field have it
+      del data["recipe"]
+    return data
 
   @classmethod
   def from_json(cls, data: dict, path: str = "") -> ChunkReport:
@@ -120,6 +168,11 @@ class ChunkReport:
       checkpoint=f.text("checkpoint"),
       resumed_from=f.text_or_none("resumed_from"),
       date=f.text("date"),
+      recipe=(
+        ChunkRecipe.from_json(f.raw("recipe"), f.name("recipe"))
+        if "recipe" in f and f.raw("recipe") is not None
+        else None
+      ),
     )
 
   @classmethod
@@ -165,6 +218,8 @@ class ChunkRunArgs:
   """`faststair train --output-init-gain` (a fresh stage only)."""
   update_precision: UpdatePrecision = "fp32"
   """`faststair train --update-precision`."""
+  disturbance_scale: float = 1.0
+  """`faststair train --disturbance-scale`: the pushes' and impulses' magnitudes, in [0, 1]."""
   verbose: bool = False
   """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
@@ -257,6 +312,10 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   started = process_started_monotonic()
   if not args.minutes > 0:
     raise FastStairInputError(f"--minutes must be > 0, got {args.minutes}")
+  if not 0.0 <= args.disturbance_scale <= 1.0:
+    raise FastStairInputError(
+      f"--disturbance-scale must be in [0, 1], got {args.disturbance_scale}"
+    )
   if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before any training, not at commit.
@@ -266,6 +325,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   device = resolve_device(args.device)
   resolve_engine(args.engine, device)
   check_threads(args.threads)
+  check_update_precision(args.update_precision, device)  # train prints its warning
   run_dir = args.work_dir / "run"
   inits = seed_run_dir(args.checkpoints, run_dir, args.stage)
   resumed = newest(run_dir / args.stage)
@@ -300,6 +360,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     init_std=args.init_std,
     output_init_gain=args.output_init_gain,
     update_precision=args.update_precision,
+    disturbance_scale=args.disturbance_scale,
     save_interval=50,
     max_minutes=train_min,
     verbose=args.verbose,
@@ -376,6 +437,7 @@ class _ReturnContext:
       checkpoint=compact.name,
       resumed_from=self.resumed.name if self.resumed else None,
       date=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+      recipe=ChunkRecipe.of(args),
     )
     write_json_atomic(out / REPORT_FILE, report.to_json())
     print(f"[faststair chunk] return updated: {compact.name}", flush=True)
@@ -545,15 +607,16 @@ def write_model_card(
     "## Chunks",
     "",
     "| date | device | envs | iterations | env-steps/s | planner ms/step | peak GPU MiB "
-    "(torch / device) | vs mjlab rough | wall s |",
-    "|---|---|---|---|---|---|---|---|---|",
+    "(torch / device) | vs mjlab rough | wall s | options |",
+    "|---|---|---|---|---|---|---|---|---|---|",
   ]
   for r in reports:
     lines.append(
       f"| {r.date} | {r.gpu_name or r.device} | {r.num_envs} | {r.first_iteration}-"
       f"{r.last_iteration} | {r.env_steps_per_s:.0f} | {_fmt(r.planner_ms_per_step, '.2f')} | "
       f"{_fmt(r.gpu_mem_peak_mib, '.0f')} / {_fmt(r.gpu_mem_used_mib, '.0f')} | "
-      f"{_fmt(r.throughput_vs_mjlab, '.3f')} | {r.wall_s:.0f} |"
+      f"{_fmt(r.throughput_vs_mjlab, '.3f')} | {r.wall_s:.0f} | "
+      f"{r.recipe.summary() if r.recipe else 'not recorded'} |"
     )
   lines += ["", "## Evaluation", ""]
   if evals:

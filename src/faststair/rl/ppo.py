@@ -20,13 +20,18 @@ class FastStairPPO(PPO):
     restore the adapted learning rate and run the next update at lr 0, so its minibatch steps
     fill the moments from real gradients without moving the policy
     (`faststair.rl.runner.FastStairRunner._reestimate_moments` gives the measurements);
-  - ``update_precision="bf16"``: the update's matrix products in bfloat16 (autocast; AMX on
-    CPUs that have it, tensor cores on GPUs), everything else in fp32. The weights, Adam's
-    moments and the gradients applied stay fp32; every linear layer's output is cast back to
-    fp32, so the Gaussian's log-probabilities, the ratio exp(log pi - log pi_old), the KL of
-    the adaptive schedule and the value loss are computed in fp32 (in bf16 a 29-action
-    log-probability of magnitude ~30 would carry an error of ~0.1, i.e. a 10 % error in the
-    PPO ratio before any learning). Collection (`act`) stays fp32.
+  - ``update_precision="bf16"``: the update's matrix products in bfloat16 (autocast; AMX or
+    AVX-512 BF16 on CPUs that have it, tensor cores on GPUs). The weights, Adam's moments and
+    the gradients applied stay fp32, and every linear layer's output is cast back to fp32, so
+    the arithmetic on it (the Gaussian's log-probabilities, the ratio exp(log pi - log pi_old),
+    the KL of the adaptive schedule, the losses) runs in fp32 rather than accumulating bf16
+    rounding. Its *inputs* are only bf16-accurate: the action mean carries a relative error
+    of ~2^-9 from the rounded activations (measured on the committed stage-1 actor: 6.7e-4
+    RMS on |mu| ~0.26, a log-ratio error of ~0.01 and a KL floor of ~7e-5 at std 0.34,
+    against the schedule's 0.01). That floor grows as (|mu| / std)^2: with large means and
+    a small std it reaches the schedule's target, which then stops raising the rate; fp32
+    is the choice there. LoRA's adapter product (`faststair.rl.lora.LoRALinear`) is two bf16
+    matmuls added to its base layer's fp32 output. Collection (`act`) stays fp32.
   """
 
   def __init__(self, *args, update_precision: UpdatePrecision = "fp32", **kwargs) -> None:

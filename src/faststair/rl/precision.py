@@ -9,3 +9,29 @@ UpdatePrecision = Literal["fp32", "bf16"]
 """fp32, or bf16: the update's matrix products in bfloat16 under autocast (AMX on CPUs that
 have it, tensor cores on GPUs); losses, ratio, KL, gradients applied and weights in fp32."""
 UPDATE_PRECISIONS: tuple[UpdatePrecision, ...] = ("fp32", "bf16")
+
+
+def check_update_precision(precision: str, device: str) -> str | None:
+  """Refuse a precision `device` cannot run (a `FastStairInputError` naming both), before any
+  env is built; returns a warning line where it runs but without native support (bf16 on a
+  CPU with neither AMX nor AVX-512 BF16 is emulated: correct, and slower than fp32)."""
+  from faststair.utils.errors import FastStairInputError
+
+  if precision not in UPDATE_PRECISIONS:
+    raise FastStairInputError(
+      f"--update-precision must be one of {', '.join(UPDATE_PRECISIONS)}; got {precision!r}"
+    )
+  if precision == "fp32":
+    return None
+  import torch
+
+  if str(device).startswith("cuda"):
+    if not torch.cuda.is_bf16_supported():
+      raise FastStairInputError(f"--update-precision bf16: {device} does not support bfloat16")
+    return None
+  if not torch.ops.mkldnn._is_mkldnn_bf16_supported():
+    return (
+      "--update-precision bf16: this CPU has no native bfloat16 (AMX or AVX-512 BF16); the "
+      "update runs emulated, likely slower than fp32"
+    )
+  return None

@@ -27,7 +27,7 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
-from faststair.rl.precision import UpdatePrecision
+from faststair.rl.precision import UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
 from faststair.robots import RobotDescription, robot_spec
 from faststair.tasks.stages import Stage, stage_spec
@@ -62,6 +62,10 @@ class TrainArgs:
   output_init_gain: float = 1.0
   """Scale of a fresh actor's last-layer weights (bias zeroed when not 1): 0.01 starts the
   policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
+  disturbance_scale: float = 1.0
+  """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). 1 is the paper's
+  recipe; less is a lever for small sample budgets (docs/learning.md). A run option: a resume
+  may change it, and the resolved env config records it."""
   update_precision: UpdatePrecision = "fp32"
   """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
   weights stay fp32). A run option, not part of the policy: a resume may change it."""
@@ -166,6 +170,9 @@ def train_stage(
   # is a GPU): before the stage directory is touched.
   resolve_engine(args.engine, plan.device if plan is not None else "cuda")
   check_threads(args.threads)
+  warning = check_update_precision(args.update_precision, plan.device if plan else "cuda")
+  if warning and world == 1:
+    print(f"[faststair] warning: {warning}", flush=True)
   stage_dir = (args.run_dir / stage).resolve()
   checked = _check_inputs(stage, args, inits, stage_dir)
   # One writer per stage directory, taken by the launching process (held over a torchrunx
@@ -190,6 +197,10 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
   ):
     if value is not None and not 0 < value <= 10:
       raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
+  if not 0.0 <= args.disturbance_scale <= 1.0:
+    raise FastStairInputError(
+      f"--disturbance-scale must be in [0, 1], got {args.disturbance_scale}"
+    )
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise FastStairInputError(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
@@ -318,10 +329,10 @@ def _stage_cfgs(
 ):
   """The env and PPO configs of this process's run of `stage` (resolved: both are dumped)."""
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
-  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.tasks.stairs_env_cfg import scale_disturbances, stairs_env_cfg
 
   rank, _, _ = worker_rank()
-  env_cfg = stairs_env_cfg(robot, stage)
+  env_cfg = scale_disturbances(stairs_env_cfg(robot, stage), args.disturbance_scale)
   env_cfg.scene.num_envs = args.num_envs
   # Each GPU worker its own seed, as in mjlab's train (different rollouts per rank), and each
   # resume another one: a chunked run would otherwise replay the same random streams.

@@ -45,6 +45,7 @@ from faststair.terrain.generators import (
   RandomTreadPyramidStairsCfg,
   stairs_terrain_cfg,
 )
+from faststair.utils.errors import FastStairInputError
 
 MAP_SCAN = "map_scan"
 """Name of the ray-cast sensor that feeds the planner and the actor's `elevation_map` term."""
@@ -324,6 +325,41 @@ def single_staircase(
     )
   }
   return _one_patch(cfg, size, num_cols)
+
+
+DISTURBANCE_EVENTS = ("push_robot", "force_impulse")
+"""The training's external disturbances (paper Sec. IV-B): mjlab's velocity kicks and
+FastStair's force and torque impulses on the torso."""
+
+
+def scale_disturbances(cfg: ManagerBasedRlEnvCfg, scale: float) -> ManagerBasedRlEnvCfg:
+  """Multiply the disturbances' magnitudes by `scale` in [0, 1] (in place; returns `cfg`): the
+  pushes' velocity-kick ranges and the impulses' force and torque ranges. Their timing (a kick
+  every 1-3 s, an impulse every 3-8 s for 0.05-0.2 s) is kept; 0 removes both events.
+
+  A lever of the CPU recipe, not the paper's (which trains stage 1 at full strength, 1): at
+  tens of samples per GPU's thousand, a fresh policy that cannot yet recover from a 0.5 m/s
+  kick falls every ~3 s and never sees a long episode (docs/learning.md gives the measurement).
+  """
+  if not 0.0 <= scale <= 1.0:
+    raise FastStairInputError(f"--disturbance-scale must be in [0, 1], got {scale}")
+  if scale == 1.0:
+    return cfg
+  if scale == 0.0:
+    for name in DISTURBANCE_EVENTS:
+      cfg.events.pop(name, None)
+    return cfg
+  if "push_robot" in cfg.events:
+    kicks = cfg.events["push_robot"].params["velocity_range"]
+    cfg.events["push_robot"].params["velocity_range"] = {
+      axis: (lo * scale, hi * scale) for axis, (lo, hi) in kicks.items()
+    }
+  if "force_impulse" in cfg.events:
+    params = cfg.events["force_impulse"].params
+    for key in ("force_range", "torque_range"):
+      lo, hi = params[key]
+      params[key] = (lo * scale, hi * scale)
+  return cfg
 
 
 def flat_ground(
