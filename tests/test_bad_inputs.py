@@ -109,6 +109,12 @@ CASES = [
     ["chunk", "run", "pretrain", "--device", "cpu", "--minutes", "5", "--disturbance-scale", "-1"],
     r"--disturbance-scale must be in \[0, 1\], got -1",
   ),
+  (
+    ["eval", "terminations", "--policy", "{ckpt}", "--disturbance-scales", "1", "1.5"],
+    r"--disturbance-scales must lie in \[0, 1\], got 1.5",
+  ),
+  (["eval", "terminations", "--policy", "{ckpt}", "--num-robots", "0"], "--num-robots must be"),
+  (["eval", "terminations", "--policy", "{dir}/none.pt"], "none.pt: no such checkpoint"),
   (["pipeline", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
   (["bench", "env", "--device", "cpu", "--threads", "999"], r"--threads must be in \[1, "),
   (["bench", "learning", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),

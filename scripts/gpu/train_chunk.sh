@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # One budgeted chunk of FastStair training on a GPU host, as one time-limited job (docs/gpu.md):
-#   OUT=... scripts/gpu/train_chunk.sh STAGE MINUTES
+#   OUT=... scripts/gpu/train_chunk.sh STAGE MINUTES [CHUNK-RUN OPTIONS...]
 # trains STAGE at 4096 envs for MINUTES of wall time in all (benchmark and start-up
 # included), resuming from checkpoints/$ROBOT/STAGE/ if it holds a checkpoint, and writes to
 # $OUT: the compact checkpoint, contract.json, progress.csv (per-iteration scalars), chunk.json
 # (env-steps/s, planner ms/step CUDA-synchronised, peak GPU memory, FastStair/mjlab throughput),
-# bench_env.json and train.log. Back here: `faststair chunk commit DIR`.
+# bench_env.json and train.log. Back here: `faststair chunk commit DIR`. Options after MINUTES
+# go to `faststair chunk run` as they are (e.g. --disturbance-scale 0.5 --update-precision bf16).
 # Environment: ROBOT (g1), CHECKPOINTS (checkpoints/$ROBOT), NUM_ENVS (4096), DEVICE (cuda),
 # BENCH_STEPS (100; 0: no benchmark), ITERATIONS (the paper preset's), WORK_DIR (/tmp/faststair_chunk), SITE (/tmp/site: the wheels
 # install_wheels.sh installed), PYTHON (python3). The CPU dry run in tests/rl/test_chunk.py
@@ -42,4 +43,5 @@ left=$(awk -v m="$minutes" -v s="$started" -v n="$(date +%s)" 'BEGIN { printf "%
 "$PYTHON" -m faststair.cli chunk run "$stage" --minutes "$left" \
   --checkpoints "${CHECKPOINTS:-checkpoints/$ROBOT}" --robot "$ROBOT" --out "$OUT" \
   --num-envs "${NUM_ENVS:-4096}" --device "${DEVICE:-cuda}" "${bench[@]}" \
-  --work-dir "${WORK_DIR:-/tmp/faststair_chunk}" "${iterations[@]}" 2>&1 | tee -a "$OUT/train.log"
+  --work-dir "${WORK_DIR:-/tmp/faststair_chunk}" "${iterations[@]}" "${@:3}" 2>&1 \
+  | tee -a "$OUT/train.log"

@@ -39,6 +39,7 @@ COMMANDS: dict[str, str | dict[str, str]] = {
     "success": "faststair.eval.mjlab_eval:EvalSuccessArgs",
     "velocity": "faststair.eval.mjlab_eval:EvalVelocityArgs",
     "foothold": "faststair.eval.mjlab_eval:EvalFootholdArgs",
+    "terminations": "faststair.eval.terminations:EvalTerminationsArgs",
   },
   "report": "faststair.eval.report:ReportArgs",
   "play": "faststair.viz.play:PlayArgs",

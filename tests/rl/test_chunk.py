@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 
 from faststair.rl.chunk import ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
@@ -21,7 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 RETURN_LIMIT = 16 * 2**20  # a device call returns at most 8 files of 16 MiB each
 
 
-def _chunk(tmp_path, out: str, iterations: int, bench_steps: int) -> str:
+def _chunk(tmp_path, out: str, iterations: int, bench_steps: int, options=()) -> str:
   env = {
     **os.environ,
     "OUT": str(tmp_path / out),
@@ -35,7 +36,7 @@ def _chunk(tmp_path, out: str, iterations: int, bench_steps: int) -> str:
     "PYTHON": sys.executable,
   }
   done = subprocess.run(
-    ["bash", str(REPO / "scripts" / "gpu" / "train_chunk.sh"), "pretrain", "5"],
+    ["bash", str(REPO / "scripts" / "gpu" / "train_chunk.sh"), "pretrain", "5", *options],
     env=env,
     capture_output=True,
     text=True,
@@ -43,6 +44,27 @@ def _chunk(tmp_path, out: str, iterations: int, bench_steps: int) -> str:
   )
   assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
   return done.stdout
+
+
+class _ResolvedLoader(yaml.SafeLoader):
+  """mjlab's dumped configs tag tuples and callables as Python objects: read them as plain
+  sequences, mappings and strings."""
+
+
+_ResolvedLoader.add_multi_constructor(
+  "tag:yaml.org,2002:python/",
+  lambda loader, _suffix, node: (
+    loader.construct_sequence(node)
+    if isinstance(node, yaml.SequenceNode)
+    else loader.construct_mapping(node)
+    if isinstance(node, yaml.MappingNode)
+    else loader.construct_scalar(node)
+  ),
+)
+
+
+def _read_resolved(path: Path) -> dict:
+  return yaml.load(path.read_text(), Loader=_ResolvedLoader)  # noqa: S506 - a safe loader
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +81,8 @@ def flow(tmp_path_factory):
   assert not (stage / "kind.json").exists()
   card1 = (stage / "MODEL_CARD.md").read_text()
   (stage / "contract.json").rename(stage / "kind.json")
-  log2 = _chunk(tmp, "out2", iterations=4, bench_steps=0)
+  # The script passes what follows MINUTES to `chunk run`: the second chunk at half the pushes.
+  log2 = _chunk(tmp, "out2", iterations=4, bench_steps=0, options=["--disturbance-scale", "0.5"])
   commit_chunk(tmp / "out2", tmp / "checkpoints" / "g1")
   return tmp, first, card1, log1, log2
 
@@ -75,9 +98,9 @@ def test_a_chunk_returns_what_the_runbook_promises(flow):
   assert report.env_steps == report.chunk_env_steps == 2 * 24 * 4
   assert report.throughput_vs_mjlab > 0 and report.planner_ms_per_step > 0
   assert report.resumed_from is None and report.device == "cpu"
-  # The options it trained with: train_chunk.sh passes none, so the defaults.
+  # The options it trained with: none given, so the defaults; it built its actor (std 1.0).
   assert report.recipe == ChunkRecipe(
-    init_std=None, output_init_gain=1.0, update_precision="fp32", disturbance_scale=1.0
+    init_std=1.0, output_init_gain=1.0, update_precision="fp32", disturbance_scale=1.0
   )
   rows = read_progress(tmp / "out1" / "progress.csv")
   assert [r.iteration for r in rows] == [0, 1] and rows[-1].env_steps == 192
@@ -94,6 +117,15 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   report = ChunkReport.read(tmp / "out2" / "chunk.json")
   assert (report.first_iteration, report.last_iteration) == (2, 3)
   assert report.resumed_from == "model_1.pt" and report.env_steps == 4 * 24 * 4
+  # A resumed chunk keeps the checkpoint's actor (its init options did nothing), and trained
+  # with the scale it was given: the resolved env config it dumped has the halved kicks.
+  assert report.recipe == ChunkRecipe(
+    init_std=None, output_init_gain=None, update_precision="fp32", disturbance_scale=0.5
+  )
+  env_yaml = _read_resolved(tmp / "work" / "run" / "pretrain" / "params" / "env.yaml")
+  kicks = env_yaml["events"]["push_robot"]["params"]["velocity_range"]
+  assert list(kicks["x"]) == [-0.25, 0.25]
+  assert list(env_yaml["events"]["force_impulse"]["params"]["force_range"]) == [-30.0, 30.0]
   stage = tmp / "checkpoints" / "g1" / "pretrain"
   # One checkpoint per stage in the tree: the committed one was replaced.
   assert sorted(p.name for p in stage.glob("model_*.pt")) == ["model_3.pt"]
@@ -105,7 +137,8 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert "iterations: 4 (checkpoint `model_3.pt`), env steps: 384" in card
   assert "engine of the latest chunk: `mujoco` (MuJoCo C in threads" in card  # a CPU chunk
   assert "| 0-1 |" in card and "| 2-3 |" in card
-  assert card.count("init std the checkpoint's, output gain 1, update fp32, disturbances x1") == 2
+  assert "new actor: init std 1, output gain 1; update fp32; disturbances x1 |" in card
+  assert "actor from the checkpoint; update fp32; disturbances x0.5 |" in card
   # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
   px = figure(stage / "curve.png", size=(1280, 240), colours=("C0",))
   assert px.share("C0") > 4 * 100 / (1280 * 240)  # at least ~100 px of line per panel
@@ -207,6 +240,15 @@ def test_a_report_from_before_the_options_were_recorded_reads_without_them(tmp_p
   )
   (report,) = read_reports(path)
   assert report.recipe.summary() == (
-    "init std 0.3, output gain 0.01, update bf16, disturbances x0.5"
+    "new actor: init std 0.3, output gain 0.01; update bf16; disturbances x0.5"
   )
   assert ChunkReport.from_json(report.to_json()) == report
+  for bad, message in (
+    ({"update_precision": "fp16"}, r"chunks.0.recipe.update_precision must be one of"),
+    ({"disturbance_scale": 1.5}, r"chunks.0.recipe.disturbance_scale must be in \[0, 1\]"),
+    ({"init_std": 0.0}, r"chunks.0.recipe.init_std must be in \(0, 10\]"),
+  ):
+    entry = {**legacy, "recipe": {**recipe, "disturbance_scale": 0.5, **bad}}
+    path.write_text(json.dumps({"chunks": [entry]}))
+    with pytest.raises(ValueError, match=message):
+      read_reports(path)

@@ -26,7 +26,7 @@ from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.bench_result import BenchEnvResult
 from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import PolicyContract, contract_path
-from faststair.rl.precision import UpdatePrecision, check_update_precision
+from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import Stage, stage_spec
 from faststair.utils.clock import process_started_monotonic
@@ -48,20 +48,28 @@ MAX_COMMITTED_BYTES = 10_000_000
 
 @dataclass(kw_only=True)
 class ChunkRecipe:
-  """The training options a chunk ran with (those that are not the stage's config)."""
+  """The training options a chunk ran with (those that are not the stage's config), as they
+  took effect."""
 
   init_std: float | None
-  """`--init-std` (applies to a fresh stage only)."""
-  output_init_gain: float
-  """`--output-init-gain` (a fresh stage only)."""
-  update_precision: str
+  """The initial action std of the actor the chunk created (`--init-std`, or the recipe's
+  1.0); None where it resumed or started from another stage's checkpoint, whose std it kept."""
+  output_init_gain: float | None
+  """`--output-init-gain` of the actor it created; None likewise."""
+  update_precision: UpdatePrecision
   disturbance_scale: float
 
   @classmethod
-  def of(cls, args: ChunkRunArgs) -> ChunkRecipe:
+  def of(cls, args: ChunkRunArgs, *, fresh_actor: bool) -> ChunkRecipe:
+    """`args` as they took effect: the init options only where the chunk built its actor."""
+    from faststair.rl.ppo_cfg import ACTION_DISTRIBUTION
+
+    default_std = float(ACTION_DISTRIBUTION["init_std"])
     return cls(
-      init_std=args.init_std,
-      output_init_gain=args.output_init_gain,
+      init_std=(args.init_std if args.init_std is not None else default_std)
+      if fresh_actor
+      else None,
+      output_init_gain=args.output_init_gain if fresh_actor else None,
       update_precision=args.update_precision,
       disturbance_scale=args.disturbance_scale,
     )
@@ -72,20 +80,30 @@ class ChunkRecipe:
     unknown = set(f.keys()) - {x.name for x in fields(cls)}
     if unknown:
       raise FieldError(f"{path} has unknown fields {sorted(unknown)}")
-    return cls(
+    recipe = cls(
       init_std=f.number_or_none("init_std"),
-      output_init_gain=f.number("output_init_gain"),
-      update_precision=f.text("update_precision"),
+      output_init_gain=f.number_or_none("output_init_gain"),
+      update_precision=f.choice("update_precision", UPDATE_PRECISIONS),
       disturbance_scale=f.number("disturbance_scale"),
     )
+    for key in ("init_std", "output_init_gain"):
+      value = getattr(recipe, key)
+      if value is not None and not 0 < value <= 10:
+        raise FieldError(f"{f.name(key)} must be in (0, 10], got {value}")
+    if not 0 <= recipe.disturbance_scale <= 1:
+      raise FieldError(
+        f"{f.name('disturbance_scale')} must be in [0, 1], got {data['disturbance_scale']}"
+      )
+    return recipe
 
   def summary(self) -> str:
     """One line for the model card."""
-    std = "the checkpoint's" if self.init_std is None else f"{self.init_std:g}"
-    return (
-      f"init std {std}, output gain {self.output_init_gain:g}, update "
-      f"{self.update_precision}, disturbances x{self.disturbance_scale:g}"
+    actor = (
+      "actor from the checkpoint"
+      if self.init_std is None
+      else f"new actor: init std {self.init_std:g}, output gain {self.output_init_gain:g}"
     )
+    return f"{actor}; update {self.update_precision}; disturbances x{self.disturbance_scale:g}"
 
 
 @dataclass(kw_only=True)
@@ -126,8 +144,8 @@ class ChunkReport:
   resumed_from: str | None
   date: str
   recipe: ChunkRecipe | None = None
-  """The options it trained with; None in reports written before they were recorded (those
-  chunks ran with full disturbances and fp32 updates: the options did not exist)."""
+  """The options it trained with; None in reports written before they were recorded (the
+  G1's chunks 1-3: full disturbances and fp32 updates; see the stage's docs for the rest)."""
 
   def to_json(self) -> dict:
     data = asdict(self)
@@ -368,7 +386,8 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   stage_dir = run_dir / args.stage
   context = _ReturnContext(
     args=args, stage_dir=stage_dir, first=first, steps_before=steps_before,
-    train_s_before=train_s_before, bench=bench, resumed=resumed, device=device, started=started,
+    train_s_before=train_s_before, bench=bench, resumed=resumed,
+    fresh_actor=resumed is None and not inits, device=device, started=started,
   )  # fmt: skip
   # Every checkpoint refreshes the return, so a command killed at its time limit still brings
   # back the last one (at most save_interval iterations lost), not nothing.
@@ -397,6 +416,8 @@ class _ReturnContext:
   train_s_before: float
   bench: BenchEnvResult | None
   resumed: Path | None
+  fresh_actor: bool
+  """Whether the chunk built its actor (no checkpoint of the stage, no init from another)."""
   device: str
   started: float
 
@@ -437,7 +458,7 @@ class _ReturnContext:
       checkpoint=compact.name,
       resumed_from=self.resumed.name if self.resumed else None,
       date=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-      recipe=ChunkRecipe.of(args),
+      recipe=ChunkRecipe.of(args, fresh_actor=self.fresh_actor),
     )
     write_json_atomic(out / REPORT_FILE, report.to_json())
     print(f"[faststair chunk] return updated: {compact.name}", flush=True)

@@ -170,9 +170,11 @@ def train_stage(
   # is a GPU): before the stage directory is touched.
   resolve_engine(args.engine, plan.device if plan is not None else "cuda")
   check_threads(args.threads)
-  warning = check_update_precision(args.update_precision, plan.device if plan else "cuda")
-  if warning and world == 1:
-    print(f"[faststair] warning: {warning}", flush=True)
+  if plan is None or plan.workers == 1:
+    # A multi-GPU launcher leaves it to its workers (no CUDA context in the launching process).
+    warning = check_update_precision(args.update_precision, plan.device if plan else "cuda")
+    if warning:
+      print(f"[faststair] warning: {warning}", flush=True)
   stage_dir = (args.run_dir / stage).resolve()
   checked = _check_inputs(stage, args, inits, stage_dir)
   # One writer per stage directory, taken by the launching process (held over a torchrunx
