@@ -13,7 +13,13 @@ def result(zero_policy, tmp_path_factory):
   ckpt, _ = zero_policy
   out = tmp_path_factory.mktemp("terminations")
   args = EvalTerminationsArgs(
-    policy=ckpt, num_robots=8, duration=3.0, disturbance_scales=(1.0, 0.0), device="cpu", out=out
+    policy=ckpt,
+    num_robots=8,
+    duration=3.0,
+    disturbance_scales=(1.0, 0.0),
+    max_initial_level=0,
+    device="cpu",
+    out=out,
   )
   return args.run(), out
 
@@ -27,6 +33,7 @@ def test_a_default_pose_policy_falls_on_every_tile_type_within_seconds(result):
     assert sum(c.robots for c in run.by_terrain.values()) == 8
     assert set(run.by_terrain) <= {"flat", "rough", "stairs_up", "stairs_down"}
     assert run.ended_early_share() >= 0.75
+    assert all(c.mean_initial_level == 0.0 for c in run.by_terrain.values())  # all on row 0
     for counts in run.by_terrain.values():
       assert counts.ended_early <= counts.robots
       assert sum(counts.causes.values()) >= counts.ended_early  # each at least once

@@ -39,6 +39,9 @@ class EvalTerminationsArgs:
   """One run per scale of the pushes' and impulses' magnitudes, in [0, 1]."""
   sampled: bool = False
   """Sample the actions from the policy's Gaussian, as training does (default: its mean)."""
+  max_initial_level: int | None = None
+  """Robots start on curriculum levels 0..this (None: the stage's own, 3); 0 puts them all on
+  the easiest row, where a curriculum that demoted every robot has them."""
   device: str = "auto"
   engine: EngineOption = "auto"
   threads: ThreadsOption = None
@@ -109,6 +112,7 @@ class TerminationsResult:
   num_robots: int
   duration_s: float
   sampled: bool
+  max_initial_level: int | None
   seed: int
   runs: tuple[TerminationsRun, ...]
 
@@ -127,6 +131,9 @@ class TerminationsResult:
       num_robots=f.integer("num_robots", minimum=1),
       duration_s=f.number("duration_s"),
       sampled=f.flag("sampled"),
+      max_initial_level=None
+      if f.raw("max_initial_level") is None
+      else f.integer("max_initial_level", minimum=0),
       seed=f.integer("seed"),
       runs=tuple(TerminationsRun.from_json(runs.raw(k), runs.name(k)) for k in runs.keys()),
     )
@@ -169,6 +176,8 @@ def _check(args: EvalTerminationsArgs) -> None:
   for s in args.disturbance_scales:
     if not 0.0 <= s <= 1.0:
       raise FastStairInputError(f"--disturbance-scales must lie in [0, 1], got {s}")
+  if args.max_initial_level is not None and args.max_initial_level < 0:
+    raise FastStairInputError(f"--max-initial-level must be >= 0, got {args.max_initial_level}")
   if args.out.exists() and not args.out.is_dir():
     raise FastStairInputError(f"--out {args.out} exists and is not a directory")
 
@@ -198,6 +207,7 @@ def eval_terminations(args: EvalTerminationsArgs) -> TerminationsResult:
     num_robots=args.num_robots,
     duration_s=args.duration,
     sampled=args.sampled,
+    max_initial_level=args.max_initial_level,
     seed=args.seed,
     runs=runs,
   )
@@ -230,6 +240,8 @@ def _run(args, robot, stage, actor, scale: float, device: str, engine: str) -> T
   cfg = scale_disturbances(stairs_env_cfg(robot, stage), scale)
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed
+  if args.max_initial_level is not None:
+    cfg.scene.terrain.max_init_terrain_level = args.max_initial_level
   env = make_env(cfg, device, engine=engine, threads=args.threads)
   try:
     obs, _ = env.reset()
