@@ -36,11 +36,13 @@ def _chunk(tmp_path, out: str, iterations: int, bench_steps: int, options=()) ->
     "PYTHON": sys.executable,
   }
   done = subprocess.run(
-    ["bash", str(REPO / "scripts" / "gpu" / "train_chunk.sh"), "pretrain", "5", *options],
+    # 20 minutes: an upper bound (ITERATIONS ends the chunk), with room for a loaded machine,
+    # where the benchmark alone can take minutes.
+    ["bash", str(REPO / "scripts" / "gpu" / "train_chunk.sh"), "pretrain", "20", *options],
     env=env,
     capture_output=True,
     text=True,
-    timeout=600,
+    timeout=1200,
   )
   assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
   return done.stdout
