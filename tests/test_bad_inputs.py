@@ -111,7 +111,7 @@ CASES = [
   ),
   (
     ["eval", "terminations", "--policy", "{ckpt}", "--disturbance-scales", "1", "1.5"],
-    r"--disturbance-scales must lie in \[0, 1\], got 1.5",
+    r"--disturbance-scales must be in \[0, 1\], got 1.5",
   ),
   (["eval", "terminations", "--policy", "{ckpt}", "--num-robots", "0"], "--num-robots must be"),
   (["eval", "terminations", "--policy", "{dir}/none.pt"], "none.pt: no such checkpoint"),

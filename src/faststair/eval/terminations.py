@@ -19,7 +19,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from faststair.engines import EngineOption, ThreadsOption
-from faststair.utils.errors import FastStairInputError, InputFileNotFound
+from faststair.tasks.stages import check_disturbance_scale
+from faststair.utils.errors import FastStairInputError, InputFileNotFound, InputNotADirectory
 from faststair.utils.fields import Fields, read_json, reading
 from faststair.utils.io import write_json_atomic
 
@@ -174,12 +175,11 @@ def _check(args: EvalTerminationsArgs) -> None:
   if not args.disturbance_scales:
     raise FastStairInputError("give at least one --disturbance-scales value")
   for s in args.disturbance_scales:
-    if not 0.0 <= s <= 1.0:
-      raise FastStairInputError(f"--disturbance-scales must lie in [0, 1], got {s}")
+    check_disturbance_scale(s, "--disturbance-scales")
   if args.max_initial_level is not None and args.max_initial_level < 0:
     raise FastStairInputError(f"--max-initial-level must be >= 0, got {args.max_initial_level}")
   if args.out.exists() and not args.out.is_dir():
-    raise FastStairInputError(f"--out {args.out} exists and is not a directory")
+    raise InputNotADirectory(f"--out {args.out} exists and is not a directory")
 
 
 def eval_terminations(args: EvalTerminationsArgs) -> TerminationsResult:

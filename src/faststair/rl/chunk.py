@@ -28,7 +28,7 @@ from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import PolicyContract, contract_path
 from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, read_progress
-from faststair.tasks.stages import Stage, stage_spec
+from faststair.tasks.stages import Stage, check_disturbance_scale, stage_spec
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 from faststair.utils.fields import FieldError, Fields, read_json, reading
@@ -330,10 +330,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   started = process_started_monotonic()
   if not args.minutes > 0:
     raise FastStairInputError(f"--minutes must be > 0, got {args.minutes}")
-  if not 0.0 <= args.disturbance_scale <= 1.0:
-    raise FastStairInputError(
-      f"--disturbance-scale must be in [0, 1], got {args.disturbance_scale}"
-    )
+  check_disturbance_scale(args.disturbance_scale)
   if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before any training, not at commit.

@@ -30,7 +30,7 @@ from faststair.rl.launch import (
 from faststair.rl.precision import UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
 from faststair.robots import RobotDescription, robot_spec
-from faststair.tasks.stages import Stage, stage_spec
+from faststair.tasks.stages import Stage, check_disturbance_scale, stage_spec
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.lock import run_dir_lock
@@ -63,9 +63,10 @@ class TrainArgs:
   """Scale of a fresh actor's last-layer weights (bias zeroed when not 1): 0.01 starts the
   policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
   disturbance_scale: float = 1.0
-  """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). 1 is the paper's
-  recipe; less is a lever for small sample budgets (docs/learning.md). A run option: a resume
-  may change it, and the resolved env config records it."""
+  """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). 1 is the recipe's
+  (mjlab's kicks, FastStair's impulses); less is a lever for small sample budgets
+  (docs/learning.md). A run option: a resume may change it, and the resolved env config
+  records it."""
   update_precision: UpdatePrecision = "fp32"
   """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
   weights stay fp32). A run option, not part of the policy: a resume may change it."""
@@ -199,10 +200,7 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
   ):
     if value is not None and not 0 < value <= 10:
       raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
-  if not 0.0 <= args.disturbance_scale <= 1.0:
-    raise FastStairInputError(
-      f"--disturbance-scale must be in [0, 1], got {args.disturbance_scale}"
-    )
+  check_disturbance_scale(args.disturbance_scale)
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise FastStairInputError(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "

@@ -128,3 +128,11 @@ def stage_spec(stage: str) -> StageSpec:
       f"unknown stage {stage!r}{renamed}; the stages are {list(STAGES + BASELINES)}"
     )
   return STAGE_SPECS[stage]  # type: ignore[index]
+
+
+def check_disturbance_scale(scale: float, option: str = "--disturbance-scale") -> float:
+  """`scale` of the training's disturbances (`stairs_env_cfg.scale_disturbances`) if it lies in
+  [0, 1]; else a `FastStairInputError` naming `option` and the value (NaN included)."""
+  if not 0.0 <= scale <= 1.0:
+    raise FastStairInputError(f"{option} must be in [0, 1], got {scale}")
+  return scale

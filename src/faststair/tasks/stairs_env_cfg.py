@@ -37,6 +37,7 @@ from faststair.tasks.stages import (
   LIN_VEL_Y,
   TABLE_I,
   Stage,
+  check_disturbance_scale,
   stage_spec,
 )
 from faststair.terrain.generators import (
@@ -45,7 +46,6 @@ from faststair.terrain.generators import (
   RandomTreadPyramidStairsCfg,
   stairs_terrain_cfg,
 )
-from faststair.utils.errors import FastStairInputError
 
 MAP_SCAN = "map_scan"
 """Name of the ray-cast sensor that feeds the planner and the actor's `elevation_map` term."""
@@ -337,12 +337,12 @@ def scale_disturbances(cfg: ManagerBasedRlEnvCfg, scale: float) -> ManagerBasedR
   pushes' velocity-kick ranges and the impulses' force and torque ranges. Their timing (a kick
   every 1-3 s, an impulse every 3-8 s for 0.05-0.2 s) is kept; 0 removes both events.
 
-  A lever of the CPU recipe, not the paper's (which trains stage 1 at full strength, 1): at
-  tens of samples per GPU's thousand, a fresh policy that cannot yet recover from a 0.5 m/s
+  A lever of the CPU recipe. The paper names the disturbances (Sec. IV-B), not their size;
+  scale 1 is mjlab's kicks and FastStair's impulses, the default. At tens of samples per
+  GPU's thousand, a fresh policy that cannot yet recover from a 0.5 m/s
   kick falls every ~3 s and never sees a long episode (docs/learning.md gives the measurement).
   """
-  if not 0.0 <= scale <= 1.0:
-    raise FastStairInputError(f"--disturbance-scale must be in [0, 1], got {scale}")
+  check_disturbance_scale(scale)
   if scale == 1.0:
     return cfg
   if scale == 0.0:
