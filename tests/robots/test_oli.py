@@ -138,3 +138,30 @@ def test_default_pose_has_level_forward_soles(entity_model):
   # Mirror symmetry of the pose: the soles' sites mirror across the sagittal plane.
   left, right = d.site("left_foot").xpos, d.site("right_foot").xpos
   np.testing.assert_allclose(left * [1, -1, 1], right, atol=1e-6)
+
+
+def test_hands_are_their_meshes_bounding_boxes_at_the_first_compile(model, oli_description):
+  """Each hand's collision mesh becomes its bounding box, and the first compile of the entity
+  spec (mjlab's) gives that box, as every later compile does (MuJoCo would otherwise fit the
+  box to the mesh's inertia once more)."""
+  spec = oli_entity_spec(oli_description)
+  first = spec.compile()
+  again = spec.compile()
+  for side in ("left", "right"):
+    body = model.body(f"{side}_wrist_roll_link").id
+    (mesh,) = [
+      g
+      for g in range(model.ngeom)
+      if model.geom_bodyid[g] == body
+      and model.geom_contype[g]
+      and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
+    ]
+    box = first.geom(f"{side}_wrist_roll_link_collision").id
+    assert first.geom_type[box] == mujoco.mjtGeom.mjGEOM_BOX
+    np.testing.assert_allclose(first.geom_size[box], model.geom_aabb[mesh, 3:], rtol=1e-6)
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, model.geom_quat[mesh])
+    centre = model.geom_pos[mesh] + rot.reshape(3, 3) @ model.geom_aabb[mesh, :3]
+    np.testing.assert_allclose(first.geom_pos[box], centre, atol=1e-9)
+    for field in ("geom_size", "geom_pos", "geom_quat"):
+      np.testing.assert_array_equal(getattr(first, field)[box], getattr(again, field)[box])

@@ -28,7 +28,9 @@ class MujocoCRlEnv(ManagerBasedRlEnv):
 
   @sim.setter
   def sim(self, sim: Simulation) -> None:
-    self._sim = sim if isinstance(sim, MujocoCSimulation) else MujocoCSimulation(sim, self._threads)
+    if not isinstance(sim, MujocoCSimulation):
+      sim = MujocoCSimulation(sim, self._threads, spec=self.scene.spec)
+    self._sim = sim
 
   def close(self) -> None:
     super().close()

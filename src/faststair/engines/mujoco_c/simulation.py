@@ -6,6 +6,9 @@ mjlab's managers, entities, sensors and every FastStair term reach physics only 
 exactly as mjlab builds them on the CPU (they are the views every consumer already holds) and
 moves the physics under them:
 
+- the envs' `MjData` are of `physics_model`: mjlab's model without its visual meshes, the same
+  physics field by field; the mirrors keep MuJoCo Warp's arrays but only the rest pose's
+  contact and constraint rows, which nothing reads on this engine.
 - ``step()`` / ``forward()``: the rows the managers wrote since the last sync (compared against a
   snapshot, so any in-place write counts) are copied into the envs' `MjData`; `mj_step` /
   `mj_forward` run over the envs in `threads` threads (the bindings release the GIL); then
@@ -32,6 +35,7 @@ from collections import defaultdict
 from concurrent.futures import ThreadPoolExecutor, wait
 
 import mujoco
+import mujoco_warp as mjwarp
 import numpy as np
 import torch
 import warp as wp
@@ -39,6 +43,7 @@ from mjlab.sensor.raycast_sensor import RayCastSensor
 from mjlab.sim.sim import Simulation
 from mjlab.sim.sim_data import WarpBridge
 
+from faststair.engines.mujoco_c.physics_model import physics_model
 from faststair.engines.mujoco_c.terrain_rays import StaticTerrainCaster
 from faststair.utils.errors import FastStairInputError
 
@@ -123,7 +128,7 @@ class MujocoCSimulation(Simulation):
   in contiguous slices.
   """
 
-  def __init__(self, base: Simulation, threads: int) -> None:
+  def __init__(self, base: Simulation, threads: int, spec: mujoco.MjSpec | None = None) -> None:
     from faststair.engines import check_threads
 
     if not str(base.device).startswith("cpu"):
@@ -132,10 +137,26 @@ class MujocoCSimulation(Simulation):
     self.__dict__.update(vars(base))
     self.threads = threads
     n = self.num_envs
-    self._datas = [mujoco.MjData(self._mj_model) for _ in range(n)]
+    # The envs step `physics_model`: mjlab's model without its visual meshes (the same
+    # physics, checked field by field; 0.75 MB less per env for the G1 and a faster mj_step).
+    # Without the `spec` mjlab compiled, the envs step mjlab's model itself.
+    self._physics_model = (
+      self._mj_model if spec is None else physics_model(spec, self._mj_model, self.cfg.mujoco)
+    )
+    self._datas = [mujoco.MjData(self._physics_model) for _ in range(n)]
     bounds = np.linspace(0, n, min(threads, n) + 1).round().astype(int)
     self._slices = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-    self._models = [copy.copy(self._mj_model) for _ in self._slices]
+    self._models = [copy.copy(self._physics_model) for _ in self._slices]
+    # No term reads MuJoCo Warp's contact and constraint arrays here (`_not_mirrored`), so the
+    # mirrors are rebuilt with the fewest contact and constraint rows MuJoCo Warp accepts (the
+    # rest pose's) instead of the task's nconmax / njmax: 0.33 MiB less per env for the G1.
+    self._wp_data = mjwarp.put_data(
+      self._mj_model,
+      self._mj_data,
+      nworld=n,
+      nconmax=max(self._mj_data.ncon, 1),
+      njmax=max(self._mj_data.nefc, 1),
+    )
     for m in self._models:
       # MuJoCo C would put a diverging env back at qpos0 mid-episode and only warn; MuJoCo Warp
       # lets the NaN through, where mjlab's terminations and nan guard see it.
@@ -164,6 +185,11 @@ class MujocoCSimulation(Simulation):
     self.phase_s: defaultdict[str, float] = defaultdict(float)
     """Seconds spent so far in "physics" (the threads), "sync" (torch <-> C) and "rays"."""
     self._push()
+
+  @property
+  def physics_model(self) -> mujoco.MjModel:
+    """The model the envs step (mjlab's ``mj_model`` without its visual meshes)."""
+    return self._physics_model
 
   # Sync between the torch mirrors and C.
 
@@ -277,7 +303,7 @@ class MujocoCSimulation(Simulation):
     super().reset(env_ids)
     ids = range(self.num_envs) if env_ids is None else env_ids.cpu().numpy().ravel()
     for i in ids:
-      mujoco.mj_resetData(self._mj_model, self._datas[int(i)])
+      mujoco.mj_resetData(self._physics_model, self._datas[int(i)])
     self._must_push[np.asarray(ids)] = True
 
   def set_sensor_context(self, ctx) -> None:
