@@ -68,13 +68,32 @@ def test_a_changed_physics_field_is_named(g1_scene):
   spec, model, options = g1_scene
   out = physics_model(spec, model, options)
   visual = visual_mesh_geoms(model)
+  check_same_physics(model, out, visual)
+  mass = out.body_mass[3]
   out.body_mass[3] += 0.1
   with pytest.raises(RuntimeError, match="model.body_mass differs"):
     check_same_physics(model, out, visual)
-  out.body_mass[3] -= 0.1
+  out.body_mass[3] = mass
   out.geom_size[0, 0] += 0.01  # a collision geom, not a visual one
   with pytest.raises(RuntimeError, match="model.geom_size differs"):
     check_same_physics(model, out, visual)
+  out.geom_size[0, 0] = model.geom_size[0, 0]
+  out.opt.timestep *= 2
+  with pytest.raises(RuntimeError, match="model.opt.timestep differs"):
+    check_same_physics(model, out, visual)
+
+
+def test_meshes_a_sensor_sees_are_kept(g1_scene):
+  """A rangefinder's ray hits visual geoms too: then nothing is stripped."""
+  spec, model, options = g1_scene
+  with_ray = spec.copy()
+  with_ray.add_sensor(
+    name="ray", type=mujoco.mjtSensor.mjSENS_RANGEFINDER, objtype=mujoco.mjtObj.mjOBJ_SITE,
+    objname=with_ray.sites[0].name, intprm=[1, 0, 0],
+  )  # fmt: skip
+  ray_model = with_ray.compile()
+  assert visual_mesh_geoms(ray_model).size == 0
+  assert physics_model(with_ray, ray_model) is ray_model
 
 
 def test_a_model_without_visual_meshes_is_kept():
@@ -96,6 +115,6 @@ def test_the_engine_steps_it_and_keeps_small_mirrors():
     assert sim.physics_model.nmesh == 0 and sim.mj_model.nmesh == 35  # renders as before
     # MuJoCo Warp's contact and constraint rows, which no term reads on this engine: the rest
     # pose's, not the task's 1,500 per env.
-    assert sim._wp_data.njmax < cfg.sim.njmax
+    assert sim.wp_data.njmax < cfg.sim.njmax
   finally:
     env.close()

@@ -270,12 +270,6 @@ def oli_entity_spec(path: str | os.PathLike | None = None, visual: bool = True) 
     geom.quat = model.geom_quat[g]
     geom.size = model.geom_aabb[g, 3:]
     spec.body(f"{side}_ankle_roll_link").add_site(name=f"{side}_foot", pos=FOOT_SITE_POS)
-  # MuJoCo (3.11) still fits a geom to the mesh it held at the previous compile: the next
-  # compile after the change makes each hand the mesh's equivalent-inertia box (half sizes
-  # 0.022 x 0.034 x 0.101 m, 8 cm off), not the bounding box set here; later ones give the
-  # spec's box. This compile settles the spec, so every compile of it (mjlab's, the MuJoCo C
-  # engine's) gives the bounding box (tests/robots/test_oli.py).
-  spec.compile()
   spec.add_sensor(
     name="imu_ang_vel", type=mujoco.mjtSensor.mjSENS_GYRO, objtype=mujoco.mjtObj.mjOBJ_SITE,
     objname="imu",
@@ -293,4 +287,11 @@ def oli_entity_spec(path: str | os.PathLike | None = None, visual: bool = True) 
       spec.delete(geom)
     for mesh in list(spec.meshes):
       spec.delete(mesh)
+  # MuJoCo (3.11) still fits a geom to the mesh it held at the previous compile: the next
+  # compile after the change above makes each hand the mesh's equivalent-inertia box (half
+  # sizes 0.022 x 0.034 x 0.101 m, 8 cm off), not the bounding box set there; later ones give
+  # the spec's box. This compile settles the spec, so every compile of it (mjlab's, the MuJoCo
+  # C engine's) gives the bounding box (tests/robots/test_oli.py). Before this, mjlab trained
+  # Oli with the inertia boxes.
+  spec.compile()
   return spec

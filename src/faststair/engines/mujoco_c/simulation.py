@@ -128,7 +128,7 @@ class MujocoCSimulation(Simulation):
   in contiguous slices.
   """
 
-  def __init__(self, base: Simulation, threads: int, spec: mujoco.MjSpec | None = None) -> None:
+  def __init__(self, base: Simulation, threads: int, *, spec: mujoco.MjSpec | None = None) -> None:
     from faststair.engines import check_threads
 
     if not str(base.device).startswith("cpu"):
@@ -137,11 +137,23 @@ class MujocoCSimulation(Simulation):
     self.__dict__.update(vars(base))
     self.threads = threads
     n = self.num_envs
+    # No term reads MuJoCo Warp's contact and constraint arrays here (`_not_mirrored`), so the
+    # mirrors are rebuilt with the fewest contact and constraint rows MuJoCo Warp accepts (the
+    # rest pose's) instead of the task's nconmax / njmax: 0.33 MiB less per env for the G1.
+    self._wp_data = mjwarp.put_data(
+      self._mj_model,
+      self._mj_data,
+      nworld=n,
+      nconmax=max(self._mj_data.ncon, 1),
+      njmax=max(self._mj_data.nefc, 1),
+    )
     # The envs step `physics_model`: mjlab's model without its visual meshes (the same
     # physics, checked field by field; 0.75 MB less per env for the G1 and a faster mj_step).
-    # Without the `spec` mjlab compiled, the envs step mjlab's model itself.
+    # Without the `spec` mjlab compiled, or with mesh variants (whose per-env geom_dataid rows
+    # number mjlab's meshes), the envs step mjlab's model itself.
+    strip = spec is not None and not self.world_to_variant
     self._physics_model = (
-      self._mj_model if spec is None else physics_model(spec, self._mj_model, self.cfg.mujoco)
+      physics_model(spec, self._mj_model, self.cfg.mujoco) if strip else self._mj_model
     )
     self._datas = [mujoco.MjData(self._physics_model) for _ in range(n)]
     bounds = np.linspace(0, n, min(threads, n) + 1).round().astype(int)
@@ -261,6 +273,11 @@ class MujocoCSimulation(Simulation):
     """No CUDA graphs on the CPU."""
 
   def expand_model_fields(self, fields: tuple[str, ...]) -> None:
+    if "geom_dataid" in fields and self._physics_model is not self._mj_model:
+      raise ValueError(
+        "model.geom_dataid per env: the MuJoCo C engine's physics model has no visual meshes, "
+        "so mjlab's mesh ids do not apply to it; run this task on --engine mjlab"
+      )
     super().expand_model_fields(fields)
     self._refresh_model_rows()
 
