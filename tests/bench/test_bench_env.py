@@ -32,3 +32,7 @@ def test_bench_env_prints_the_ratios_last(tmp_path, capsys):
   assert phases["physics"] > 0 and phases["rays"] > 0 and phases["sync"] > 0
   assert phases["managers"] > 0  # the rest of the step: what the engine does not time
   assert saved["tasks"][ours]["planner_ms_per_step"] > 0
+  # Each env's resident memory: positive (its MjData, MuJoCo Warp's arrays, the sensors), and
+  # printed with its task.
+  assert all(t["memory_gib"] > 0 for t in saved["tasks"].values())
+  assert result.tasks[cpu].memory_gib == saved["tasks"][cpu]["memory_gib"]

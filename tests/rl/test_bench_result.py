@@ -45,6 +45,7 @@ OLI_MUJOCO = BenchEnvResult(
       env_steps_per_s=840.0,
       ms_per_step=19.0,
       phase_ms_per_step=PHASES,
+      memory_gib=0.25,
       planner_ms_per_step=1.1,
     ),
   },

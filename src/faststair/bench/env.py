@@ -7,7 +7,8 @@ step (the 37 x 25 elevation-map ray cast, the planner, the swing reference and t
 and the second what the engine changes. On the MuJoCo C engine the step is split into phases:
 physics (`mj_step`/`mj_forward` in the threads), sync (rows written into C and fields copied
 out), rays (the terrain casts) and the rest (mjlab's managers: actions, observations, rewards,
-terminations, events, commands, the planner among them).
+terminations, events, commands, the planner among them). Each task also reports the resident
+host memory its env added to the process (built and stepped), in GiB.
 The planner's ms/step is timed after the throughput, in steps CUDA-synchronised around the
 planner call alone (so the stalls do not bias the throughput). For
 a robot other than the G1 the G1's two tasks are timed too and reported beside it.
@@ -53,8 +54,11 @@ class BenchEnvArgs:
 def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads) -> TaskThroughput:
   import torch
 
+  from faststair.bench.memory import release_freed_memory, resident_bytes
   from faststair.engines import make_env
 
+  release_freed_memory()
+  before = resident_bytes()
   env = make_env(cfg, device, engine=engine, threads=threads)
   env.reset()
   actions = torch.zeros(env.num_envs, env.action_manager.total_action_dim, device=device)
@@ -70,6 +74,8 @@ def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads)
     env.step(actions)
   sync()
   elapsed = time.perf_counter() - start
+  after = resident_bytes()
+  memory_gib = None if before is None or after is None else (after - before) / 2**30
   ms_per_step = 1e3 * elapsed / steps
   phase_ms = None
   if phases is not None:
@@ -91,6 +97,7 @@ def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads)
     ms_per_step=ms_per_step,
     phase_ms_per_step=phase_ms,
     planner_ms_per_step=planner_ms,
+    memory_gib=memory_gib,
   )
 
 
@@ -113,6 +120,8 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotTh
     print(f"[bench env] {name}: building {args.num_envs} envs on {device} ...", flush=True)
     results[name] = r = _throughput(cfg, device, args.steps, args.warmup, on, args.threads)
     extra = f", planner {r.planner_ms_per_step:.2f} ms" if r.planner_ms_per_step is not None else ""
+    if r.memory_gib is not None:
+      extra += f", {r.memory_gib:.2f} GiB resident"
     if r.phase_ms_per_step is not None:
       extra += "; ms per step: " + ", ".join(f"{k} {v:.1f}" for k, v in r.phase_ms_per_step.items())
     print(

@@ -48,3 +48,30 @@ class PeakTensorMemory(TorchDispatchMode):
   def _release(self, key: int, nbytes: int) -> None:
     self._seen.discard(key)
     self.live_bytes -= nbytes
+
+
+def resident_bytes() -> int | None:
+  """This process's resident set size now [bytes] (Linux's /proc; None elsewhere)."""
+  import os
+
+  try:
+    with open("/proc/self/statm") as f:
+      return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+  except (OSError, ValueError, IndexError):
+    return None
+
+
+def release_freed_memory() -> None:
+  """Collect garbage and hand the heap's free pages back to the OS (glibc's ``malloc_trim``),
+  so a later `resident_bytes` difference counts new memory, not memory reused from before."""
+  import ctypes
+  import ctypes.util
+  import gc
+
+  gc.collect()
+  name = ctypes.util.find_library("c")
+  if name is None:
+    return
+  trim = getattr(ctypes.CDLL(name), "malloc_trim", None)
+  if trim is not None:
+    trim(0)

@@ -40,6 +40,10 @@ class TaskThroughput:
   only, else None."""
   planner_ms_per_step: float | None = None
   """The foothold planner's call alone, CUDA-synchronised [ms]; None for a task without it."""
+  memory_gib: float | None = None
+  """Resident host memory the task added to the process, from just before its env was built
+  to the end of its timed steps [GiB] (the earlier tasks' freed memory handed back to the OS
+  first); None where the process's RSS cannot be read."""
 
   def to_json(self) -> dict[str, Any]:
     out: dict[str, Any] = {
@@ -51,6 +55,8 @@ class TaskThroughput:
       out["phase_ms_per_step"] = dict(self.phase_ms_per_step)
     if self.planner_ms_per_step is not None:
       out["planner_ms_per_step"] = self.planner_ms_per_step
+    if self.memory_gib is not None:
+      out["memory_gib"] = self.memory_gib
     return out
 
   @classmethod
@@ -65,6 +71,7 @@ class TaskThroughput:
       ms_per_step=f.number("ms_per_step"),
       phase_ms_per_step=phases,
       planner_ms_per_step=(f.number("planner_ms_per_step") if "planner_ms_per_step" in f else None),
+      memory_gib=f.number("memory_gib") if "memory_gib" in f else None,
     )
 
 
