@@ -159,16 +159,6 @@ class MujocoCSimulation(Simulation):
     bounds = np.linspace(0, n, min(threads, n) + 1).round().astype(int)
     self._slices = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     self._models = [copy.copy(self._physics_model) for _ in self._slices]
-    # No term reads MuJoCo Warp's contact and constraint arrays here (`_not_mirrored`), so the
-    # mirrors are rebuilt with the fewest contact and constraint rows MuJoCo Warp accepts (the
-    # rest pose's) instead of the task's nconmax / njmax: 0.33 MiB less per env for the G1.
-    self._wp_data = mjwarp.put_data(
-      self._mj_model,
-      self._mj_data,
-      nworld=n,
-      nconmax=max(self._mj_data.ncon, 1),
-      njmax=max(self._mj_data.nefc, 1),
-    )
     for m in self._models:
       # MuJoCo C would put a diverging env back at qpos0 mid-episode and only warn; MuJoCo Warp
       # lets the NaN through, where mjlab's terminations and nan guard see it.
