@@ -291,7 +291,7 @@ def oli_entity_spec(path: str | os.PathLike | None = None, visual: bool = True) 
   # compile after the change above makes each hand the mesh's equivalent-inertia box (half
   # sizes 0.022 x 0.034 x 0.101 m, 8 cm off), not the bounding box set there; later ones give
   # the spec's box. This compile settles the spec, so every compile of it (mjlab's, the MuJoCo
-  # C engine's) gives the bounding box (tests/robots/test_oli.py). Before this, mjlab trained
-  # Oli with the inertia boxes.
+  # C engine's) gives the bounding box (tests/robots/test_oli.py). Before this, mjlab's Oli
+  # model had the inertia boxes (no Oli policy had been trained on it).
   spec.compile()
   return spec

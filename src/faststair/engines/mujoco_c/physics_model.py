@@ -66,9 +66,10 @@ def physics_model(
   geoms = stripped.geoms
   if len(geoms) != model.ngeom:
     raise RuntimeError(f"the spec holds {len(geoms)} geoms, its model {model.ngeom}")
+  strip = set(visual.tolist())
   kept_meshes = set()
   for g, geom in enumerate(geoms):
-    if g in visual:
+    if g in strip:
       geom.meshname = ""
       geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
       geom.size = [SPHERE_RADIUS, 0.0, 0.0]
