@@ -113,6 +113,28 @@ CASES = [
     ["eval", "terminations", "--policy", "{ckpt}", "--disturbance-scales", "1", "1.5"],
     r"--disturbance-scales must be in \[0, 1\], got 1.5",
   ),
+  (
+    [
+      "chunk",
+      "run",
+      "pretrain",
+      "--device",
+      "cpu",
+      "--minutes",
+      "5",
+      "--gait-contact-weight",
+      "20",
+    ],
+    r"--gait-contact-weight must be in \[0, 10\], got 20",
+  ),
+  (
+    ["train", "pretrain", "--device", "cpu", "--ppo.epochs", "0"],
+    "--ppo.epochs must be an integer",
+  ),
+  (
+    ["train", "pretrain", "--device", "cpu", "--ppo.schedule", "fixed", "--ppo.desired-kl", "0.02"],
+    "--ppo.desired-kl 0.02 needs the adaptive schedule",
+  ),
   (["eval", "terminations", "--policy", "{ckpt}", "--num-robots", "0"], "--num-robots must be"),
   (["eval", "terminations", "--policy", "{dir}/none.pt"], "none.pt: no such checkpoint"),
   (["pipeline", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),

@@ -15,8 +15,10 @@ import yaml
 
 from faststair.rl.chunk import ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
+from faststair.rl.ppo_cfg import PpoSettings
 from faststair.rl.progress import read_progress
 from faststair.rl.train import TrainPretrainArgs
+from faststair.tasks.stairs_env_cfg import GAIT_CONTACT_TERM
 
 REPO = Path(__file__).resolve().parents[2]
 RETURN_LIMIT = 16 * 2**20  # a device call returns at most 8 files of 16 MiB each
@@ -83,8 +85,13 @@ def flow(tmp_path_factory):
   assert not (stage / "kind.json").exists()
   card1 = (stage / "MODEL_CARD.md").read_text()
   (stage / "contract.json").rename(stage / "kind.json")
-  # The script passes what follows MINUTES to `chunk run`: the second chunk at half the pushes.
-  log2 = _chunk(tmp, "out2", iterations=4, bench_steps=0, options=["--disturbance-scale", "0.5"])
+  # The script passes what follows MINUTES to `chunk run`: the second chunk at half the pushes,
+  # with the gait-contact reward and two PPO settings changed.
+  log2 = _chunk(tmp, "out2", iterations=4, bench_steps=0, options=[
+      "--disturbance-scale", "0.5", "--gait-contact-weight", "0.5",
+      "--ppo.mini-batches", "2", "--ppo.learning-rate", "2e-4",
+    ],
+  )  # fmt: skip
   commit_chunk(tmp / "out2", tmp / "checkpoints" / "g1")
   return tmp, first, card1, log1, log2
 
@@ -122,9 +129,18 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   # A resumed chunk keeps the checkpoint's actor (its init options did nothing), and trained
   # with the scale it was given: the resolved env config it dumped has the halved kicks.
   assert report.recipe == ChunkRecipe(
-    init_std=None, output_init_gain=None, update_precision="fp32", disturbance_scale=0.5
-  )
-  env_yaml = _read_resolved(tmp / "work" / "run" / "pretrain" / "params" / "env.yaml")
+    init_std=None, output_init_gain=None, update_precision="fp32", disturbance_scale=0.5,
+    gait_contact_weight=0.5, ppo=PpoSettings(mini_batches=2, learning_rate=2e-4),
+  )  # fmt: skip
+  params = tmp / "work" / "run" / "pretrain" / "params"
+  env_yaml = _read_resolved(params / "env.yaml")
+  assert env_yaml["rewards"][GAIT_CONTACT_TERM]["weight"] == 0.5
+  agent = _read_resolved(params / "agent.yaml")["algorithm"]
+  assert (agent["num_mini_batches"], agent["learning_rate"]) == (2, 2e-4)
+  # The rate asked for replaced the one the checkpoint recorded; the first resumed update
+  # (moments only) leaves it as it is.
+  (first,) = (r for r in read_progress(tmp / "out2" / "progress.csv") if r.iteration == 2)
+  assert first.learning_rate == pytest.approx(2e-4)
   kicks = env_yaml["events"]["push_robot"]["params"]["velocity_range"]
   assert list(kicks["x"]) == [-0.25, 0.25]
   assert list(env_yaml["events"]["force_impulse"]["params"]["force_range"]) == [-30.0, 30.0]
@@ -140,7 +156,10 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert "engine of the latest chunk: `mujoco` (MuJoCo C in threads" in card  # a CPU chunk
   assert "| 0-1 |" in card and "| 2-3 |" in card
   assert "new actor: init std 1, output gain 1; update fp32; disturbances x1 |" in card
-  assert "actor from the checkpoint; update fp32; disturbances x0.5 |" in card
+  assert (
+    "actor from the checkpoint; update fp32; disturbances x0.5; gait contact 0.5; "
+    "PPO mini_batches=2, learning_rate=0.0002 |"
+  ) in card
   # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
   px = figure(stage / "curve.png", size=(1280, 240), colours=("C0",))
   assert px.share("C0") > 4 * 100 / (1280 * 240)  # at least ~100 px of line per panel

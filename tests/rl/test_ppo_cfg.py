@@ -52,3 +52,44 @@ def test_rollout_and_discount_horizons_are_kept_in_seconds_at_100_hz():
   # The discount over one second: 0.99^50 at 50 Hz, the same product at 100 Hz.
   assert at_100.algorithm.gamma**100 == pytest.approx(at_50.algorithm.gamma**50)
   assert at_100.algorithm.lam**100 == pytest.approx(at_50.algorithm.lam**50)
+
+
+def test_ppo_settings_change_only_what_they_name():
+  from faststair.rl.ppo_cfg import PpoSettings
+
+  recipe = stairs_ppo_cfg("pretrain")
+  cfg = PpoSettings(rollout_steps=48, epochs=3, desired_kl=0.02).apply(stairs_ppo_cfg("pretrain"))
+  assert (cfg.num_steps_per_env, cfg.algorithm.num_learning_epochs) == (48, 3)
+  assert cfg.algorithm.desired_kl == 0.02 and cfg.algorithm.schedule == "adaptive"
+  assert cfg.algorithm.num_mini_batches == recipe.algorithm.num_mini_batches == 4
+  assert cfg.algorithm.learning_rate == recipe.algorithm.learning_rate == 1e-3
+  fixed = PpoSettings(schedule="fixed", learning_rate=3e-4).apply(stairs_ppo_cfg("pretrain"))
+  # A fixed rate: no KL target for rsl_rl to adapt to (it would skip its KL estimate).
+  assert (fixed.algorithm.schedule, fixed.algorithm.learning_rate) == ("fixed", 3e-4)
+  assert fixed.algorithm.desired_kl is None
+  assert PpoSettings().apply(stairs_ppo_cfg("pretrain")) == recipe
+
+
+def test_ppo_settings_round_trip_and_refuse_bad_values():
+  from faststair.rl.ppo_cfg import PpoSettings
+  from faststair.utils.errors import FastStairInputError
+  from faststair.utils.fields import FieldError
+
+  s = PpoSettings(mini_batches=2, learning_rate=2e-4, schedule="fixed")
+  assert PpoSettings.from_json(s.to_json()) == s
+  assert s.summary() == "mini_batches=2, learning_rate=0.0002, schedule=fixed"
+  assert PpoSettings().summary() == "recipe"
+  for bad, match in (
+    (PpoSettings(epochs=0), r"--ppo.epochs must be an integer >= 1, got 0"),
+    (PpoSettings(learning_rate=0.0), r"--ppo.learning-rate must be in \(0, 1\], got 0.0"),
+    (PpoSettings(desired_kl=float("nan")), r"--ppo.desired-kl must be in \(0, 1\], got nan"),
+    (PpoSettings(schedule="fixed", desired_kl=0.02), "needs the adaptive schedule"),
+  ):
+    with pytest.raises(FastStairInputError, match=match):
+      bad.check()
+  with pytest.raises(FastStairInputError, match="--ppo.mini-batches 100 is more than a rollout"):
+    PpoSettings(mini_batches=100, rollout_steps=24).check(num_envs=2)
+  with pytest.raises(FieldError, match="ppo.epochs must be an integer >= 1, got 0"):
+    PpoSettings.from_json({"epochs": 0})
+  with pytest.raises(FieldError, match=r"ppo has unknown fields \['lr'\]"):
+    PpoSettings.from_json({"lr": 1e-3})

@@ -13,8 +13,9 @@ from faststair.planner import stance_foot, swing_foot
 class _ScriptedCommand:
   """The foothold command's read side, on scripted values."""
 
-  def __init__(self, feet_w, swing_left, desired_w):
+  def __init__(self, feet_w, swing_left, desired_w, phase=None):
     self._feet, self.swing_left, self.desired_w = feet_w, swing_left, desired_w
+    self.phase = phase
 
   def feet_w(self):
     return self._feet
@@ -31,18 +32,22 @@ def _scripted_env(**state):
   robot data (root_link_pos_w, root_link_quat_w, root_link_lin_vel_w, qfrc_actuator, actuator_force,
   joint_vel, joint_acc, projected_gravity_b, qvel), actions (action, prev_action,
   prev_prev_action), twist [B, 3], feet_w [B, 2, 3], swing_left [B], desired_w [B, 3],
-  foot_forces [B, 2, 3], step_dt."""
+  phase [B] (the gait clock's), foot_forces [B, 2, 3], foot_found [B, 2] (contacts per foot),
+  step_dt."""
   from types import SimpleNamespace as NS
 
   from mjlab.managers.scene_entity_config import SceneEntityCfg
 
   b = state["root_link_pos_w"].shape[0]
-  data = NS(**{k: state[k] for k in state if k not in ("twist", "step_dt", "actions")})
+  data = NS(**{k: state[k] for k in state if k not in ("twist", "step_dt", "actions", "phase")})
   data.data = NS(qvel=state.get("qvel", torch.zeros(b, 6)))
   data.indexing = NS(free_joint_v_adr=torch.arange(6))
   robot = NS(data=data)
-  cmd = _ScriptedCommand(state.get("feet_w"), state.get("swing_left"), state.get("desired_w"))
-  sensors = {"feet_ground_contact": NS(data=NS(force=state.get("foot_forces")))}
+  cmd = _ScriptedCommand(
+    state.get("feet_w"), state.get("swing_left"), state.get("desired_w"), state.get("phase")
+  )
+  feet = NS(force=state.get("foot_forces"), found=state.get("foot_found"))
+  sensors = {"feet_ground_contact": NS(data=feet)}
   scene = {"robot": robot, **sensors}
   commands = NS(get_term=lambda name: cmd, get_command=lambda name: state.get("twist"))
   actions = NS(**state.get("actions", {}))

@@ -1,4 +1,5 @@
-"""Table I's 11 terms, each on a scripted state against a value computed by hand.
+"""Table I's 11 terms and the CPU recipe's gait-contact term, each on a scripted state against a
+value computed by hand.
 
 The functions are the ones the stair task wires (`stairs_env_cfg._rewards`); the state is
 written by hand into a stand-in env (`scripted_env` in conftest), so every number below can
@@ -199,3 +200,56 @@ def test_foothold_reward_is_exp_of_minus_ten_times_the_distance(state, scripted_
   state["desired_w"] = state["feet_w"][:, 0] + torch.tensor([0.03, 0.04, 0.0])
   r = mdp.foothold_tracking_exp(scripted_env(**state))
   torch.testing.assert_close(r, torch.full((B,), math.exp(-0.5)))
+
+
+def test_gait_contact_counts_the_feet_that_agree_with_the_clock(state, scripted_env):
+  # Robot 0 steps with the clock (left foot up in mid left swing), robot 1 stands on both feet.
+  state["twist"] = torch.tensor([[0.5, 0.0, 0.0]] * B)
+  state["phase"] = torch.full((B,), 0.25)  # half-way through the left swing
+  state["foot_found"] = torch.tensor([[0.0, 2.0], [1.0, 3.0]])
+  r = mdp.gait_contact_phase_match(scripted_env(**state))
+  torch.testing.assert_close(r, torch.tensor([1.0, 0.5]))
+  # 0.02 into the half cycle is 4 % of the swing, inside the 15 % double-support band: a swing
+  # foot still down agrees; at 0.48 (96 %) too. The stance foot in the air never agrees.
+  state["phase"] = torch.tensor([0.02, 0.48])
+  state["foot_found"] = torch.tensor([[1.0, 1.0], [1.0, 0.0]])
+  r = mdp.gait_contact_phase_match(scripted_env(**state))
+  torch.testing.assert_close(r, torch.tensor([1.0, 0.5]))
+  # The right foot's swing (phi >= 1/2): its contact is now the wrong one.
+  state["phase"] = torch.full((B,), 0.75)
+  state["swing_left"] = torch.zeros(B, dtype=torch.bool)
+  state["foot_found"] = torch.tensor([[0.0, 2.0], [2.0, 0.0]])
+  r = mdp.gait_contact_phase_match(scripted_env(**state))
+  torch.testing.assert_close(r, torch.tensor([0.0, 1.0]))
+
+
+def test_gait_contact_under_a_standing_command_wants_both_feet_down(state, scripted_env):
+  # |v_xy| = 0.05 and |w_z| = 0.08, both under the 0.1 threshold; a yaw command of 0.3 is not.
+  state["twist"] = torch.tensor([[0.03, 0.04, 0.08], [0.0, 0.0, 0.3]])
+  state["phase"] = torch.full((B,), 0.25)
+  state["foot_found"] = torch.tensor([[1.0, 1.0], [1.0, 1.0]])
+  r = mdp.gait_contact_phase_match(scripted_env(**state))
+  torch.testing.assert_close(r, torch.tensor([1.0, 0.5]))
+  state["foot_found"] = torch.tensor([[0.0, 1.0], [0.0, 1.0]])
+  r = mdp.gait_contact_phase_match(scripted_env(**state))
+  torch.testing.assert_close(r, torch.tensor([0.5, 1.0]))
+
+
+def test_gait_contact_is_added_only_with_a_weight():
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import (
+    GAIT_CONTACT_TERM,
+    add_gait_contact_reward,
+    stairs_env_cfg,
+  )
+  from faststair.utils.errors import FastStairInputError
+
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  assert GAIT_CONTACT_TERM not in add_gait_contact_reward(cfg, 0.0).rewards
+  term = add_gait_contact_reward(cfg, 0.5).rewards[GAIT_CONTACT_TERM]
+  assert (term.func, term.weight) == (mdp.gait_contact_phase_match, 0.5)
+  for bad in (-0.1, 11.0, float("nan")):
+    with pytest.raises(
+      FastStairInputError, match=rf"--gait-contact-weight must be in \[0, 10\], got {bad}"
+    ):
+      add_gait_contact_reward(cfg, bad)

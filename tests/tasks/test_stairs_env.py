@@ -195,3 +195,21 @@ def test_disturbances_scale_in_magnitude_not_in_timing():
   assert same.events["push_robot"].params == kick.params
   with pytest.raises(ValueError, match="got 1.5"):
     scale_disturbances(full, 1.5)
+
+
+def test_the_feet_contact_sensor_lists_the_feet_as_the_clock_does(env):
+  # The gait-contact term reads contact column 0 as the left foot and 1 as the right one, the
+  # foothold command's order (its foot sites): each column's body carries that foot's site.
+  import mujoco
+
+  from faststair.robots import robot_spec
+
+  model = env.sim.mj_model
+  sensor = env.scene["feet_ground_contact"]
+  sites = robot_spec("g1").foot_sites
+  assert len(sensor.primary_names) == len(sites) == 2
+  for body, site in zip(sensor.primary_names, sites, strict=True):
+    site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"robot/{site}")
+    assert site_id >= 0, site
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.site_bodyid[site_id])
+    assert name == f"robot/{body}"

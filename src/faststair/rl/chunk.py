@@ -26,9 +26,15 @@ from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.bench_result import BenchEnvResult
 from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import PolicyContract, contract_path
+from faststair.rl.ppo_cfg import PpoSettings
 from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, read_progress
-from faststair.tasks.stages import Stage, check_disturbance_scale, stage_spec
+from faststair.tasks.stages import (
+  Stage,
+  check_disturbance_scale,
+  check_gait_contact_weight,
+  stage_spec,
+)
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 from faststair.utils.fields import FieldError, Fields, read_json, reading
@@ -58,6 +64,10 @@ class ChunkRecipe:
   """`--output-init-gain` of the actor it created; None likewise."""
   update_precision: UpdatePrecision
   disturbance_scale: float
+  gait_contact_weight: float = 0.0
+  """`--gait-contact-weight` (chunks before it recorded none: 0, the recipe)."""
+  ppo: PpoSettings = PpoSettings()
+  """`--ppo.*` (chunks before them recorded none: the recipe's)."""
 
   @classmethod
   def of(cls, args: ChunkRunArgs, *, fresh_actor: bool) -> ChunkRecipe:
@@ -72,7 +82,19 @@ class ChunkRecipe:
       output_init_gain=args.output_init_gain if fresh_actor else None,
       update_precision=args.update_precision,
       disturbance_scale=args.disturbance_scale,
+      gait_contact_weight=args.gait_contact_weight,
+      ppo=args.ppo,
     )
+
+  def to_json(self) -> dict:
+    """The fields; the gait weight and the PPO settings only where they differ from the
+    recipe's, so a report written before they existed reads and writes back unchanged."""
+    data = asdict(self)
+    if self.gait_contact_weight == 0.0:
+      del data["gait_contact_weight"]
+    if self.ppo == PpoSettings():
+      del data["ppo"]
+    return data
 
   @classmethod
   def from_json(cls, data: dict, path: str = "recipe") -> ChunkRecipe:
@@ -85,6 +107,8 @@ class ChunkRecipe:
       output_init_gain=f.number_or_none("output_init_gain"),
       update_precision=f.choice("update_precision", UPDATE_PRECISIONS),
       disturbance_scale=f.number("disturbance_scale"),
+      gait_contact_weight=f.number("gait_contact_weight") if "gait_contact_weight" in f else 0.0,
+      ppo=PpoSettings.from_json(f.raw("ppo"), f.name("ppo")) if "ppo" in f else PpoSettings(),
     )
     for key in ("init_std", "output_init_gain"):
       value = getattr(recipe, key)
@@ -94,6 +118,10 @@ class ChunkRecipe:
       raise FieldError(
         f"{f.name('disturbance_scale')} must be in [0, 1], got {data['disturbance_scale']}"
       )
+    try:
+      check_gait_contact_weight(recipe.gait_contact_weight, f.name("gait_contact_weight"))
+    except FastStairInputError as e:
+      raise FieldError(str(e)) from None
     return recipe
 
   def summary(self) -> str:
@@ -103,7 +131,10 @@ class ChunkRecipe:
       if self.init_std is None
       else f"new actor: init std {self.init_std:g}, output gain {self.output_init_gain:g}"
     )
-    return f"{actor}; update {self.update_precision}; disturbances x{self.disturbance_scale:g}"
+    gait = f"; gait contact {self.gait_contact_weight:g}" if self.gait_contact_weight else ""
+    ppo = f"; PPO {self.ppo.summary()}" if self.ppo != PpoSettings() else ""
+    disturbances = f"disturbances x{self.disturbance_scale:g}"
+    return f"{actor}; update {self.update_precision}; {disturbances}{gait}{ppo}"
 
 
 @dataclass(kw_only=True)
@@ -151,6 +182,8 @@ class ChunkReport:
     data = asdict(self)
     if self.recipe is None:  # as the reports from before the field have it
       del data["recipe"]
+    else:
+      data["recipe"] = self.recipe.to_json()
     return data
 
   @classmethod
@@ -238,6 +271,10 @@ class ChunkRunArgs:
   """`faststair train --update-precision`."""
   disturbance_scale: float = 1.0
   """`faststair train --disturbance-scale`: the pushes' and impulses' magnitudes, in [0, 1]."""
+  gait_contact_weight: float = 0.0
+  """`faststair train --gait-contact-weight` (0: the recipe, no such term)."""
+  ppo: PpoSettings = PpoSettings()
+  """`faststair train --ppo.*`: PPO settings that differ from the recipe's."""
   verbose: bool = False
   """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
@@ -331,6 +368,8 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   if not args.minutes > 0:
     raise FastStairInputError(f"--minutes must be > 0, got {args.minutes}")
   check_disturbance_scale(args.disturbance_scale)
+  check_gait_contact_weight(args.gait_contact_weight)
+  args.ppo.check(args.num_envs)
   if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before any training, not at commit.
@@ -376,6 +415,8 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     output_init_gain=args.output_init_gain,
     update_precision=args.update_precision,
     disturbance_scale=args.disturbance_scale,
+    gait_contact_weight=args.gait_contact_weight,
+    ppo=args.ppo,
     save_interval=50,
     max_minutes=train_min,
     verbose=args.verbose,

@@ -43,6 +43,12 @@ class FastStairPPO(PPO):
     self.update_precision = update_precision
     self._moments_only = False
 
+  def set_learning_rate(self, learning_rate: float) -> None:
+    """Continue at `learning_rate` (the adaptive schedule, if on, adapts it from there)."""
+    self.learning_rate = float(learning_rate)
+    for group in self.optimizer.param_groups:
+      group["lr"] = self.learning_rate
+
   def refill_moments(self, learning_rate: float) -> None:
     """Restore `learning_rate` (the adaptive schedule's value the checkpoint recorded) and
     make the next `update` a moments-only one."""

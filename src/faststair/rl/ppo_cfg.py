@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Literal
 
 from mjlab.rl import RslRlModelCfg, RslRlOnPolicyRunnerCfg, RslRlPpoAlgorithmCfg
 
 from faststair.rl.precision import UpdatePrecision
 from faststair.tasks.stages import Stage, stage_spec
+from faststair.utils.errors import FastStairInputError
+from faststair.utils.fields import FieldError, Fields
 
 EXPERT_HIDDEN = (512, 256, 128)
 """Hidden layers of an expert (and of the stage-1 policy): mjlab's G1 velocity networks."""
@@ -32,8 +35,119 @@ class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
   ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements)."""
 
 
+Schedule = Literal["adaptive", "fixed"]
+SCHEDULES: tuple[Schedule, ...] = ("adaptive", "fixed")
+
+
+@dataclass(kw_only=True, frozen=True)
+class PpoSettings:
+  """PPO settings a run may change, each None for the recipe's (`stairs_ppo_cfg`). Run options,
+  not part of the policy: a resume may change them, and ``params/agent.yaml`` records what took
+  effect. docs/learning.md gives the sweep the CPU recipe's values come from."""
+
+  rollout_steps: int | None = None
+  """Env steps each env collects per iteration (the recipe: 24 at 50 Hz, 0.48 s)."""
+  mini_batches: int | None = None
+  """Mini-batches per epoch (the recipe: 4)."""
+  epochs: int | None = None
+  """Passes over each rollout (the recipe: 5)."""
+  learning_rate: float | None = None
+  """Adam's step size; with the adaptive schedule the one it starts from. Unset, a resume
+  continues at the rate its checkpoint recorded (the recipe: 1e-3 fresh, 3e-4 fine-tuning)."""
+  desired_kl: float | None = None
+  """The adaptive schedule's KL target per mini-batch step (the recipe: 0.01): the rate is
+  divided by 1.5 above twice it and multiplied by 1.5 below half of it, within [1e-5, 1e-2]."""
+  schedule: Schedule | None = None
+  """adaptive (the recipe) or fixed (the learning rate stays as given)."""
+
+  def check(self, num_envs: int | None = None) -> None:
+    """Raise `FastStairInputError` naming the first bad value (before any env is built)."""
+    for option, value in (
+      ("rollout-steps", self.rollout_steps),
+      ("mini-batches", self.mini_batches),
+      ("epochs", self.epochs),
+    ):
+      if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+        raise FastStairInputError(f"--ppo.{option} must be an integer >= 1, got {value!r}")
+    for option, value, hi in (
+      ("learning-rate", self.learning_rate, 1.0),
+      ("desired-kl", self.desired_kl, 1.0),
+    ):
+      if value is not None and not 0 < value <= hi:
+        raise FastStairInputError(f"--ppo.{option} must be in (0, {hi:g}], got {value}")
+    if self.schedule is not None and self.schedule not in SCHEDULES:
+      raise FastStairInputError(f"--ppo.schedule must be one of {SCHEDULES}, got {self.schedule!r}")
+    if self.schedule == "fixed" and self.desired_kl is not None:
+      raise FastStairInputError(
+        f"--ppo.desired-kl {self.desired_kl} needs the adaptive schedule, got --ppo.schedule fixed"
+      )
+    if num_envs is not None and self.mini_batches is not None:
+      samples = num_envs * (self.rollout_steps or REFERENCE_ROLLOUT_STEPS)
+      if self.mini_batches > samples:
+        raise FastStairInputError(
+          f"--ppo.mini-batches {self.mini_batches} is more than a rollout's {samples} samples"
+        )
+
+  def apply(self, cfg: RslRlOnPolicyRunnerCfg) -> RslRlOnPolicyRunnerCfg:
+    """Set the given settings on `cfg` (in place; returns it)."""
+    self.check()
+    if self.rollout_steps is not None:
+      cfg.num_steps_per_env = self.rollout_steps
+    alg = cfg.algorithm
+    for name, value in (
+      ("num_mini_batches", self.mini_batches),
+      ("num_learning_epochs", self.epochs),
+      ("learning_rate", self.learning_rate),
+      ("desired_kl", self.desired_kl),
+      ("schedule", self.schedule),
+    ):
+      if value is not None:
+        setattr(alg, name, value)
+    if alg.schedule == "fixed":
+      alg.desired_kl = None  # rsl_rl then skips the KL estimate it would only log
+    return cfg
+
+  def summary(self) -> str:
+    """The changed settings, ``name=value`` (``recipe`` when none is)."""
+    changed = [
+      f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+      for k, v in asdict(self).items()
+      if v is not None
+    ]
+    return ", ".join(changed) or "recipe"
+
+  def to_json(self) -> dict:
+    return asdict(self)
+
+  @classmethod
+  def from_json(cls, data: object, path: str = "ppo") -> PpoSettings:
+    f = Fields(data, path)
+    unknown = set(f.keys()) - set(asdict(cls()))
+    if unknown:
+      raise FieldError(f"{path} has unknown fields {sorted(unknown)}")
+
+    def opt(key, read):
+      return None if key not in f or f.raw(key) is None else read(key)
+
+    settings = cls(
+      rollout_steps=opt("rollout_steps", lambda k: f.integer(k, minimum=1)),
+      mini_batches=opt("mini_batches", lambda k: f.integer(k, minimum=1)),
+      epochs=opt("epochs", lambda k: f.integer(k, minimum=1)),
+      learning_rate=opt("learning_rate", f.number),
+      desired_kl=opt("desired_kl", f.number),
+      schedule=opt("schedule", lambda k: f.choice(k, SCHEDULES)),
+    )
+    try:
+      settings.check()
+    except FastStairInputError as e:
+      raise FieldError(f"{path}: {e}") from None
+    return settings
+
+
 REFERENCE_CONTROL_DT = 0.02
 """The policy period [s] the PPO settings below were tuned at (mjlab's G1, 50 Hz)."""
+REFERENCE_ROLLOUT_STEPS = 24
+"""Env steps per env per iteration at `REFERENCE_CONTROL_DT` (0.48 s)."""
 
 
 def stairs_ppo_cfg(
@@ -78,7 +192,7 @@ def stairs_ppo_cfg(
     logger="tensorboard",
     upload_model=False,
     save_interval=50,
-    num_steps_per_env=round(24 / ratio),
+    num_steps_per_env=round(REFERENCE_ROLLOUT_STEPS / ratio),
     max_iterations=20_000,
   )
   from faststair.rl.lora import DualExpertCritic, DualExpertModel, class_path

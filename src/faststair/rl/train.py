@@ -27,10 +27,16 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
+from faststair.rl.ppo_cfg import PpoSettings
 from faststair.rl.precision import UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
 from faststair.robots import RobotDescription, robot_spec
-from faststair.tasks.stages import Stage, check_disturbance_scale, stage_spec
+from faststair.tasks.stages import (
+  Stage,
+  check_disturbance_scale,
+  check_gait_contact_weight,
+  stage_spec,
+)
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.lock import run_dir_lock
@@ -67,9 +73,16 @@ class TrainArgs:
   (mjlab's kicks, FastStair's impulses); less is a lever for small sample budgets
   (docs/learning.md). A run option: a resume may change it, and the resolved env config
   records it."""
+  gait_contact_weight: float = 0.0
+  """Weight of the gait-contact reward (each foot's ground contact against the gait clock,
+  `gait_contact_phase_match`), in [0, 10]; 0 (the recipe) leaves the term out. Not a Table I
+  term: a lever for a policy that stands instead of stepping (docs/learning.md). A run option:
+  a resume may change it, and the resolved env config records it."""
   update_precision: UpdatePrecision = "fp32"
   """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
   weights stay fp32). A run option, not part of the policy: a resume may change it."""
+  ppo: PpoSettings = PpoSettings()
+  """PPO settings that differ from the recipe's (run options: a resume may change them)."""
   save_interval: int = 50
   """Iterations between checkpoints (the final one is always written)."""
   gpu_ids: GpuIds = "auto"
@@ -201,6 +214,8 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
     if value is not None and not 0 < value <= 10:
       raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
   check_disturbance_scale(args.disturbance_scale)
+  check_gait_contact_weight(args.gait_contact_weight)
+  args.ppo.check(args.num_envs)
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise FastStairInputError(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
@@ -273,6 +288,9 @@ def _train_stage(
     vec_env, asdict(agent_cfg), str(stage_dir), device, verbose=args.verbose, hooks=hooks
   )
   _initialise(runner, stage, args, inits, previous if start_iter else None, device)
+  if args.ppo.learning_rate is not None:
+    # A resume restored its checkpoint's adapted rate: the rate asked for replaces it.
+    runner.alg.set_learning_rate(args.ppo.learning_rate)
   if rank == 0:
     restart_at(stage_dir / PROGRESS_FILE, start_iter)
   runner.learn(num_learning_iterations=args.iterations - start_iter, init_at_random_ep_len=True)
@@ -329,10 +347,15 @@ def _stage_cfgs(
 ):
   """The env and PPO configs of this process's run of `stage` (resolved: both are dumped)."""
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
-  from faststair.tasks.stairs_env_cfg import scale_disturbances, stairs_env_cfg
+  from faststair.tasks.stairs_env_cfg import (
+    add_gait_contact_reward,
+    scale_disturbances,
+    stairs_env_cfg,
+  )
 
   rank, _, _ = worker_rank()
   env_cfg = scale_disturbances(stairs_env_cfg(robot, stage), args.disturbance_scale)
+  env_cfg = add_gait_contact_reward(env_cfg, args.gait_contact_weight)
   env_cfg.scene.num_envs = args.num_envs
   # Each GPU worker its own seed, as in mjlab's train (different rollouts per rank), and each
   # resume another one: a chunked run would otherwise replay the same random streams.
@@ -353,6 +376,7 @@ def _stage_cfgs(
       "init_std": args.init_std,
     }
   agent_cfg.algorithm.update_precision = args.update_precision
+  args.ppo.apply(agent_cfg)
   agent_cfg.seed = env_cfg.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval

@@ -130,6 +130,18 @@ def stage_spec(stage: str) -> StageSpec:
   return STAGE_SPECS[stage]  # type: ignore[index]
 
 
+MAX_GAIT_CONTACT_WEIGHT = 10.0
+"""Largest `--gait-contact-weight` taken: Table I's strongest positive weight is ~1."""
+
+
+def check_gait_contact_weight(weight: float, option: str = "--gait-contact-weight") -> float:
+  """`weight` of the gait-contact reward (`stairs_env_cfg.add_gait_contact_reward`) if it lies
+  in [0, MAX_GAIT_CONTACT_WEIGHT]; else a `FastStairInputError` naming `option` and the value."""
+  if not 0.0 <= weight <= MAX_GAIT_CONTACT_WEIGHT:
+    raise FastStairInputError(f"{option} must be in [0, {MAX_GAIT_CONTACT_WEIGHT:g}], got {weight}")
+  return weight
+
+
 def check_disturbance_scale(scale: float, option: str = "--disturbance-scale") -> float:
   """`scale` of the training's disturbances (`stairs_env_cfg.scale_disturbances`) if it lies in
   [0, 1]; else a `FastStairInputError` naming `option` and the value (NaN included)."""

@@ -38,6 +38,7 @@ from faststair.tasks.stages import (
   TABLE_I,
   Stage,
   check_disturbance_scale,
+  check_gait_contact_weight,
   stage_spec,
 )
 from faststair.terrain.generators import (
@@ -359,6 +360,25 @@ def scale_disturbances(cfg: ManagerBasedRlEnvCfg, scale: float) -> ManagerBasedR
     for key in ("force_range", "torque_range"):
       lo, hi = params[key]
       params[key] = (lo * scale, hi * scale)
+  return cfg
+
+
+GAIT_CONTACT_TERM = "gait_contact"
+"""The reward term `add_gait_contact_reward` adds (mjlab's baseline side, not Table I's)."""
+
+
+def add_gait_contact_reward(cfg: ManagerBasedRlEnvCfg, weight: float) -> ManagerBasedRlEnvCfg:
+  """Add the gait-contact reward `mdp.gait_contact_phase_match` at `weight` (in place; returns
+  `cfg`); 0 leaves the config as it is (the recipe).
+
+  A lever of the CPU recipe, beside Table I: the paper's stage 1 starts from its group's
+  gait-adaptive baseline, whose policy is paid for stepping with its clock; this task's
+  policy observes the clock, but only the swing terms (penalties a standing robot never pays)
+  and the tracking term speak of stepping. docs/learning.md gives the evidence.
+  """
+  check_gait_contact_weight(weight)
+  if weight > 0.0:
+    cfg.rewards[GAIT_CONTACT_TERM] = RewardTermCfg(func=mdp.gait_contact_phase_match, weight=weight)
   return cfg
 
 
