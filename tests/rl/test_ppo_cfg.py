@@ -81,14 +81,24 @@ def test_ppo_settings_round_trip_and_refuse_bad_values():
   assert PpoSettings().summary() == "recipe"
   for bad, match in (
     (PpoSettings(epochs=0), r"--ppo.epochs must be an integer >= 1, got 0"),
-    (PpoSettings(learning_rate=0.0), r"--ppo.learning-rate must be in \(0, 1\], got 0.0"),
+    (
+      PpoSettings(learning_rate=0.0, schedule="fixed"),
+      r"--ppo.learning-rate must be in \(0, 1\], got 0.0",
+    ),
     (PpoSettings(desired_kl=float("nan")), r"--ppo.desired-kl must be in \(0, 1\], got nan"),
     (PpoSettings(schedule="fixed", desired_kl=0.02), "needs the adaptive schedule"),
   ):
     with pytest.raises(FastStairInputError, match=match):
       bad.check()
-  with pytest.raises(FastStairInputError, match="--ppo.mini-batches 100 is more than a rollout"):
-    PpoSettings(mini_batches=100, rollout_steps=24).check(num_envs=2)
+  # The adaptive schedule's bounds are rsl_rl's; a fixed rate may lie outside them.
+  with pytest.raises(FastStairInputError, match=r"in \[1e-05, 0.01\] under the adaptive sch"):
+    PpoSettings(learning_rate=0.05).check()
+  PpoSettings(learning_rate=0.05, schedule="fixed").check()
+  # Against the resolved rollout: 2 envs x 24 steps are 48 samples (x 48 at Oli's 100 Hz: 96).
+  with pytest.raises(FastStairInputError, match=r"mini-batches 50 is more than a rollout's 48 s"):
+    PpoSettings(mini_batches=50).apply(stairs_ppo_cfg("pretrain"), num_envs=2)
+  oli = stairs_ppo_cfg("pretrain", "oli", control_dt=0.01)
+  assert PpoSettings(mini_batches=50).apply(oli, num_envs=2).algorithm.num_mini_batches == 50
   with pytest.raises(FieldError, match="ppo.epochs must be an integer >= 1, got 0"):
     PpoSettings.from_json({"epochs": 0})
   with pytest.raises(FieldError, match=r"ppo has unknown fields \['lr'\]"):

@@ -223,16 +223,17 @@ def test_gait_contact_counts_the_feet_that_agree_with_the_clock(state, scripted_
   torch.testing.assert_close(r, torch.tensor([0.0, 1.0]))
 
 
-def test_gait_contact_under_a_standing_command_wants_both_feet_down(state, scripted_env):
-  # |v_xy| = 0.05 and |w_z| = 0.08, both under the 0.1 threshold; a yaw command of 0.3 is not.
-  state["twist"] = torch.tensor([[0.03, 0.04, 0.08], [0.0, 0.0, 0.3]])
+def test_gait_contact_ignores_the_twist_command(state, scripted_env):
+  # The clock runs under a zero command too (a step in place, as the foothold term asks): the
+  # same contacts score the same with the twist at zero as at 0.5 m/s.
   state["phase"] = torch.full((B,), 0.25)
-  state["foot_found"] = torch.tensor([[1.0, 1.0], [1.0, 1.0]])
-  r = mdp.gait_contact_phase_match(scripted_env(**state))
-  torch.testing.assert_close(r, torch.tensor([1.0, 0.5]))
-  state["foot_found"] = torch.tensor([[0.0, 1.0], [0.0, 1.0]])
-  r = mdp.gait_contact_phase_match(scripted_env(**state))
-  torch.testing.assert_close(r, torch.tensor([0.5, 1.0]))
+  state["foot_found"] = torch.tensor([[0.0, 1.0], [1.0, 1.0]])
+  scores = []
+  for twist in ([0.0, 0.0, 0.0], [0.5, 0.0, 0.3]):
+    state["twist"] = torch.tensor([twist] * B)
+    scores.append(mdp.gait_contact_phase_match(scripted_env(**state)))
+  torch.testing.assert_close(scores[0], torch.tensor([1.0, 0.5]))
+  torch.testing.assert_close(scores[1], scores[0])
 
 
 def test_gait_contact_is_added_only_with_a_weight():

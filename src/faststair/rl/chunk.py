@@ -369,7 +369,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     raise FastStairInputError(f"--minutes must be > 0, got {args.minutes}")
   check_disturbance_scale(args.disturbance_scale)
   check_gait_contact_weight(args.gait_contact_weight)
-  args.ppo.check(args.num_envs)
+  args.ppo.check()
   if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before any training, not at commit.

@@ -215,7 +215,7 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
       raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
   check_disturbance_scale(args.disturbance_scale)
   check_gait_contact_weight(args.gait_contact_weight)
-  args.ppo.check(args.num_envs)
+  args.ppo.check()
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise FastStairInputError(
       f"--num-envs, --iterations and --save-interval must be >= 1, got "
@@ -376,7 +376,7 @@ def _stage_cfgs(
       "init_std": args.init_std,
     }
   agent_cfg.algorithm.update_precision = args.update_precision
-  args.ppo.apply(agent_cfg)
+  args.ppo.apply(agent_cfg, args.num_envs)
   agent_cfg.seed = env_cfg.seed
   agent_cfg.max_iterations = args.iterations
   agent_cfg.save_interval = args.save_interval

@@ -371,10 +371,11 @@ def add_gait_contact_reward(cfg: ManagerBasedRlEnvCfg, weight: float) -> Manager
   """Add the gait-contact reward `mdp.gait_contact_phase_match` at `weight` (in place; returns
   `cfg`); 0 leaves the config as it is (the recipe).
 
-  A lever of the CPU recipe, beside Table I: the paper's stage 1 starts from its group's
-  gait-adaptive baseline, whose policy is paid for stepping with its clock; this task's
-  policy observes the clock, but only the swing terms (penalties a standing robot never pays)
-  and the tracking term speak of stepping. docs/learning.md gives the evidence.
+  A lever of the CPU recipe, beside Table I (whose weights stay the paper's): the paper takes
+  its reward formulation from its group's gait-adaptive baseline, which pays for stepping with
+  the clock; in this task the policy observes the clock, but only the swing terms (penalties a
+  standing robot never pays) and the tracking term speak of stepping. docs/learning.md gives
+  the evidence.
   """
   check_gait_contact_weight(weight)
   if weight > 0.0:

@@ -78,23 +78,24 @@ def track_planar_velocity_exp(
 def gait_contact_phase_match(
   env: ManagerBasedRlEnv,
   command_name: str = "foothold",
-  twist_name: str = "twist",
   sensor_name: str = "feet_ground_contact",
-  command_threshold: float = 0.1,
   double_support: float = 0.15,
 ) -> torch.Tensor:
   """Fraction of the two feet whose ground contact agrees with the gait clock, in [0, 1].
 
   The clock's stance foot should touch the ground and its swing foot should not (left swing for
   phi in [0, 1/2), right for [1/2, 1)). Within `double_support` of the swing's duration after
-  lift-off and before touch-down, either state agrees: a real gait has double support there,
-  the clock none. With the commanded twist (max(|v_xy|, |w_z|)) under `command_threshold`,
-  a foot agrees when it touches the ground: standing still stands on both feet.
+  lift-off and before touch-down, the swing foot agrees either way: a real gait has double
+  support there, the clock none; the stance foot must always be down.
 
-  A standing robot scores 1/2 under a walking command (the swing foot stays down), a robot
-  stepping with the clock 1: the dense signal unitree_rl_gym's ``contact`` and unitree_rl_lab's
-  ``feet_gait`` terms give (docs/learning.md). The sensor's feet are (left, right), the order
-  of the robot's `foot_sites`.
+  Scored against the clock whatever the twist command: the clock runs for every env, and
+  Table I's foothold term pays the swing foot for following its reference (a step in place
+  under a zero command), so a standing exception here would pay the opposite. A robot standing
+  on both feet scores (1 + 2 x 0.15) / 2 = 0.65 over a cycle, one stepping with the clock 1: the
+  dense signal of unitree_rl_gym's ``contact`` and unitree_rl_lab's ``feet_gait``
+  (docs/learning.md). It reads the phase the policy observed with the contact after the step's
+  physics, as mjlab's feet terms read this sensor. The sensor's feet are (left, right), the
+  order of the robot's `foot_sites`.
   """
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
   contact = env.scene[sensor_name].data.found > 0  # [B, 2] (left, right)
@@ -102,9 +103,6 @@ def gait_contact_phase_match(
   progress = 2.0 * torch.remainder(cmd.phase, 0.5)  # of the current swing, in [0, 1)
   either = (progress < double_support) | (progress > 1.0 - double_support)  # [B]
   agree = (contact != swing) | (swing & either[:, None])
-  twist = env.command_manager.get_command(twist_name)
-  moving = torch.maximum(torch.linalg.norm(twist[:, :2], dim=1), twist[:, 2].abs())
-  agree = torch.where((moving > command_threshold)[:, None], agree, contact)
   return agree.float().mean(dim=1)
 
 
