@@ -15,7 +15,7 @@ import yaml
 
 from faststair.rl.chunk import ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
-from faststair.rl.ppo_cfg import PpoSettings
+from faststair.rl.ppo_settings import PpoSettings
 from faststair.rl.progress import read_progress
 from faststair.rl.train import TrainPretrainArgs
 from faststair.tasks.stairs_env_cfg import GAIT_CONTACT_TERM

@@ -55,7 +55,7 @@ def test_rollout_and_discount_horizons_are_kept_in_seconds_at_100_hz():
 
 
 def test_ppo_settings_change_only_what_they_name():
-  from faststair.rl.ppo_cfg import PpoSettings
+  from faststair.rl.ppo_settings import PpoSettings
 
   recipe = stairs_ppo_cfg("pretrain")
   cfg = PpoSettings(rollout_steps=48, epochs=3, desired_kl=0.02).apply(stairs_ppo_cfg("pretrain"))
@@ -71,7 +71,7 @@ def test_ppo_settings_change_only_what_they_name():
 
 
 def test_ppo_settings_round_trip_and_refuse_bad_values():
-  from faststair.rl.ppo_cfg import PpoSettings
+  from faststair.rl.ppo_settings import PpoSettings
   from faststair.utils.errors import FastStairInputError
   from faststair.utils.fields import FieldError
 

@@ -26,7 +26,7 @@ from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.bench_result import BenchEnvResult
 from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import PolicyContract, contract_path
-from faststair.rl.ppo_cfg import PpoSettings
+from faststair.rl.ppo_settings import PpoSettings
 from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, read_progress
 from faststair.tasks.stages import (

@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-from typing import Literal
+from dataclasses import dataclass
 
 from mjlab.rl import RslRlModelCfg, RslRlOnPolicyRunnerCfg, RslRlPpoAlgorithmCfg
 
 from faststair.rl.precision import UpdatePrecision
 from faststair.tasks.stages import Stage, stage_spec
-from faststair.utils.errors import FastStairInputError
-from faststair.utils.fields import FieldError, Fields
 
 EXPERT_HIDDEN = (512, 256, 128)
 """Hidden layers of an expert (and of the stage-1 policy): mjlab's G1 velocity networks."""
@@ -33,126 +30,6 @@ class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
   update_precision: UpdatePrecision = "fp32"
   """fp32, or bf16: the update's matrix products in bfloat16 under autocast, the losses, the
   ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements)."""
-
-
-Schedule = Literal["adaptive", "fixed"]
-SCHEDULES: tuple[Schedule, ...] = ("adaptive", "fixed")
-ADAPTIVE_LR_BOUNDS = (1e-5, 1e-2)
-"""rsl_rl's adaptive schedule clamps the learning rate to these at its first adjustment."""
-
-
-@dataclass(kw_only=True, frozen=True)
-class PpoSettings:
-  """PPO settings a run may change, each None for the recipe's (`stairs_ppo_cfg`). Run options,
-  not part of the policy: a resume may change them. ``params/agent.yaml`` records the settings
-  a run started with; the learning rate in force at each iteration is progress.csv's.
-  docs/learning.md gives the sweep the CPU recipe's values come from."""
-
-  rollout_steps: int | None = None
-  """Env steps each env collects per iteration (the recipe: 24 at 50 Hz, 0.48 s)."""
-  mini_batches: int | None = None
-  """Mini-batches per epoch (the recipe: 4)."""
-  epochs: int | None = None
-  """Passes over each rollout (the recipe: 5)."""
-  learning_rate: float | None = None
-  """Adam's step size. Given, every run starts at it, a resume included (with the adaptive
-  schedule each chunk then restarts the adaptation there); unset, a resume continues at the rate
-  its checkpoint recorded (the recipe: 1e-3 fresh, 3e-4 fine-tuning). The adaptive schedule
-  keeps it in [1e-5, 1e-2] (rsl_rl's bounds), so only a fixed one takes values outside."""
-  desired_kl: float | None = None
-  """The adaptive schedule's KL target per mini-batch step (the recipe: 0.01): the rate is
-  divided by 1.5 above twice it and multiplied by 1.5 below half of it, within [1e-5, 1e-2]."""
-  schedule: Schedule | None = None
-  """adaptive (the recipe) or fixed: the learning rate stays where the run starts it (the
-  given one, else a resume's recorded one)."""
-
-  def check(self) -> None:
-    """Raise `FastStairInputError` naming the first bad value (before any env is built)."""
-    for option, value in (
-      ("rollout-steps", self.rollout_steps),
-      ("mini-batches", self.mini_batches),
-      ("epochs", self.epochs),
-    ):
-      if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
-        raise FastStairInputError(f"--ppo.{option} must be an integer >= 1, got {value!r}")
-    if self.schedule is not None and self.schedule not in SCHEDULES:
-      raise FastStairInputError(f"--ppo.schedule must be one of {SCHEDULES}, got {self.schedule!r}")
-    if self.schedule == "fixed" and self.desired_kl is not None:
-      raise FastStairInputError(
-        f"--ppo.desired-kl {self.desired_kl} needs the adaptive schedule, got --ppo.schedule fixed"
-      )
-    lo, hi = (0.0, 1.0) if self.schedule == "fixed" else ADAPTIVE_LR_BOUNDS
-    if self.learning_rate is not None and not (
-      lo < self.learning_rate <= hi if lo == 0.0 else lo <= self.learning_rate <= hi
-    ):
-      where = f"(0, {hi:g}]" if lo == 0.0 else f"[{lo:g}, {hi:g}] under the adaptive schedule"
-      raise FastStairInputError(f"--ppo.learning-rate must be in {where}, got {self.learning_rate}")
-    if self.desired_kl is not None and not 0 < self.desired_kl <= 1.0:
-      raise FastStairInputError(f"--ppo.desired-kl must be in (0, 1], got {self.desired_kl}")
-
-  def apply(
-    self, cfg: RslRlOnPolicyRunnerCfg, num_envs: int | None = None
-  ) -> RslRlOnPolicyRunnerCfg:
-    """Set the given settings on `cfg` (in place; returns it). With `num_envs`, a mini-batch
-    count above the resolved rollout's samples is refused."""
-    self.check()
-    if self.rollout_steps is not None:
-      cfg.num_steps_per_env = self.rollout_steps
-    alg = cfg.algorithm
-    for name, value in (
-      ("num_mini_batches", self.mini_batches),
-      ("num_learning_epochs", self.epochs),
-      ("learning_rate", self.learning_rate),
-      ("desired_kl", self.desired_kl),
-      ("schedule", self.schedule),
-    ):
-      if value is not None:
-        setattr(alg, name, value)
-    if alg.schedule == "fixed":
-      alg.desired_kl = None  # rsl_rl then skips the KL estimate it would only log
-    samples = None if num_envs is None else num_envs * cfg.num_steps_per_env
-    if samples is not None and alg.num_mini_batches > samples:
-      raise FastStairInputError(
-        f"--ppo.mini-batches {alg.num_mini_batches} is more than a rollout's {samples} samples "
-        f"({num_envs} envs x {cfg.num_steps_per_env} steps)"
-      )
-    return cfg
-
-  def summary(self) -> str:
-    """The changed settings, ``name=value`` (``recipe`` when none is)."""
-    changed = [
-      f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
-      for k, v in asdict(self).items()
-      if v is not None
-    ]
-    return ", ".join(changed) or "recipe"
-
-  def to_json(self) -> dict:
-    return asdict(self)
-
-  @classmethod
-  def from_json(cls, data: object, path: str = "ppo") -> PpoSettings:
-    f = Fields(data, path)
-    unknown = set(f.keys()) - set(asdict(cls()))
-    if unknown:
-      raise FieldError(f"{path} has unknown fields {sorted(unknown)}")
-
-    def opt(key, read):
-      return None if key not in f or f.raw(key) is None else read(key)
-
-    settings = cls(
-      rollout_steps=opt("rollout_steps", lambda k: f.integer(k, minimum=1)),
-      mini_batches=opt("mini_batches", lambda k: f.integer(k, minimum=1)),
-      epochs=opt("epochs", lambda k: f.integer(k, minimum=1)),
-      learning_rate=opt("learning_rate", f.number),
-      desired_kl=opt("desired_kl", f.number),
-      schedule=opt("schedule", lambda k: f.choice(k, SCHEDULES)),
-    )
-    try:
-      settings.check()
-    except FastStairInputError as e:
-      raise FieldError(f"{path}: {e}") from None
-    return settings
 
 
 REFERENCE_CONTROL_DT = 0.02

@@ -27,7 +27,7 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
-from faststair.rl.ppo_cfg import PpoSettings
+from faststair.rl.ppo_settings import PpoSettings
 from faststair.rl.precision import UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
 from faststair.robots import RobotDescription, robot_spec
