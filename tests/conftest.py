@@ -73,7 +73,7 @@ def oli_zero_policy(tmp_path_factory, oli_description):
   return _zero_policy(tmp_path_factory.mktemp("oli_zero_policy"), robot)
 
 
-SIM2SIM_UNMATCHED_EVENTS = (
+UNMATCHED_EVENTS = (
   "randomize_terrain",
   "pd_gains",
   "link_inertia",
@@ -82,25 +82,19 @@ SIM2SIM_UNMATCHED_EVENTS = (
   "encoder_bias",
   "base_com",
 )
-"""Training randomisations a plain-MuJoCo run does not reproduce."""
+"""Training randomisations a nominal robot's run leaves out."""
 
 
 def _without_randomisation(cfg):
-  """`cfg` without `SIM2SIM_UNMATCHED_EVENTS` (in place; returned for chaining)."""
-  for name in SIM2SIM_UNMATCHED_EVENTS:
+  """`cfg` without `UNMATCHED_EVENTS` (in place; returned for chaining)."""
+  for name in UNMATCHED_EVENTS:
     cfg.events.pop(name, None)
   return cfg
 
 
-@pytest.fixture(scope="session")
-def without_randomisation():
-  """`strip(cfg) -> cfg`: see `_without_randomisation`."""
-  return _without_randomisation
-
-
 def _flat_env(robot):
   """`robot`'s play task in mjlab (MuJoCo Warp, CPU) on flat ground, one robot, without the
-  randomisations that would make a run differ from a plain-MuJoCo one; reset."""
+  randomisations that would make a run differ from a nominal robot's (sim2sim's); reset."""
   from mjlab.envs import ManagerBasedRlEnv
   from mjlab.terrains.config import flat
 

@@ -9,9 +9,10 @@ import torch
 
 from faststair.engines.mujoco_c.terrain_rays import StaticTerrainCaster
 
-# Two stacked boxes (a step of 0.2 m onto a 0.1 m slab), a 3 x 3 height field, an invisible box
-# and a box in another group. The height field spans x, y in [-1, 1] around (5, 0), elevation
-# 0.3 m: data rows are y, columns x.
+# Two stacked boxes (a step of 0.2 m onto a 0.1 m slab), a 3 x 3 height field, an invisible box,
+# a box in another group, and around (0, 6) a box turned 45 deg about z and an upright cylinder
+# (the sim-to-sim tower's kinds). The height field spans x, y in [-1, 1] around (5, 0),
+# elevation 0.3 m: data rows are y, columns x.
 XML = """
 <mujoco>
   <asset>
@@ -24,6 +25,8 @@ XML = """
     <geom name="field" type="hfield" hfield="hf" pos="5 0 0"/>
     <geom name="ghost" type="box" pos="0 3 1" size="0.5 0.5 1" rgba="1 1 1 0"/>
     <geom name="other" type="box" pos="0 -3 1" size="0.5 0.5 1" group="3"/>
+    <geom name="turned" type="box" pos="0 6 0.25" size="0.5 0.1 0.25" euler="0 0 45"/>
+    <geom name="column" type="cylinder" pos="0.6 6 0.4" size="0.3 0.4"/>
     <body name="ball" pos="0 0 2"><freejoint/><geom type="sphere" size="0.1" group="2"/></body>
   </worldbody>
 </mujoco>
@@ -53,6 +56,22 @@ def test_box_tops_by_hand(scene):
   assert [model.geom(int(g)).name for g in geom[:2]] == ["slab", "step"]
 
 
+def test_turned_box_and_cylinder_by_hand(scene):
+  model, _, caster = scene
+  r = 0.3 / np.sqrt(2)
+  points = [
+    [0.3, 6.3],  # box frame (x, y) = (0.3 sqrt 2, 0): on the turned box, 0.5
+    [0.3, 5.7],  # box frame (0, -0.3 sqrt 2), past its 0.1 half width: nothing
+    [-0.3, -0.3 + 6],  # box frame (-0.3 sqrt 2, 0): on it
+    [0.6 + 0.29, 6.0],  # 0.29 from the cylinder's axis: its top, 0.8
+    [0.6 + r + 0.01, 6.0 + r + 0.01],  # 0.314 from the axis: outside
+  ]
+  z, geom = _heights(caster, points)
+  assert z[0] == pytest.approx(0.5) and np.isneginf(z[1]) and z[2] == pytest.approx(0.5)
+  assert z[3] == pytest.approx(0.8) and np.isneginf(z[4])
+  assert [model.geom(int(g)).name for g in geom[[0, 2, 3]]] == ["turned", "turned", "column"]
+
+
 def test_height_field_triangles_by_hand(scene):
   _, _, caster = scene
   # MuJoCo stores the XML's elevation rows from +y down: compiled rows r (y = -1, 0, 1) are
@@ -73,7 +92,13 @@ def test_height_field_triangles_by_hand(scene):
 def test_agrees_with_mj_ray_from_above(scene):
   model, data, caster = scene
   gen = np.random.default_rng(0)
-  xy = np.concatenate([gen.uniform(-1.2, 1.2, (300, 2)), gen.uniform(-1.1, 1.1, (300, 2)) + [5, 0]])
+  xy = np.concatenate(
+    [
+      gen.uniform(-1.2, 1.2, (300, 2)),
+      gen.uniform(-1.1, 1.1, (300, 2)) + [5, 0],
+      gen.uniform(-0.8, 0.8, (300, 2)) + [0.3, 6],  # the turned box and the cylinder
+    ]
+  )
   pnt = np.c_[xy, np.full(len(xy), 1.5)]
   dist, geom, _ = caster.cast_down(torch.from_numpy(pnt), max_distance=3.0)
   group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
@@ -97,12 +122,13 @@ def test_rays_from_inside_the_terrain_and_out_of_range(scene):
 
 
 def test_geoms_it_cannot_cast_onto_are_named():
-  model = mujoco.MjModel.from_xml_string(
-    XML.replace('name="step" type="box"', 'name="step" type="box" euler="0 0 30"')
-  )
-  data = mujoco.MjData(model)
-  mujoco.mj_forward(model, data)
-  with pytest.raises(ValueError, match="geom 'step' is a box with rotation"):
-    StaticTerrainCaster(model, data, (0,))
+  for change, kind in (('type="box" euler="10 0 0"', "box"), ('type="sphere"', "sphere")):
+    model = mujoco.MjModel.from_xml_string(
+      XML.replace('name="step" type="box"', f'name="step" {change}')
+    )
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    with pytest.raises(ValueError, match=f"geom 'step' is a {kind} with rotation"):
+      StaticTerrainCaster(model, data, (0,))
   with pytest.raises(ValueError, match="static terrain only; geom .* is on a moving body"):
     StaticTerrainCaster(mujoco.MjModel.from_xml_string(XML), mujoco.MjData(model), (2,))

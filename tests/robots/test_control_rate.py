@@ -7,7 +7,6 @@ from __future__ import annotations
 import dataclasses
 import json
 
-import numpy as np
 import pytest
 
 from faststair.robots import robot_spec
@@ -82,9 +81,12 @@ def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):
   assert (meta.control.physics_dt, meta.control.hz) == (pytest.approx(PHYSICS_DT), 100.0)
   sim = Sim2Sim(policy, "stairs15")
   assert (sim.control_dt, sim.decimation) == (pytest.approx(0.01), 2)
-  # One control step: two physics steps (MuJoCo's clock) and one 10 ms tick of the gait clock.
-  sim.step(np.zeros(3))
-  assert sim.data.time == pytest.approx(0.01, abs=1e-12)
+  # One control step: two physics steps (the engine's clock) and one 10 ms tick of the task's
+  # gait clock.
+  start = float(sim.env.sim.data.time[0])
+  sim.step()
+  sim.close()
+  assert float(sim.env.sim.data.time[0]) - start == pytest.approx(0.01, abs=1e-6)
   assert sim.time == pytest.approx(0.01) and sim.phase == pytest.approx(sim.gait_freq * 0.01)
 
 
@@ -96,8 +98,11 @@ def test_the_g1s_export_stays_at_50_hz(zero_policy):
   meta = PolicyMetadata.from_onnx(policy)
   assert (meta.control.hz, meta.control.decimation) == (50.0, 4)
   sim = Sim2Sim(policy, "stairs15")
-  sim.step(np.zeros(3))
-  assert sim.decimation == 4 and sim.data.time == pytest.approx(0.02, abs=1e-12)
+  start = float(sim.env.sim.data.time[0])
+  sim.step()
+  sim.close()
+  assert sim.decimation == 4
+  assert float(sim.env.sim.data.time[0]) - start == pytest.approx(0.02, abs=1e-6)
 
 
 def _with_metadata(src, dst, **values) -> None:

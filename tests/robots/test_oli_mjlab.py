@@ -71,9 +71,10 @@ def test_sim2sim_stands_and_follows_mjlab(oli, oli_zero_policy, default_pose_rol
   assert sim.robot.name == "oli" and sim.act_names == list(OLI_JOINTS)
   plain = []
   for _ in range(50):
-    sim.step(np.zeros(3))
-    plain.append(sim.data.qpos[[0, 2]].copy())
+    sim.step()
+    plain.append(sim.base_pos()[[0, 2]].copy())
   assert not sim.fallen()
+  sim.close()
   warp = default_pose_rollout(oli, 50)
   np.testing.assert_allclose(np.array(plain), warp, atol=0.02)
 

@@ -1,5 +1,6 @@
-"""Plain MuJoCo + ONNX Runtime: the ray-cast map agrees with mjlab's sensor, the tower has 33
-steps of 17 cm, and a default-pose policy keeps the robot standing."""
+"""Sim-to-sim as the CPU engine's one-env case: the scenes are mjlab sub-terrains the engine's
+ray caster sees exactly, the run is the task's own env (its command, clock, observation and
+fall test), and a default-pose policy keeps the robot standing as on MuJoCo Warp."""
 
 import math
 
@@ -9,85 +10,177 @@ import pytest
 import torch
 
 from faststair.robots import robot_spec
-from faststair.sim2sim.raycast import MujocoMapScan
-from faststair.sim2sim.runner import Sim2Sim, build_model
-from faststair.utils.frames import yaw_of_quat
+from faststair.sim2sim.raycast import MujocoMapScan, scene_model
+from faststair.sim2sim.runner import Sim2Sim, stairs_profile
+from faststair.terrain.scenes import scene_layout
+
+DOWN = np.array([0.0, 0.0, -1.0])
+GROUP0 = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 
 
-@pytest.fixture
-def mjlab_env(one_staircase_cfg):
-  from mjlab.envs import ManagerBasedRlEnv
-
-  cfg = one_staircase_cfg(0.15)
-  env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
-  env.reset()
-  for _ in range(3):
-    env.step(torch.zeros(2, env.action_manager.total_action_dim))
-  yield env
-  env.close()
-
-
-def test_raycast_map_matches_mjlab_sensor_within_a_centimetre(mjlab_env):
-  env = mjlab_env
-  cmd = env.command_manager.get_term("foothold")
-  model = env.sim.mj_model
-  data = mujoco.MjData(model)
-  data.qpos[:] = env.sim.data.qpos[0].cpu().numpy()
-  mujoco.mj_forward(model, data)
-  scan = MujocoMapScan(model, robot_spec("g1").planner)
-  # Cast from the pose the sensor used (it sensed before the command term read the robot).
-  sensor = cmd.sensor.data
-  yaw = float(yaw_of_quat(sensor.quat_w[0].double().cpu().numpy()))
-  ours = scan.world_heights(data, sensor.pos_w[0].cpu().numpy(), yaw)
-  theirs = cmd.heights_w[0].cpu().numpy()
-  both = np.isfinite(ours) & np.isfinite(theirs)
-  assert both.mean() > 0.95
-  assert len(np.unique(np.round(theirs[both], 2))) >= 3  # the map really spans several steps
-  # Within a centimetre everywhere, except rays that pass within ~1 mm of a riser: there MuJoCo
-  # Warp's ray-box test (float32) can land on the neighbouring step. Such a cell must then
-  # match a plain-MuJoCo ray moved by 2 mm, and be rare.
-  bad = np.argwhere(both & (np.abs(ours - theirs) > 0.01))
-  assert len(bad) <= 0.01 * both.sum()
-  group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
+def _mj_ray_height(model, data, x: float, y: float, z0: float) -> float:
   geom = np.zeros(1, dtype=np.int32)
-  hits = sensor.hit_pos_w[0].cpu().numpy().reshape(25, 37, 3).transpose(1, 0, 2)
-  top = float(sensor.pos_w[0, 2]) + 1.0
-  for i, j in bad:
-    nudged = []
-    for dx, dy in ((0.002, 0), (-0.002, 0), (0, 0.002), (0, -0.002)):
-      p = np.array([hits[i, j, 0] + dx, hits[i, j, 1] + dy, top])
-      nudged.append(top - mujoco.mj_ray(model, data, p, np.array([0, 0, -1.0]), group, 1, -1, geom))
-    assert np.min(np.abs(np.array(nudged) - theirs[i, j])) < 0.01, (i, j)
+  dist = mujoco.mj_ray(model, data, np.array([x, y, z0]), DOWN, GROUP0, 1, -1, geom)
+  return z0 - dist if dist >= 0 else math.nan
+
+
+@pytest.mark.parametrize("scene", ["stairs15", "tower"])
+def test_map_scan_sees_the_scene_as_mj_ray_does(scene):
+  """The engine's caster (turned boxes and the tower's cylinder included) against MuJoCo's own
+  ray-geom tests, over the whole scene and at map-scan poses on it."""
+  model, layout = scene_model(robot_spec("g1"), scene)
+  data = mujoco.MjData(model)
+  mujoco.mj_kinematics(model, data)
+  scan = MujocoMapScan(model, robot_spec("g1").planner)
+  rng = np.random.default_rng(0)
+  z0 = 8.0
+  if scene == "tower":
+    r = rng.uniform(0.0, layout.outer_radius + 0.5, 3000)
+    a = rng.uniform(0.0, 2 * math.pi, 3000)
+    xy = np.stack([r * np.cos(a), r * np.sin(a)], -1)
+  else:
+    xy = np.stack([rng.uniform(-1.0, layout.end_x + 1.0, 3000), rng.uniform(-2, 2, 3000)], -1)
+  pnt = torch.from_numpy(np.concatenate([xy, np.full((len(xy), 1), z0)], -1))
+  dist = scan.caster.cast_down(pnt, 10.0)[0].numpy()
+  ours = z0 - dist
+  theirs = np.array([_mj_ray_height(model, data, x, y, z0) for x, y in xy])
+  np.testing.assert_allclose(ours, theirs, atol=1e-9)
+  levels = np.unique(np.round(theirs / layout.rise))
+  assert len(levels) == layout.steps + 1 + (scene == "tower")  # the ground, every step (column)
+  # The map scan from a pose on the tower's tenth step: the planner's 37 x 25 grid as mj_ray
+  # sees it from 1 m above the base, several steps in view.
+  if scene == "tower":
+    from faststair.utils.frames import yaw_to_world_xy
+
+    a = layout.riser_angle(10) + 0.5 * layout.step_angle
+    base = np.array([layout.walk_radius * math.cos(a), layout.walk_radius * math.sin(a), 2.6])
+    yaw = a + math.pi / 2
+    heights = scan.world_heights(base, yaw)
+    assert heights.shape == (37, 25)
+    assert len(np.unique(np.round(heights / layout.rise))) >= 5
+    ray_xy = base[:2] + yaw_to_world_xy(scan.grid, yaw)
+    expected = [_mj_ray_height(model, data, x, y, base[2] + 1.0) for x, y in ray_xy.reshape(-1, 2)]
+    np.testing.assert_allclose(heights.ravel(), expected, atol=1e-9)
 
 
 def test_tower_has_33_steps_of_17_cm():
-  model, layout = build_model(robot_spec("g1"), "tower")
+  model, layout = scene_model(robot_spec("g1"), "tower")
   names = [model.geom(i).name for i in range(model.ngeom)]
   assert sum(n.startswith("terrain_step_") for n in names) == 33
   data = mujoco.MjData(model)
-  mujoco.mj_forward(model, data)
-  group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
-  geom = np.zeros(1, dtype=np.int32)
+  mujoco.mj_kinematics(model, data)
   tops = []
   for n in range(33):
     a = layout.riser_angle(n) + 0.5 * layout.step_angle  # mid-tread of step n
-    z = (n + 1) * 0.17 + 0.5  # from just above the step
-    p = np.array([layout.walk_radius * math.cos(a), layout.walk_radius * math.sin(a), z])
-    tops.append(z - mujoco.mj_ray(model, data, p, np.array([0, 0, -1.0]), group, 1, -1, geom))
+    r = layout.walk_radius
+    tops.append(_mj_ray_height(model, data, r * math.cos(a), r * math.sin(a), (n + 1) * 0.17 + 0.5))
   np.testing.assert_allclose(tops, 0.17 * np.arange(1, 34), atol=1e-6)
   assert layout.top_height == pytest.approx(33 * 0.17)
+
+
+def test_stairs_layout_heights():
+  layout = scene_layout("stairs15")
+  # 10 steps of 15 cm x 30 cm from x = 2, a 2 m landing at 1.5 m, the same flight down.
+  assert layout.height_at(1.99) == 0.0 and layout.height_at(2.01) == pytest.approx(0.15)
+  assert layout.height_at(5.5) == pytest.approx(1.5)
+  assert layout.height_at(layout.end_x - 0.01) == pytest.approx(0.15)
+  assert layout.height_at(layout.end_x + 0.01) == 0.0
+  model, _ = scene_model(robot_spec("g1"), "stairs15")
+  data = mujoco.MjData(model)
+  mujoco.mj_kinematics(model, data)
+  # Off the risers (a ray exactly on the edge two boxes share slips between them in mj_ray).
+  for x in np.linspace(-0.5, layout.end_x + 0.5, 41) + 0.0137:
+    assert _mj_ray_height(model, data, x, 0.3, 3.0) == pytest.approx(layout.height_at(x), abs=1e-9)
+
+
+def _ramp(sim) -> np.ndarray:
+  """A command of the run's time: forward and turning, ramping from 0."""
+  return np.array([0.5 * sim.time, 0.0, -0.2 * sim.time])
+
+
+@pytest.fixture(scope="module")
+def stairs_run(zero_policy):
+  """A default-pose policy on stairs15 under a command ramp (it stands ~1.4 s)."""
+  _, policy = zero_policy
+  sim = Sim2Sim(policy, "stairs15", gait_freq=1.2, command=_ramp)
+  yield sim
+  sim.close()
+
+
+def test_the_run_is_the_tasks_env_on_the_cpu_engine(stairs_run):
+  from faststair.engines import engine_of
+
+  sim = stairs_run
+  assert engine_of(sim.env) == "mujoco" and sim.env.num_envs == 1
+  # The robot stands at the scene's start, facing +x, at its default pose, nominal: the
+  # training's randomisation events are gone.
+  events = set(sim.env.event_manager.active_terms.get("startup", ()))
+  assert not events
+  np.testing.assert_allclose(sim.base_pos()[:2], 0.0, atol=1e-6)
+  assert sim.base_yaw() == pytest.approx(0.0, abs=1e-6)
+  # The policy's input is the task's actor observation, whose command term is the scene's.
+  obs = sim.observation()
+  assert obs.shape == (1, sum(d for _, d in sim.meta.observation_layout))
+  np.testing.assert_array_equal(obs, sim.env.obs_buf["actor"].numpy())
+
+
+def test_the_scripted_command_and_the_clock_run_in_the_tasks_order(stairs_run):
+  sim = stairs_run
+  sim.reset()
+  dt = sim.control_dt
+  phases = [sim.phase]
+  for k in range(50):
+    command = sim.commanded()
+    # The command the policy acts on in step k is the profile at the step's start, k dt ...
+    np.testing.assert_allclose(command, [0.5 * k * dt, 0.0, -0.2 * k * dt], atol=1e-6)
+    # ... and it is the observation's command term (the first three values, unscaled).
+    np.testing.assert_allclose(sim.observation()[0, :3], command, atol=1e-6)
+    sim.step()
+    assert not sim.fallen()
+    phases.append(sim.phase)
+  # The task's gait clock, at the run's frequency (training draws it per episode).
+  np.testing.assert_allclose(np.diff(phases) % 1.0, 1.2 * dt, atol=1e-5)
+  assert sim.time == pytest.approx(50 * dt)
+
+
+def test_stairs_profile_by_hand():
+  # 0 for 2 s, a ramp to v_max over 8 s, 3 s at v_max, down over 8 s, then 0.
+  got = [stairs_profile(t, 1.6) for t in (1.0, 2.0, 6.0, 10.0, 12.0, 17.0, 21.0, 30.0)]
+  np.testing.assert_allclose(got, [0.0, 0.0, 0.8, 1.6, 1.6, 0.8, 0.0, 0.0])
+
+
+def test_a_fall_is_the_tasks_termination(stairs_run):
+  """Tipping the base past the task's 70 deg ends the run in that step: `fallen()` is the
+  task's termination, and stepping on is refused (the env has reset the robot)."""
+  sim = stairs_run
+  sim.reset()
+  robot = sim.env.scene["robot"]
+  pose = robot.data.root_link_pose_w.clone()
+  tilt = math.radians(80.0)
+  pose[0, 3:7] = torch.tensor([math.cos(tilt / 2), math.sin(tilt / 2), 0.0, 0.0])
+  robot.write_root_link_pose_to_sim(pose)
+  sim.step()
+  assert sim.fallen()
+  assert sim.env.termination_manager.get_term("fell_over")[0]
+  with pytest.raises(RuntimeError, match="fell in the last step"):
+    sim.step()
+  sim.reset()
+  assert not sim.fallen()
 
 
 def test_default_pose_policy_keeps_the_robot_standing(zero_policy, default_pose_rollout):
   _, policy = zero_policy
   sim = Sim2Sim(policy, "stairs15")
-  start_z = sim.data.qpos[2]
-  plain = []
-  for _ in range(int(1.0 / sim.control_dt)):
-    sim.step(np.zeros(3))
-    plain.append(sim.data.qpos[[0, 2]].copy())
-  assert not sim.fallen()
-  assert sim.data.qpos[2] > start_z - 0.1
+  try:
+    start_z = sim.base_pos()[2]
+    plain = []
+    for _ in range(int(1.0 / sim.control_dt)):
+      sim.step()
+      plain.append(sim.base_pos()[[0, 2]].copy())
+    assert not sim.fallen()
+    assert sim.base_pos()[2] > start_z - 0.1
+  finally:
+    sim.close()
   # Sim-to-sim: the same default-pose hold in mjlab (MuJoCo Warp) on flat ground follows the
   # same base trajectory (the G1's knees-bent pose slowly tips forward in both).
   warp = default_pose_rollout(robot_spec("g1"), len(plain))
@@ -104,12 +197,3 @@ def test_policy_through_the_simulated_camera(zero_policy, tmp_path):
   quality = res.map_quality
   assert 0 < quality.rmse_m < 0.05 and 0.3 < quality.coverage < 1.0
   assert quality.perception_ms_mean > 0
-
-
-def test_stairs_layout_heights():
-  _, layout = build_model(robot_spec("g1"), "stairs15")
-  # 10 steps of 15 cm x 30 cm from x = 2, a 2 m landing at 1.5 m, the same flight down.
-  assert layout.height_at(1.99) == 0.0 and layout.height_at(2.01) == pytest.approx(0.15)
-  assert layout.height_at(5.5) == pytest.approx(1.5)
-  assert layout.height_at(layout.end_x - 0.01) == pytest.approx(0.15)
-  assert layout.height_at(layout.end_x + 0.01) == 0.0

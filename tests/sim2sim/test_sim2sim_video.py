@@ -1,4 +1,4 @@
-"""`sim2sim --video`: an MP4 of the plain-MuJoCo run at a real-time frame rate from a camera
+"""`sim2sim --video`: an MP4 of the one-env run at a real-time frame rate from a camera
 that follows the robot, and a machine that cannot render (or a bad --video) refused before the
 first control step."""
 
@@ -53,7 +53,7 @@ def test_no_renderer_is_refused_before_the_first_step(zero_policy, tmp_path, mon
   steps = []
   monkeypatch.setenv("MUJOCO_GL", "egl")
   monkeypatch.setattr(mujoco, "Renderer", _no_opengl)
-  monkeypatch.setattr(Sim2Sim, "step", lambda self, command: steps.append(command))
+  monkeypatch.setattr(Sim2Sim, "step", lambda self: steps.append(self.time))
   with pytest.raises(RendererUnavailable, match=r"apt-get install libegl1 libgl1-mesa-dri"):
     Sim2SimArgs(policy=policy, duration=1.0, out=tmp_path, video=tmp_path / "v.mp4").run()
   assert steps == []

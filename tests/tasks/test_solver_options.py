@@ -1,6 +1,6 @@
-"""sim2sim builds plain MuJoCo with `RobotSpec.mujoco_options()`: they must be the stair
-task's own, for every stage, training and play (the task changes none of them today; this
-holds it so)."""
+"""The camera tools' plain-MuJoCo scene (`faststair.sim2sim.raycast.scene_model`) applies
+`RobotSpec.mujoco_options()`: they must be the stair task's own, for every stage, training and
+play (the task changes none of them today; this holds it so)."""
 
 from __future__ import annotations
 

@@ -46,11 +46,10 @@ class _Rig:
 
     from faststair.planner import centre_cell
     from faststair.sim2sim.camera import HeadCamera
-    from faststair.sim2sim.raycast import MujocoMapScan
-    from faststair.sim2sim.runner import build_model
+    from faststair.sim2sim.raycast import MujocoMapScan, scene_model
 
     self.mujoco = mujoco
-    self.model, self.layout = build_model(robot, "stairs15")
+    self.model, self.layout = scene_model(robot, "stairs15")
     self.data = mujoco.MjData(self.model)
     mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
     self.stand_z = float(self.data.qpos[2])
@@ -73,7 +72,7 @@ class _Rig:
     start = time.perf_counter()
     fused = self.camera.update(d, d.qpos[0:3], yaw, t)
     ms = 1e3 * (time.perf_counter() - start)
-    truth = self.truth.world_heights(d, d.qpos[0:3], yaw)
+    truth = self.truth.world_heights(d.qpos[0:3], yaw)
     both = np.isfinite(fused) & np.isfinite(truth)
     rmse = float(np.sqrt(np.mean((fused - truth)[both] ** 2))) if both.any() else float("nan")
     front = np.isfinite(fused[self.front_row :]).mean()

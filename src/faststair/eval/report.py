@@ -170,7 +170,7 @@ def write_report(run_dir: Path, out: Path | None = None) -> Path:
     for path in evals:
       lines += _section_eval(EvalResults.read(path), path, base)
   if sims:
-    lines += ["## Sim-to-sim (plain MuJoCo + ONNX Runtime)", ""]
+    lines += ["## Sim-to-sim (the task on MuJoCo C + ONNX Runtime)", ""]
     for path in sims:
       lines += _section_sim2sim(Sim2SimResult.read(path), path, base)
   out.write_text("\n".join(lines) + "\n")

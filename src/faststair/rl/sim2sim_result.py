@@ -70,7 +70,8 @@ class MapQuality:
   coverage: float
   """Share of the map's cells the camera knows, averaged over the control steps."""
   perception_ms_mean: float
-  """Camera rendering and fusion per control step [ms]."""
+  """The camera map's fusion per control step [ms] (corruption, back-projection, fusion; its
+  depth rays are cast with the env's other ray sensors)."""
 
 
 @dataclass(kw_only=True, frozen=True)

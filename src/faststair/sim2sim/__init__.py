@@ -1,1 +1,1 @@
-"""Sim-to-sim and deployment: plain MuJoCo (CPU) + ONNX Runtime, ray-cast elevation map."""
+"""Sim-to-sim: an exported ONNX policy on the task itself, the CPU engine's one-env case."""

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 @dataclass(kw_only=True)
 class Sim2SimArgs:
-  """Run an exported policy in plain MuJoCo on the 15 cm stairs or the 33-step tower."""
+  """Run an exported policy on the task, one robot on MuJoCo C: 15 cm stairs or 33-step tower."""
 
   policy: Path
   """policy.onnx from `faststair export` (or RUN_DIR/policy.onnx from the pipeline)."""
@@ -79,7 +79,7 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
   import numpy as np
 
   from faststair.sim2sim.runner import Sim2Sim
-  from faststair.sim2sim.scenes import TowerLayout
+  from faststair.terrain.scenes import TowerLayout
   from faststair.utils.checks import output_dir, require_range
 
   if args.duration is not None:
@@ -103,7 +103,13 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
     frame_stride(control_dt, args.video_fps)
     probe_renderer()  # no OpenGL: said now, before the simulator is built
   sim = Sim2Sim(
-    args.policy, args.scene, args.gait_freq, args.perception, args.robot_description, args.robot
+    args.policy,
+    args.scene,
+    args.gait_freq,
+    args.perception,
+    args.robot_description,
+    args.robot,
+    command=scene_command(args.scene, args.max_speed),
   )
   _warn_untrained(args, sim.meta)
   duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
@@ -124,7 +130,10 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
           fps=args.video_fps,
         )
       )
-    rows, computes, fell_at, top_at, wall = _rollout(args, sim, steps, video)
+    try:
+      rows, computes, fell_at, top_at, wall = _rollout(sim, steps, video)
+    finally:
+      sim.close()
   computes_ms = 1e3 * np.array(computes)
   from faststair.rl.sim2sim_result import (
     MapQuality,
@@ -148,9 +157,10 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
   else:
     outcome = StairsOutcome(
       rise_m=layout.rise,
-      final_x_m=float(rows[-1][3]),
-      passed_descent=bool(rows[-1][3] > layout.end_x),
+      final_x_m=float(rows[-1][3]) if rows else 0.0,
+      passed_descent=bool(rows and rows[-1][3] > layout.end_x),
     )
+  simulated = fell_at if fell_at is not None else (rows[-1][0] if rows else 0.0)
   clip = None
   if video is not None:
     clip = Sim2SimVideo(
@@ -172,14 +182,14 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
     command=command_line(),
     policy=str(args.policy),
     perception=args.perception,
-    simulated_s=rows[-1][0] if rows else 0.0,
+    simulated_s=simulated,
     fell_at_s=fell_at,
     control_rate_hz=1.0 / sim.control_dt,
-    real_time_factor=(rows[-1][0] if rows else 0.0) / wall,
+    real_time_factor=simulated / wall,
     compute_ms_mean=float(computes_ms.mean()),
     compute_ms_max=float(computes_ms.max()),
     deadline_misses=int((computes_ms > 1e3 * sim.control_dt).sum()),
-    peak_speed_mps=float(max(r[2] for r in rows)),
+    peak_speed_mps=float(max((r[2] for r in rows), default=0.0)),
     outcome=outcome,
     video=clip,
     map_quality=quality,
@@ -195,34 +205,44 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
   return result
 
 
-def _rollout(args: Sim2SimArgs, sim, steps: int, video) -> tuple:
-  """`steps` control steps of the scene's command profile, until a fall: (rows of
-  (t, commanded v_x, measured v_x, x, y, z), compute times [s], fall time or None, time the
-  tower's top was reached or None, wall time [s] without the video's rendering)."""
+def scene_command(scene: str, max_speed: float):
+  """The scene's command profile (`faststair.sim2sim.runner.CommandProfile`): on stairs15
+  the forward ramp up to `max_speed` and back (`stairs_profile`); on the tower the circle
+  follower (`tower_command`) at a speed ramped up to `max_speed` over the first 3 s."""
   import numpy as np
 
   from faststair.sim2sim.runner import stairs_profile, tower_command
-  from faststair.sim2sim.scenes import TowerLayout
+
+  if scene == "stairs15":
+    return lambda sim: np.array([stairs_profile(sim.time, max_speed), 0.0, 0.0])
+  if scene == "tower":
+    return lambda sim: tower_command(
+      sim.layout, sim.base_pos(), sim.base_yaw(), min(max_speed, max_speed * sim.time / 3.0)
+    )
+  raise ValueError(f"unknown scene {scene!r}")
+
+
+def _rollout(sim, steps: int, video) -> tuple:
+  """`steps` control steps of the scene's command profile, until a fall: (rows of
+  (t, commanded v_x, measured v_x, x, y, z), compute times [s], fall time or None, time the
+  tower's top was reached or None, wall time [s] without the video's rendering)."""
+  from faststair.terrain.scenes import TowerLayout
 
   rows, computes, fell_at, top_at = [], [], None, None
   wall_start = time.perf_counter()
   for step in range(steps):
     if video is not None:
       video.frame(step)
-    t = sim.time
-    if args.scene == "stairs15":
-      command = np.array([stairs_profile(t, args.max_speed), 0.0, 0.0])
-    else:
-      command = tower_command(sim, min(args.max_speed, args.max_speed * t / 3.0))
-    computes.append(sim.step(command))
-    x, y, z = sim.data.qpos[0:3]
+    command = sim.commanded()  # the twist the policy acts on in this step
+    computes.append(sim.step())
+    if sim.fallen():  # the env has reset the robot: its state is the next episode's
+      fell_at = sim.time
+      break
+    x, y, z = sim.base_pos()
     rows.append((round(sim.time, 4), command[0], sim.forward_speed(), x, y, z))
     if isinstance(sim.layout, TowerLayout) and top_at is None:
       if sim.lowest_sole() >= sim.layout.top_height - 0.03:
         top_at = sim.time
-    if sim.fallen():
-      fell_at = sim.time
-      break
   # The real-time factor is the simulator's and the policy's: rendering is not part of it.
   wall = time.perf_counter() - wall_start - (video.render_s if video is not None else 0.0)
   return rows, computes, fell_at, top_at, wall

@@ -1,23 +1,53 @@
-"""The map scan in plain MuJoCo: the planner's 37 x 25 grid of vertical rays (``mj_ray``).
+"""A scene in plain MuJoCo for the camera tools, and its true map: `faststair bench perception`
+and `faststair plot perception` move a robot kinematically (no physics) in front of a scene
+and compare its head camera's fused map with the ray-cast truth.
 
-`MujocoMapScan` casts the same pattern as the training sensor ``map_scan``
-(`faststair.tasks.mdp.sensors.MapScanSensorCfg` with a `RaisedGridPatternCfg`):
-rays start `origin_height` above the base, on a yaw-aligned grid centred under it, and only
-see terrain geoms (group 0).
+The scene is the one `faststair sim2sim` runs on (`faststair.terrain.scenes`, built by mjlab's
+terrain generator around the robot's mjlab description), and the truth is the CPU engine's
+vertical ray caster (`faststair.engines.mujoco_c.terrain_rays`) on the map scan's layout.
 """
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
+import torch
 
 from faststair.planner import PlannerCfg, cell_centers
+from faststair.robots.spec import RobotSpec
+from faststair.terrain.scenes import (
+  SCENE_PATCH,
+  SceneTerrainCfg,
+  StairsLayout,
+  TowerLayout,
+  scene_layout,
+)
 from faststair.utils.frames import yaw_to_world_xy
 
 
+def scene_model(robot: RobotSpec, scene: str) -> tuple[mujoco.MjModel, StairsLayout | TowerLayout]:
+  """The robot (mjlab's entity description, compiled by plain MuJoCo) on the scene, with the
+  robot's solver options (`RobotSpec.mujoco_options`), and the scene's layout."""
+  from mjlab.scene import Scene, SceneCfg
+  from mjlab.terrains import TerrainEntityCfg, TerrainGeneratorCfg
+
+  layout = scene_layout(scene)  # an unknown scene is refused here
+  terrain = TerrainEntityCfg(
+    terrain_type="generator",
+    terrain_generator=TerrainGeneratorCfg(
+      size=SCENE_PATCH, sub_terrains={scene: SceneTerrainCfg(scene=scene)}
+    ),
+  )
+  spec = Scene(SceneCfg(terrain=terrain, entities={"robot": robot.entity_cfg()}), device="cpu").spec
+  model = spec.compile()
+  robot.mujoco_options().apply(model)
+  return model, layout
+
+
 class MujocoMapScan:
-  """Ray casts the planner's map layout from a base pose in a plain-MuJoCo model (the true
-  terrain, as the training ``map_scan`` sensor sees it)."""
+  """The planner's map layout ray-cast straight down from a base pose onto a model's static
+  terrain (geom group 0), as the training ``map_scan`` sensor sees it: rays start
+  `origin_height` above the base, on a yaw-aligned grid centred under it."""
 
   def __init__(
     self,
@@ -28,24 +58,19 @@ class MujocoMapScan:
     max_distance: float = 3.0,
     terrain_group: int = 0,
   ):
-    self.model, self.cfg = model, cfg
+    from faststair.engines.mujoco_c.terrain_rays import StaticTerrainCaster
+
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)  # the terrain's poses
+    self.caster = StaticTerrainCaster(model, data, (terrain_group,))
     self.origin_height, self.max_distance = origin_height, max_distance
     x, y = (t.numpy().astype(np.float64) for t in cell_centers(cfg))
     self.grid = np.stack(np.meshgrid(x, y, indexing="ij"), -1)  # [H, W, 2], x-major
-    self.geomgroup = np.zeros(6, dtype=np.uint8)
-    self.geomgroup[terrain_group] = 1
-    self._down = np.array([0.0, 0.0, -1.0])
-    self._geomid = np.zeros(1, dtype=np.int32)
 
-  def world_heights(self, data: mujoco.MjData, base_pos: np.ndarray, yaw: float) -> np.ndarray:
+  def world_heights(self, base_pos: np.ndarray, yaw: float) -> np.ndarray:
     """Terrain heights ``[H, W]`` (world z; NaN where a ray misses within max_distance)."""
     ray_xy = base_pos[:2] + yaw_to_world_xy(self.grid, yaw)  # [H, W, 2] world
     z0 = base_pos[2] + self.origin_height
-    out = np.full(ray_xy.shape[:2], np.nan)
-    pnt = np.zeros(3)
-    for idx in np.ndindex(out.shape):
-      pnt[:] = (*ray_xy[idx], z0)
-      dist = mujoco.mj_ray(self.model, data, pnt, self._down, self.geomgroup, 1, -1, self._geomid)
-      if 0 <= dist <= self.max_distance:
-        out[idx] = z0 - dist
-    return out
+    pnt = torch.from_numpy(np.concatenate([ray_xy, np.full((*ray_xy.shape[:2], 1), z0)], -1))
+    dist = self.caster.cast_down(pnt, self.max_distance)[0].numpy()
+    return np.where(dist >= 0, z0 - dist, np.nan)

@@ -1,4 +1,4 @@
-"""`faststair sim2sim --video`: the plain-MuJoCo rollout rendered offscreen into an MP4.
+"""`faststair sim2sim --video`: the one-env run rendered offscreen into an MP4.
 
 A `mujoco.Renderer` (opened through `faststair.utils.video.open_renderer`, so a machine without
 OpenGL is told which packages it lacks) draws the scene from a camera that tracks the robot's
@@ -20,7 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from faststair.sim2sim.scenes import TowerLayout
+from faststair.terrain.scenes import TowerLayout
 from faststair.utils.video import CloseOrAbort, Mp4Writer, open_renderer
 from faststair.utils.video_options import (
   VIDEO_FPS,

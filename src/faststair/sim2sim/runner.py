@@ -1,16 +1,13 @@
-"""`faststair sim2sim`: an exported policy in plain MuJoCo (CPU) through ONNX Runtime.
+"""`faststair sim2sim`: an exported policy through ONNX Runtime, on the task itself.
 
-The robot is built from the same description as in training (mjlab's entity config, compiled
-by plain MuJoCo, not MuJoCo Warp), the scene's stairs are box geoms, the policy runs at its
-control rate (its metadata's ``control_dt``: 50 Hz for the G1, 100 Hz for Oli; decimation =
-control_dt / physics dt, a whole number) and MuJoCo's position actuators close the PD loop at
-the physics rate. The actor observation is rebuilt term by term from the policy's metadata
-(names, sizes, clips, scales) exactly as mjlab builds it in training (`faststair.tasks`), from
-the state after the control step's last physics step (``mj_forward`` refreshes sensors and
-sites, as mjlab's step does before its observations); the elevation map by ray casting
-(`faststair.sim2sim.raycast`) or through the head camera, both turned into the observation by
-`faststair.perception.map_obs.relative_map` (unknown cells at the clock's stance sole).
-`tests/sim2sim/test_parity.py` holds the two observations equal term by term.
+Sim-to-sim is the CPU engine's one-env case: the stair task of the policy's stage and robot
+(`faststair.tasks.stairs_env_cfg.stairs_env_cfg`, play mode) is built for one robot on a scene
+of `faststair.terrain.scenes` instead of the curriculum grid (`sim_to_sim_scene`: the nominal
+robot, a scripted twist command, a fixed gait frequency) and run by the engine training runs
+on, MuJoCo C (`--engine mujoco`), or by mjlab for the camera-perception variant. Nothing of
+the task is rebuilt here: the actor observation, its clips and scales, the gait clock, the map
+scan, the foothold planner and the fall test (the task's terminations) are the task's terms,
+in mjlab's step order; only the policy runs outside, from its ONNX file, as on the robot.
 
 Scenes:
 - stairs15: a 15 cm flight up, a landing, the flight down; the forward command goes from 0 up
@@ -23,17 +20,26 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
+import torch
 
-from faststair.perception.map_obs import relative_map
-from faststair.robots.spec import RobotSpec
-from faststair.sim2sim.raycast import MujocoMapScan
-from faststair.sim2sim.scenes import StairsLayout, TowerLayout, add_stairs, add_tower
+from faststair.terrain.scenes import StairsLayout, TowerLayout, scene_layout
 from faststair.utils.errors import FastStairInputError
-from faststair.utils.frames import quat_of_yaw, world_to_yaw_xy, yaw_of_matrix, yaw_of_quat
+from faststair.utils.frames import world_to_yaw_xy
+
+if TYPE_CHECKING:
+  from mjlab.envs import ManagerBasedRlEnvCfg
+
+  from faststair.robots.spec import RobotSpec
+  from faststair.tasks.mdp.twist_command import TwistProfile
+
+CommandProfile = Callable[["Sim2Sim"], np.ndarray]
+"""The run's command: the simulator (its time and robot state) -> twist (v_x, v_y, w_z)."""
 
 
 def stairs_profile(t: float, v_max: float) -> float:
@@ -50,295 +56,265 @@ def stairs_profile(t: float, v_max: float) -> float:
   return 0.0
 
 
+def stand_still(sim: Sim2Sim) -> np.ndarray:
+  """The command of a run that gives none: stand (the twist zero)."""
+  del sim
+  return np.zeros(3)
+
+
+def sim2sim_env_cfg(
+  robot: RobotSpec,
+  stage: str,
+  scene: str,
+  *,
+  profile: TwistProfile,
+  gait_freq: float,
+  camera: bool = False,
+) -> ManagerBasedRlEnvCfg:
+  """`stage`'s play task for `robot` on `scene`, one robot (`sim_to_sim_scene`), its map from
+  the head camera with `camera` (`use_camera_perception`)."""
+  from faststair.tasks.stages import canonical_stage
+  from faststair.tasks.stairs_env_cfg import sim_to_sim_scene, stairs_env_cfg, use_camera_perception
+
+  cfg = stairs_env_cfg(robot, canonical_stage(stage), play=True)
+  cfg.scene.num_envs = 1
+  cfg.seed = 0
+  sim_to_sim_scene(cfg, scene, profile=profile, gait_freq=gait_freq)
+  if camera:
+    use_camera_perception(cfg, robot)
+  return cfg
+
+
 class Sim2Sim:
-  """One robot, one scene, one ONNX policy."""
+  """One robot on one scene, driven by one ONNX policy, on the task's own env."""
 
   def __init__(
     self,
     policy: Path,
-    scene: str | mujoco.MjModel,
+    scene: str,
     gait_freq: float = 1.25,
     perception: str = "ground-truth",
     robot_description: Path | None = None,
     robot: str | None = None,
+    command: CommandProfile = stand_still,
   ):
-    """`scene`: a scene name (``stairs15``, ``tower``), or a compiled model that already holds
-    the robot (entity ``robot``, e.g. an mjlab env's ``sim.mj_model``) and its terrain (geom
-    group 0), used as it is: the parity test runs sim2sim on mjlab's own terrain."""
+    """`command` is asked for the twist after every control step (and at the reset), where the
+    task's command terms run; the policy acts on it in the next step."""
     import onnxruntime as ort
 
     from faststair.rl.export import PolicyMetadata
+    from faststair.robots import robot_spec
 
     # Every entry used below is there and well-formed, or this names the file and the entry.
     self.meta = PolicyMetadata.from_onnx(policy)
+    if robot is not None and robot != self.meta.robot:
+      raise FastStairInputError(
+        f"{policy} was exported for robot {self.meta.robot!r}, --robot is {robot!r}"
+      )
+    if perception not in ("ground-truth", "camera"):
+      raise ValueError(f"perception must be 'ground-truth' or 'camera', got {perception!r}")
+    # The robot the policy was exported for, from the description it was trained on unless
+    # another copy is given.
+    self.robot = robot_spec(self.meta.robot, robot_description or self.meta.robot_description)
+    self.layout: StairsLayout | TowerLayout = scene_layout(scene)
+    self.scene, self.perception, self.gait_freq = scene, perception, gait_freq
+    self.command = command
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
     self.policy_runtime = ort.InferenceSession(
       str(policy), opts, providers=["CPUExecutionProvider"]
     )
     self.input_name = self.policy_runtime.get_inputs()[0].name
-    self.obs_dim = int(self.policy_runtime.get_inputs()[0].shape[1])
-    from faststair.robots import robot_spec
+    self.clip_actions = self.meta.clip_actions
+    self.act_names = list(self.meta.action_joint_names)
+    self.env = self._build_env()
+    try:
+      self._check_task(policy)
+      self._index()
+      self.reset()
+    except BaseException:
+      self.env.close()
+      raise
 
-    # The robot the policy was exported for, from the description it was trained on unless
-    # another copy is given.
-    if robot is not None and robot != self.meta.robot:
-      raise FastStairInputError(
-        f"{policy} was exported for robot {self.meta.robot!r}, --robot is {robot!r}"
-      )
-    self.robot = robot_spec(self.meta.robot, robot_description or self.meta.robot_description)
-    if isinstance(scene, mujoco.MjModel):
-      self.model, self.layout = scene, None
-    else:
-      self.model, self.layout = build_model(self.robot, scene)
+  # --- the env ----------------------------------------------------------------------------
+  def _build_env(self):
+    """The policy's stage of the task on the scene, one robot: on the CPU engine, or on mjlab
+    where the map comes from the head camera (its depth rays are not vertical)."""
+    from faststair.engines import make_env
+
     control = self.meta.control
-    self.control_dt = control.control_dt
-    if abs(self.model.opt.timestep - control.physics_dt) > 1e-9:
+    cfg = sim2sim_env_cfg(
+      self.robot,
+      self.meta.stage,
+      self.scene,
+      profile=self._twist,
+      gait_freq=self.gait_freq,
+      camera=self.perception == "camera",
+    )
+    if abs(cfg.sim.mujoco.timestep - control.physics_dt) > 1e-9:
       raise FastStairInputError(
         f"the policy was trained at a {control.physics_dt} s physics step, the robot's "
-        f"task now uses {self.model.opt.timestep} s"
+        f"task now uses {cfg.sim.mujoco.timestep} s"
       )
-    # Physics steps per policy step as in training. The metadata's rate is whole (`ControlRate`
-    # refuses a period that is no whole number of physics steps, or a decimation that
-    # contradicts it), and its physics step is this model's.
-    self.decimation = control.decimation
-    self.clip_actions = self.meta.clip_actions
-    self._check_observation_processing()
-    self.data = mujoco.MjData(self.model)
-    self.gait_freq = gait_freq
-    self._index()
-    self.planner_cfg = self.robot.planner
-    self.map_scan = MujocoMapScan(self.model, self.planner_cfg)
-    if perception not in ("ground-truth", "camera"):
-      raise ValueError(f"perception must be 'ground-truth' or 'camera', got {perception!r}")
-    self.perception = perception
-    self.map_errors: list[tuple[float, float]] = []
-    """Per control step with the camera: (RMSE over observed cells [m], coverage)."""
-    self.perception_ms: list[float] = []
-    self.reset()
+    engine = "mjlab" if self.perception == "camera" else "mujoco"
+    return make_env(cfg, "cpu", engine=engine, threads=1)
+
+  def _check_task(self, policy: Path) -> None:
+    """The task built here gives the observation and takes the action the policy was
+    exported with, at its rate (a policy of another task version is refused by name)."""
+    env, meta = self.env, self.meta
+    om = env.observation_manager
+    layout = tuple(
+      (name, int(dim[0]))
+      for name, dim in zip(om.active_terms["actor"], om.group_obs_term_dim["actor"], strict=True)
+    )
+    if layout != tuple(meta.observation_layout):
+      raise FastStairInputError(
+        f"{policy} takes the actor observation {list(meta.observation_layout)}; the task "
+        f"builds {list(layout)}"
+      )
+    joints = list(env.action_manager.get_term("joint_pos").target_names)
+    if joints != self.act_names:
+      raise FastStairInputError(
+        f"{policy} acts on the joints {self.act_names}; the task's action is {joints}"
+      )
+    if abs(env.step_dt - meta.control.control_dt) > 1e-9:
+      raise FastStairInputError(
+        f"{policy} runs every {meta.control.control_dt} s; the task steps every {env.step_dt} s"
+      )
+    self.control_dt = float(env.step_dt)
+    self.decimation = int(env.cfg.decimation)
 
   def _index(self) -> None:
-    m = self.model
-    jid = {m.joint(i).name.removeprefix("robot/"): i for i in range(m.njnt)}
-    names = self.meta.joint_names
-    unknown = [n for n in names if n not in jid]
-    if unknown:
-      raise FastStairInputError(f"the policy's joints {unknown} are not in the robot model")
-    self.qadr = np.array([m.jnt_qposadr[jid[n]] for n in names])
-    self.vadr = np.array([m.jnt_dofadr[jid[n]] for n in names])
-    self.default = np.array(self.meta.default_joint_pos, dtype=np.float64)
-    act_of_joint = {int(m.actuator_trnid[a, 0]): a for a in range(m.nu)}
-    self.act_names = list(self.meta.action_joint_names)
-    self.act_ids = np.array([act_of_joint[jid[n]] for n in self.act_names])
-    default_by_name = dict(zip(names, self.default, strict=True))
-    self.act_default = np.array([default_by_name[n] for n in self.act_names])
-    scale = self.meta.action_scale
-    self.act_scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), (len(self.act_names),))
-    self.gyro = self.model.sensor("robot/imu_ang_vel")
-    # The map hangs from the base body's frame, as mjlab's ray sensor does.
-    self.base_body = m.body(f"robot/{self.robot.base_body}").id
-    self.sole_sites = np.array([m.site(f"robot/{s}").id for s in self.robot.foot_sites])
+    env = self.env
+    self.robot_entity = env.scene["robot"]
+    self.foothold = env.command_manager.get_term("foothold")
+    self.twist = env.command_manager.get_term("twist")
+    # mjlab's compiled model (with the robot's meshes: it renders) and a copy of the robot's
+    # state in it, refreshed after every control step: `data` (contacts, sites, time).
+    self.model = env.sim.mj_model
+    self.data = mujoco.MjData(self.model)
+    self.base_body = self.model.body(f"robot/{self.robot.base_body}").id
+    self.camera_map = None
+    if self.perception == "camera":
+      self.camera_map = env.observation_manager.get_term_cfg("actor", "elevation_map").func
+    self.map_errors: list[tuple[float, float]] = []
+    """Per control step with the camera: (RMSE over the cells both know [m], coverage)."""
+    self.perception_ms: list[float] = []
+    """Per control step with the camera: the fusion's wall time [ms]."""
 
-  def _check_observation_processing(self) -> None:
-    """mjlab's pipeline per term is compute, noise, clip, scale, delay, history; sim2sim does
-    the clip and the scale (noise is training-only), and refuses a history it would not keep."""
-    names = self.meta.observation_names
-    history = self.meta.observation_terms_history_length
-    kept = {n: h for n, h in zip(names, history, strict=True) if h}
-    if kept:
-      raise FastStairInputError(
-        f"sim2sim keeps no observation history; the policy's terms have {kept}"
-      )
-    self.obs_clip = [
-      None if (c[0] == -math.inf and c[1] == math.inf) else c
-      for c in self.meta.observation_terms_clip
-    ]
+  def _twist(self, env) -> torch.Tensor:
+    """The twist command term's profile: `command` of this simulator, ``[1, 3]``."""
+    return torch.as_tensor(np.asarray(self.command(self), dtype=np.float32))[None]
+
+  def _sync_data(self) -> None:
+    """`data` <- env 0's state (positions, velocities, controls, time), forwarded."""
+    sim_data = self.env.sim.data
+    self.data.qpos[:] = sim_data.qpos[0].cpu().numpy()
+    self.data.qvel[:] = sim_data.qvel[0].cpu().numpy()
+    self.data.ctrl[:] = sim_data.ctrl[0].cpu().numpy()
+    self.data.time = self.steps * self.control_dt
+    mujoco.mj_forward(self.model, self.data)
 
   def reset(self) -> None:
-    if self.model.nkey:
-      mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
-    else:
-      mujoco.mj_resetData(self.model, self.data)
-    if self.layout is None:  # a given model: where its keyframe stands the robot
-      yaw = self.base_yaw()
-    elif isinstance(self.layout, TowerLayout):
-      # On the ground at angle 0 on the walking radius, facing the climb; the first riser is
-      # the layout's run-up ahead, so no robot geom touches a step at t = 0.
-      x, y, yaw = self.layout.start_pose
-      self.data.qpos[0:2] = (x, y)
-    else:
-      yaw = 0.0
-      self.data.qpos[0:2] = (0.0, 0.0)
-    self.data.qpos[3:7] = quat_of_yaw(yaw)
-    self.data.qpos[self.qadr] = self.default
-    mujoco.mj_forward(self.model, self.data)
-    self.last_action = np.zeros(len(self.act_names), dtype=np.float32)
-    self.phase = 0.0
-    self.time = 0.0
-    if self.perception == "camera":
-      from faststair.sim2sim.camera import HeadCamera
+    """The task's reset (`env.reset()`): the robot at the scene's start, the clock at 0."""
+    self.steps = 0
+    self.terminated = False
+    self.obs, _ = self.env.reset()
+    self._sync_data()
 
-      self.camera = HeadCamera(self.model, self.robot)
+  def close(self) -> None:
+    self.env.close()
 
   # --- state ------------------------------------------------------------------------------
-  def base_yaw(self) -> float:
-    return float(yaw_of_quat(self.data.qpos[3:7]))
+  @property
+  def time(self) -> float:
+    """Seconds since the reset [s]: after a control step, the time the next one starts."""
+    return self.steps * self.control_dt
 
-  def forward_speed(self) -> float:
-    return float(world_to_yaw_xy(self.data.qvel[0:2], self.base_yaw())[0])
-
-  def projected_gravity(self) -> np.ndarray:
-    rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, self.data.qpos[3:7])
-    return rot.reshape(3, 3).T @ np.array([0.0, 0.0, -1.0])
-
-  def fallen(self) -> bool:
-    return self.projected_gravity()[2] > -0.5 or self.data.qpos[2] < self.lowest_sole() + 0.35
-
-  def lowest_sole(self) -> float:
-    return min(self.data.site(f"robot/{s}").xpos[2] for s in self.robot.foot_sites)
+  @property
+  def phase(self) -> float:
+    """The task's gait clock, in [0, 1)."""
+    return float(self.foothold.phase[0])
 
   @property
   def swing_left(self) -> bool:
     """The clock's swing foot, as in training: the left one for phase in [0, 1/2)."""
     return self.phase < 0.5
 
-  def stance_sole_z(self) -> float:
-    """Height of the clock's stance sole (the right one while the left swings)."""
-    import torch
+  def base_pos(self) -> np.ndarray:
+    """The base (root link) position in the world ``[3]`` [m]."""
+    return self.robot_entity.data.root_link_pos_w[0].double().cpu().numpy()
 
-    from faststair.planner.gait import stance_foot
+  def base_yaw(self) -> float:
+    """The base's heading [rad] (mjlab's: its x axis, levelled)."""
+    return float(self.robot_entity.data.heading_w[0])
 
-    feet_z = torch.tensor(self.data.site_xpos[self.sole_sites, 2])[None]
-    return float(stance_foot(feet_z, torch.tensor([self.swing_left]))[0])
+  def forward_speed(self) -> float:
+    """The base's velocity along its heading [m/s]."""
+    v_w = self.robot_entity.data.root_link_lin_vel_w[0, :2].double().cpu().numpy()
+    return float(world_to_yaw_xy(v_w, self.base_yaw())[0])
 
-  def set_state(
-    self,
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    *,
-    last_action: np.ndarray | None = None,
-    phase: float | None = None,
-  ) -> None:
-    """Put the robot in a given state (e.g. one copied from training) and refresh everything
-    derived from it (sensors, sites, contacts), as mjlab's step does before its observations.
-    `last_action` is in the policy's action order, `phase` the gait clock's in [0, 1)."""
-    self.data.qpos[:] = qpos
-    self.data.qvel[:] = qvel
-    if last_action is not None:
-      self.last_action = np.asarray(last_action, dtype=np.float32).copy()
-    if phase is not None:
-      self.phase = float(phase) % 1.0
-    mujoco.mj_forward(self.model, self.data)
+  def lowest_sole(self) -> float:
+    """Height of the lower sole site [m]."""
+    return float(self.foothold.feet_w()[0, :, 2].min())
 
-  # --- observation ------------------------------------------------------------------------
-  def observation_terms(self, command: np.ndarray) -> dict[str, np.ndarray]:
-    """The actor's terms by name, in the metadata's order, clipped and scaled as mjlab does
-    (``[dim]`` each, float32 like the observation)."""
-    terms = {
-      "command": lambda: command,
-      "base_ang_vel": lambda: self.data.sensordata[self.gyro.adr[0] : self.gyro.adr[0] + 3],
-      "projected_gravity": self.projected_gravity,
-      "joint_pos": lambda: self.data.qpos[self.qadr] - self.default,
-      "joint_vel": lambda: self.data.qvel[self.vadr],
-      "actions": lambda: self.last_action,
-      "gait_clock": lambda: np.array(
-        [math.sin(2 * math.pi * self.phase), math.cos(2 * math.pi * self.phase)]
-      ),
-      "elevation_map": self.map_observation,
-    }
-    out = {}
-    scales = self.meta.observation_terms_scale
-    layout = self.meta.observation_layout
-    for (name, dim), scale, clip in zip(layout, scales, self.obs_clip, strict=True):
-      if name not in terms:
-        raise FastStairInputError(f"sim2sim cannot build the observation term {name!r}")
-      value = np.asarray(terms[name](), dtype=np.float64)
-      if clip is not None:
-        value = np.clip(value, *clip)
-      value = value * np.asarray(scale, dtype=np.float64)
-      if value.shape != (dim,):
-        raise ValueError(
-          f"observation term {name!r} has {value.shape}, the policy expects ({dim},)"
-        )
-      out[name] = value.astype(np.float32)
-    return out
+  def fallen(self) -> bool:
+    """Whether the last control step ended the episode by one of the task's terminations
+    (the fall tests of training: tilt past 70 deg, the base or torso on the terrain)."""
+    return self.terminated
 
-  def observation(self, command: np.ndarray) -> np.ndarray:
-    """The actor observation ``[1, D]`` the policy takes."""
-    obs = np.concatenate(list(self.observation_terms(command).values()))[None]
-    if obs.shape[1] != self.obs_dim:
-      raise ValueError(f"observation has {obs.shape[1]} values, the policy takes {self.obs_dim}")
-    return obs
+  def observation(self) -> np.ndarray:
+    """The actor observation ``[1, D]`` the policy takes next: the task's own."""
+    return self.obs["actor"].cpu().numpy()
 
-  def map_observation(self) -> np.ndarray:
-    """The ``elevation_map`` term ``[H * W]``: training's `relative_map` of the world map
-    (ray-cast or camera), unknown cells at the clock's stance sole."""
-    import torch
-
-    heights = torch.tensor(self.world_map())[None]
-    base_z = torch.tensor([self.data.xpos[self.base_body, 2]])
-    stance_z = torch.tensor([self.stance_sole_z()], dtype=torch.float64)
-    return relative_map(heights, base_z, stance_z)[0].numpy().ravel()
-
-  def world_map(self) -> np.ndarray:
-    """The policy's elevation map (world heights ``[H, W]``, NaN = unknown)."""
-    base = self.data.xpos[self.base_body]
-    # mjlab's yaw alignment: the body x axis, levelled.
-    yaw = float(yaw_of_matrix(self.data.xmat[self.base_body].reshape(3, 3)))
-    truth = self.map_scan.world_heights(self.data, base, yaw)
-    if self.perception == "ground-truth":
-      return truth
-    start = time.perf_counter()
-    fused = self.camera.update(self.data, base, yaw, self.time)
-    self.perception_ms.append(1e3 * (time.perf_counter() - start))
-    seen = np.isfinite(fused) & np.isfinite(truth)
-    rmse = float(np.sqrt(np.mean((fused[seen] - truth[seen]) ** 2))) if seen.any() else float("nan")
-    self.map_errors.append((rmse, float(seen.mean())))
-    return fused
+  def commanded(self) -> np.ndarray:
+    """The twist command in effect ``[3]`` (v_x, v_y, w_z)."""
+    return self.twist.command[0].double().cpu().numpy()
 
   # --- stepping ---------------------------------------------------------------------------
-  def step(self, command: np.ndarray) -> float:
-    """One control step; returns the compute time (observation + inference) [s]."""
+  def step(self) -> float:
+    """One control step of the env; returns the compute time (observation + inference) [s].
+    After a step that ended the episode (`fallen`), the env has reset itself: stop there."""
+    if self.terminated:
+      raise RuntimeError("the robot fell in the last step; reset() before stepping on")
     start = time.perf_counter()
-    obs = self.observation(command)
-    action = self.policy_runtime.run(None, {self.input_name: obs})[0][0]
+    obs = self.observation()
+    action = self.policy_runtime.run(None, {self.input_name: obs})[0]
     compute = time.perf_counter() - start
     if self.clip_actions is not None:
       action = np.clip(action, -self.clip_actions, self.clip_actions)
-    self.data.ctrl[self.act_ids] = self.act_default + self.act_scale * action
-    self.last_action = action.astype(np.float32)
-    for _ in range(self.decimation):
-      mujoco.mj_step(self.model, self.data)
-    # mj_step computes sensors and sites before integrating: without this the next
-    # observation's gyro, sole heights and map would be one physics step old (mjlab calls
-    # forward() before its observations).
-    mujoco.mj_forward(self.model, self.data)
-    self.time += self.control_dt
-    self.phase = (self.phase + self.gait_freq * self.control_dt) % 1.0
+    # The clock first: the command the task computes inside this step is for the next one,
+    # which starts at the new time.
+    self.steps += 1
+    self.obs, _, terminated, _, _ = self.env.step(torch.as_tensor(action))
+    self.terminated = bool(terminated[0])
+    self._sync_data()
+    if self.camera_map is not None and not self.terminated:
+      self._map_quality()
     return compute
 
-
-def build_model(robot: RobotSpec, scene: str) -> tuple[mujoco.MjModel, StairsLayout | TowerLayout]:
-  """The robot (mjlab's entity description, compiled by plain MuJoCo) in the scene, with the
-  robot's solver options (`RobotSpec.mujoco_options`: timestep, integrator, cone, iterations,
-  ...), which the stair task keeps (tests/tasks/test_solver_options.py)."""
-  from mjlab.scene import Scene, SceneCfg
-
-  builders = {"stairs15": add_stairs, "tower": add_tower}
-  if scene not in builders:
-    raise ValueError(f"unknown scene {scene!r}; scenes: {sorted(builders)}")
-  spec = Scene(SceneCfg(entities={"robot": robot.entity_cfg()}), device="cpu").spec
-  layout = builders[scene](spec)
-  model = spec.compile()
-  robot.mujoco_options().apply(model)
-  return model, layout
+  def _map_quality(self) -> None:
+    """The camera's fused map against the map scan's truth at the same step."""
+    fused = self.camera_map.last_map[0]
+    truth = self.foothold.heights_w[0]
+    seen = torch.isfinite(fused) & torch.isfinite(truth)
+    rmse = float((fused - truth)[seen].square().mean().sqrt()) if seen.any() else math.nan
+    self.map_errors.append((rmse, float(seen.float().mean())))
+    self.perception_ms.append(self.camera_map.last_ms)
 
 
 def tower_command(
-  sim: Sim2Sim, v: float, *, yaw_rate_limit: float = 0.8, feedforward_limit: float = 0.7
+  layout: TowerLayout,
+  base_pos: np.ndarray,
+  yaw: float,
+  v: float,
+  *,
+  yaw_rate_limit: float = 0.8,
+  feedforward_limit: float = 0.7,
 ) -> np.ndarray:
-  """The twist [v_x, 0, w_z] that follows the tower's walking circle counter-clockwise.
+  """The twist [v_x, 0, w_z] that follows the tower's walking circle counter-clockwise, for
+  the base at `base_pos` ``[3]`` (world) heading `yaw`, at speed `v`.
 
   With the base at radius r and angle theta, heading psi, and R the walking radius:
     v_x = min(v, feedforward_limit * R), 0 once the base is up on the top landing;
@@ -352,14 +328,13 @@ def tower_command(
   (on the default tower, R = 2.4 m, the cap is 1.68 m/s, so 1.6 m/s runs uncapped at
   v / R = 0.67 rad/s). Stopping on the landing keeps the robot from running off its end.
   """
-  layout = sim.layout
-  x, y, z = sim.data.qpos[0:3]
+  x, y, z = base_pos
   r, angle = math.hypot(x, y), layout.angle_of(x, y)
   R = layout.walk_radius
   v = min(v, feedforward_limit * R)
   if angle >= layout.riser_angle(layout.steps) and z > layout.top_height:
     v = 0.0
   desired = angle + math.pi / 2 + math.atan(1.5 * (r - R))
-  err = math.atan2(math.sin(desired - sim.base_yaw()), math.cos(desired - sim.base_yaw()))
+  err = math.atan2(math.sin(desired - yaw), math.cos(desired - yaw))
   wz = float(np.clip(v / R + 2.0 * err, -yaw_rate_limit, yaw_rate_limit))
   return np.array([v, 0.0, wz])

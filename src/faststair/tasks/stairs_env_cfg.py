@@ -9,7 +9,9 @@ observation split, and its domain randomisation.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 from mjlab.envs import ManagerBasedRlEnvCfg
 from mjlab.envs import mdp as envs_mdp
@@ -47,6 +49,9 @@ from faststair.terrain.generators import (
   RandomTreadPyramidStairsCfg,
   stairs_terrain_cfg,
 )
+
+if TYPE_CHECKING:
+  from faststair.tasks.mdp.twist_command import TwistProfile
 
 MAP_SCAN = "map_scan"
 """Name of the ray-cast sensor that feeds the planner and the actor's `elevation_map` term."""
@@ -425,4 +430,64 @@ def fixed_forward_command(
   twist.ranges.heading = None
   if resample_s is not None:
     twist.resampling_time_range = (resample_s, resample_s)
+  return cfg
+
+
+SCENE_REST_NCONMAX = 512
+"""Contacts a sim-to-sim scene's world allocates at least (see `sim_to_sim_scene`)."""
+
+NOMINAL_EVENTS = ("reset_base", "reset_robot_joints")
+"""The events `sim_to_sim_scene` keeps: mjlab's reset of the base pose and the joints."""
+
+
+def sim_to_sim_scene(
+  cfg: ManagerBasedRlEnvCfg, scene: str, *, profile: TwistProfile, gait_freq: float
+) -> ManagerBasedRlEnvCfg:
+  """Put the play task on a sim-to-sim scene (in place; returns `cfg`): `faststair sim2sim`.
+
+  - The terrain is the scene (`faststair.terrain.scenes.SceneTerrainCfg`) as the generator's
+    one patch, centred on the world origin, without a border (the patch is its own ground).
+  - The robot is the nominal one: every randomisation and disturbance event is dropped, and the
+    reset puts the base at the scene's start pose (`faststair.terrain.scenes.start_pose`) at
+    its default height and joints, at rest.
+  - The ``twist`` command is `profile`'s (`faststair.tasks.mdp.twist_command`), the gait
+    clock steps at `gait_freq` (training drew it per episode from its range).
+  - What only training reads is dropped: the rewards and the critic's observation.
+  Everything else (the actor's observation, terminations, the foothold command and its
+  planner) is the task's, unchanged.
+  """
+  from faststair.tasks.mdp.twist_command import ScriptedTwistCommandCfg
+  from faststair.terrain.scenes import SCENE_PATCH, SceneTerrainCfg, scene_layout, start_pose
+
+  # The patch's spawn origin is the start (x, y); the reset adds the base's default pose.
+  yaw = start_pose(scene_layout(scene))[2]
+  # Before the first reset the robot stands at the world origin, inside the tower's column
+  # (129 contacts for the G1), and MuJoCo Warp refuses to start when that rest pose has more
+  # contacts than nconmax: room for them, in the one world a scene has.
+  cfg.sim.nconmax = max(cfg.sim.nconmax or 0, SCENE_REST_NCONMAX)
+  gen = cfg.scene.terrain.terrain_generator
+  gen.sub_terrains = {scene: SceneTerrainCfg(scene=scene)}
+  gen.border_width = 0.0
+  _one_patch(cfg, SCENE_PATCH, 1)
+  for name in [n for n in cfg.events if n not in NOMINAL_EVENTS]:
+    cfg.events.pop(name)
+  reset = cfg.events["reset_base"].params
+  reset["pose_range"] = {"yaw": (yaw, yaw)}
+  reset["velocity_range"] = {}
+  joints = cfg.events["reset_robot_joints"].params
+  joints["position_range"] = joints["velocity_range"] = (0.0, 0.0)
+  twist = cfg.commands["twist"]
+  assert isinstance(twist, UniformVelocityCommandCfg)
+  cfg.commands["twist"] = ScriptedTwistCommandCfg(
+    entity_name=twist.entity_name,
+    resampling_time_range=(1e9, 1e9),
+    ranges=dataclasses.replace(twist.ranges, heading=None),
+    profile=profile,
+    debug_vis=twist.debug_vis,
+  )
+  cfg.commands["foothold"].gait_freq_range = (gait_freq, gait_freq)
+  # What only training reads: the rewards and the critic's observation (about 8 of a one-env
+  # step's 19 ms of mjlab's managers on a CPU, against a 20 ms control period).
+  cfg.rewards.clear()
+  cfg.observations.pop("critic", None)
   return cfg

@@ -37,11 +37,10 @@ def plot_perception(args: PlotPerceptionArgs) -> dict:
 
   from faststair.robots import robot_spec
   from faststair.sim2sim.camera import HeadCamera
-  from faststair.sim2sim.raycast import MujocoMapScan
-  from faststair.sim2sim.runner import build_model
+  from faststair.sim2sim.raycast import MujocoMapScan, scene_model
 
   robot = robot_spec(args.robot, args.robot_description)
-  model, layout = build_model(robot, "stairs15")
+  model, layout = scene_model(robot, "stairs15")
   data = mujoco.MjData(model)
   mujoco.mj_resetDataKeyframe(model, data, 0)
   camera = HeadCamera(model, robot)
@@ -51,7 +50,7 @@ def plot_perception(args: PlotPerceptionArgs) -> dict:
     mujoco.mj_forward(model, data)
     fused = camera.update(data, data.qpos[0:3], 0.0, 0.02 * f)
   noisy, points, valid, cam_cfg = camera.depth, camera.points, camera.valid, camera.cfg
-  truth = truth_map.world_heights(data, data.qpos[0:3], 0.0)
+  truth = truth_map.world_heights(data.qpos[0:3], 0.0)
   seen = np.isfinite(fused)
   rmse = float(np.sqrt(np.nanmean((fused - truth)[seen] ** 2)))
   within = float((np.abs(fused - truth)[seen] < 0.02).mean())

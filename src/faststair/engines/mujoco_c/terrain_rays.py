@@ -12,6 +12,9 @@ per env. The terrain is static, so a vertical ray's hit is a function of (x, y) 
   fractional cell coordinates (u, v), z = z_c + e_z * (d00 + u (d10 - d00) + v (d11 - d10))
   for u >= v and z_c + e_z * (d00 + v (d01 - d00) + u (d11 - d01)) otherwise (the two triangles
   of `mujoco_warp`'s `ray_hfield`, and of MuJoCo's `mj_rayHfield`);
+- a box turned about z by any yaw, or an upright cylinder, is hit on its top face wherever
+  (x, y) lies inside its footprint: |R_yaw^T (p - c)| <= (h_x, h_y) componentwise, or
+  |p - c| <= r (the sim-to-sim tower's slabs and column);
 - the first hit from above is the highest surface over (x, y).
 
 A ray starting inside the terrain is answered as MuJoCo Warp answers it: inside a box, the box's
@@ -22,7 +25,9 @@ zero; MuJoCo Warp takes the higher).
 The box tops are rasterised once onto the grid of their own edges (every distinct x and y edge
 coordinate), which is exact: inside one cell of that grid every box either covers all of it or
 none of it. A query is two `searchsorted` and a gather; points over a height field add its
-triangle height.
+triangle height. The turned boxes and cylinders (none on the training terrain) are tested
+against every query point, ``[points, solids]``: fine for one scene's few dozen, the reason the
+axis-aligned boxes are rasterised instead.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ import torch
 
 _BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
 _HFIELD = int(mujoco.mjtGeom.mjGEOM_HFIELD)
+_CYLINDER = int(mujoco.mjtGeom.mjGEOM_CYLINDER)
 
 
 class StaticTerrainCaster:
@@ -59,22 +65,67 @@ class StaticTerrainCaster:
         f"the MuJoCo C engine casts vertical rays onto static terrain only; geom "
         f"{model.geom(int(moving[0])).name!r} of groups {groups} is on a moving body"
       )
-    boxes, hfields = [], []
+    boxes, hfields, solids = [], [], []
     for g in geoms:
       kind, name = int(model.geom_type[g]), model.geom(int(g)).name or f"#{g}"
       rot = data.geom_xmat[g].reshape(3, 3)
       tilted = abs(rot[2, 2] - 1.0) > 1e-9
-      turned = abs(rot[0, 0] * rot[0, 1]) > 1e-9 if kind == _BOX else abs(rot[0, 0] - 1.0) > 1e-9
-      if kind not in (_BOX, _HFIELD) or tilted or turned:
+      if (
+        kind not in (_BOX, _HFIELD, _CYLINDER)
+        or tilted
+        or (kind == _HFIELD and abs(rot[0, 0] - 1.0) > 1e-9)
+      ):
         raise ValueError(
-          f"the MuJoCo C engine's terrain rays need axis-aligned boxes and height fields; "
-          f"geom {name!r} is a {mujoco.mjtGeom(kind).name.removeprefix('mjGEOM_').lower()} "
-          f"with rotation {rot.round(3).tolist()}"
+          f"the MuJoCo C engine's terrain rays need upright boxes and cylinders and axis-aligned "
+          f"height fields; geom {name!r} is a "
+          f"{mujoco.mjtGeom(kind).name.removeprefix('mjGEOM_').lower()} with rotation "
+          f"{rot.round(3).tolist()}"
         )
-      half = np.abs(rot) @ model.geom_size[g] if kind == _BOX else None
-      (boxes if kind == _BOX else hfields).append((g, half))
-    self._build_hfields(model, data, [g for g, _ in hfields])
+      if kind == _HFIELD:
+        hfields.append(g)
+      elif kind == _BOX and abs(rot[0, 0] * rot[0, 1]) <= 1e-9:  # turned by k * 90 deg
+        boxes.append((g, np.abs(rot) @ model.geom_size[g]))
+      else:
+        solids.append(g)
+    self._build_hfields(model, data, hfields)
     self._build_raster(model, data, boxes)
+    self._build_solids(model, data, solids)
+
+  def _build_solids(self, model, data, ids: list[int]) -> None:
+    """The turned boxes and the cylinders ``[K]``: centre, the box's x axis (cos, sin of its
+    yaw), half extents in its own frame (a cylinder's radius twice), top and bottom z, and
+    whether it is a cylinder."""
+    ids_np = np.array(ids, dtype=int)
+    pos, size = data.geom_xpos[ids_np], model.geom_size[ids_np]
+    cyl = model.geom_type[ids_np] == _CYLINDER
+    axis = data.geom_xmat[ids_np].reshape(-1, 3, 3)[:, :2, 0]  # the geom's x axis in world xy
+    half_z = np.where(cyl, size[:, 1], size[:, 2])
+    half_xy = np.where(cyl[:, None], size[:, [0, 0]], size[:, :2])
+
+    def t(a: np.ndarray) -> torch.Tensor:
+      return torch.from_numpy(np.ascontiguousarray(a, dtype=np.float64))
+
+    self._solid_ids = torch.from_numpy(ids_np.astype(np.int32))
+    self._solid_c, self._solid_axis, self._solid_half = t(pos[:, :2]), t(axis), t(half_xy)
+    self._solid_top, self._solid_bottom = t(pos[:, 2] + half_z), t(pos[:, 2] - half_z)
+    self._solid_cyl = torch.from_numpy(cyl)
+
+  def _solids(self, xy, z, floor, geom, normal) -> None:
+    """Raise `z` to the highest turned box or cylinder top over each point where that is
+    higher (in place; its normal +z)."""
+    d = xy[:, None, :] - self._solid_c  # [N, K, 2]
+    c, s = self._solid_axis[:, 0], self._solid_axis[:, 1]
+    lx, ly = c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]  # R_yaw^T d
+    hx, hy = self._solid_half[:, 0], self._solid_half[:, 1]
+    in_box = (lx.abs() <= hx) & (ly.abs() <= hy)
+    in_cyl = d.square().sum(-1) <= hx.square()
+    inside = torch.where(self._solid_cyl, in_cyl, in_box)
+    tops = torch.where(inside, self._solid_top, -torch.inf)
+    top, k = tops.max(dim=1)
+    higher = top > z
+    z[higher], floor[higher] = top[higher], self._solid_bottom[k[higher]]
+    geom[higher] = self._solid_ids[k[higher]]
+    normal[higher] = normal.new_tensor((0.0, 0.0, 1.0))
 
   def _build_raster(self, model, data, boxes) -> None:
     """The box tops (and which height field covers a cell) on the grid of every box and height
@@ -167,6 +218,8 @@ class StaticTerrainCaster:
     on = field >= 0
     if bool(on.any()):
       self._hfields(xy, z, floor, geom, normal, point[on], field[on])
+    if len(self._solid_ids):
+      self._solids(xy, z, floor, geom, normal)
     return z.reshape(shape), floor.reshape(shape), geom.reshape(shape), normal.reshape(*shape, 3)
 
   def _hfields(self, xy, z, floor, geom, normal, point, field) -> None:

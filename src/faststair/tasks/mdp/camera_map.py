@@ -8,6 +8,7 @@ returns the map in the same layout and units as `elevation_map`.
 
 from __future__ import annotations
 
+import time
 from typing import TYPE_CHECKING
 
 import torch
@@ -47,6 +48,9 @@ class fused_camera_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as fu
     )
     self._reset_since_fused = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
     self._fused_at_step: int | None = None
+    self.last_ms = float("nan")
+    """Wall time of the last call: the depth image's corruption, back-projection and fusion
+    [ms] (its rays are cast in ``sim.sense()``, with every ray sensor's)."""
 
   def reset(self, env_ids: torch.Tensor | slice | None) -> None:
     if env_ids is None or isinstance(env_ids, slice):
@@ -55,6 +59,12 @@ class fused_camera_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as fu
     self._reset_since_fused[env_ids] = True
 
   def __call__(self, env: ManagerBasedRlEnv, **_) -> torch.Tensor:
+    start = time.perf_counter()
+    out = self._fused(env)
+    self.last_ms = 1e3 * (time.perf_counter() - start)
+    return out
+
+  def _fused(self, env: ManagerBasedRlEnv) -> torch.Tensor:
     data = self.sensor.data
     dist = data.distances  # [B, N]; rays are unit vectors, z-depth = dist / |pixel ray|
     depth = torch.where(dist >= 0, dist / self.ray_norm, torch.nan)
