@@ -56,6 +56,26 @@ def _zero_policy(out: Path, robot) -> tuple[Path, Path]:
   return out / "model_0.pt", export_policy(out / "model_0.pt", out / "policy.onnx")
 
 
+def _with_metadata(src: Path, dst: Path, **values) -> Path:
+  """A copy of the ONNX policy `src` at `dst` with the metadata entries `values` (JSON)."""
+  import json
+
+  import onnx
+
+  model = onnx.load(str(src))
+  for entry in model.metadata_props:
+    if entry.key in values:
+      entry.value = json.dumps(values[entry.key])
+  onnx.save(model, str(dst))
+  return dst
+
+
+@pytest.fixture(scope="session")
+def with_metadata():
+  """`rewrite(src, dst, **entries) -> dst`: see `_with_metadata`."""
+  return _with_metadata
+
+
 @pytest.fixture(scope="session")
 def zero_policy(tmp_path_factory):
   """(checkpoint, ONNX) of a G1 default-pose policy (see `_zero_policy`)."""

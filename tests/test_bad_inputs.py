@@ -56,6 +56,10 @@ CASES = [
   (["eval", "velocity", "--policy", "{ckpt}", "--vx-range", "0", "9"], "--vx-range 9.0 is outside"),
   (["sim2sim", "--policy", "{onnx}", "--max-speed", "50"], "--max-speed 50.0 is outside"),
   (["sim2sim", "--policy", "{onnx}", "--gait-freq", "0"], "--gait-freq 0.0 is outside"),
+  (
+    ["sim2sim", "--policy", "{onnx}", "--engine", "mujoco", "--perception", "camera"],
+    "--perception camera: the camera's depth rays run on --engine mjlab only",
+  ),
   (["sim2sim", "--policy", "{text}"], "text.onnx is not a readable ONNX file"),
   (["sim2sim", "--policy", "{cut}"], "cut.onnx is not a readable ONNX file"),
   (["sim2sim", "--policy", "{ckpt}"], "is a torch checkpoint, not an ONNX policy: run `faststair"),

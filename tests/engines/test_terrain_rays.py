@@ -72,6 +72,35 @@ def test_turned_box_and_cylinder_by_hand(scene):
   assert [model.geom(int(g)).name for g in geom[[0, 2, 3]]] == ["turned", "turned", "column"]
 
 
+def test_solids_over_boxes_inside_them_and_alone():
+  """A cylinder standing on the slab wins where it is higher; a ray starting inside a turned
+  box or a cylinder hits its bottom face (as inside an axis-aligned box); a terrain of solids
+  only builds."""
+  cap = XML.replace(
+    '<geom name="ghost"',
+    '<geom name="cap" type="cylinder" pos="-0.5 -0.5 0.2" size="0.1 0.1"/>\n    <geom name="ghost"',
+  )
+  model = mujoco.MjModel.from_xml_string(cap)
+  data = mujoco.MjData(model)
+  mujoco.mj_forward(model, data)
+  caster = StaticTerrainCaster(model, data, (0,))
+  z, geom = _heights(caster, [[-0.5, -0.5], [-0.5, -0.3]])
+  assert z[0] == pytest.approx(0.3) and model.geom(int(geom[0])).name == "cap"
+  assert z[1] == pytest.approx(0.1) and model.geom(int(geom[1])).name == "slab"
+  inside = torch.tensor([[0.3, 6.3, 0.2], [0.6, 6.0, 0.5]], dtype=torch.float64)
+  dist, geom, normal = caster.cast_down(inside, max_distance=3.0)
+  np.testing.assert_allclose(dist.numpy(), [0.2, 0.5])  # the bottoms at z = 0
+  assert [model.geom(int(g)).name for g in geom] == ["turned", "column"]
+  assert (normal[:, 2] == -1.0).all()
+  alone = mujoco.MjModel.from_xml_string(
+    '<mujoco><worldbody><geom type="cylinder" pos="1 2 0.5" size="0.5 0.5"/></worldbody></mujoco>'
+  )
+  alone_data = mujoco.MjData(alone)
+  mujoco.mj_forward(alone, alone_data)
+  z, _ = _heights(StaticTerrainCaster(alone, alone_data, (0,)), [[1.2, 2.2], [0.0, 0.0], [1.6, 2]])
+  assert z[0] == pytest.approx(1.0) and np.isneginf(z[1:]).all()
+
+
 def test_height_field_triangles_by_hand(scene):
   _, _, caster = scene
   # MuJoCo stores the XML's elevation rows from +y down: compiled rows r (y = -1, 0, 1) are

@@ -5,7 +5,6 @@ metadata and in sim2sim; a period that is no whole number of physics steps is re
 from __future__ import annotations
 
 import dataclasses
-import json
 
 import pytest
 
@@ -105,25 +104,15 @@ def test_the_g1s_export_stays_at_50_hz(zero_policy):
   assert float(sim.env.sim.data.time[0]) - start == pytest.approx(0.02, abs=1e-6)
 
 
-def _with_metadata(src, dst, **values) -> None:
-  import onnx
-
-  model = onnx.load(str(src))
-  for entry in model.metadata_props:
-    if entry.key in values:
-      entry.value = json.dumps(values[entry.key])
-  onnx.save(model, str(dst))
-
-
-def test_sim2sim_refuses_a_rate_it_cannot_run(zero_policy, tmp_path):
+def test_sim2sim_refuses_a_rate_it_cannot_run(zero_policy, tmp_path, with_metadata):
   from faststair.sim2sim.runner import Sim2Sim
 
   _, policy = zero_policy
-  _with_metadata(policy, tmp_path / "odd.onnx", control_dt=0.012)
+  with_metadata(policy, tmp_path / "odd.onnx", control_dt=0.012)
   with pytest.raises(ValueError, match="control_dt 0.012 s is not a whole number"):
     Sim2Sim(tmp_path / "odd.onnx", "stairs15")
   # A decimation that disagrees with control_dt / physics_dt: the metadata contradicts itself.
-  _with_metadata(policy, tmp_path / "mixed.onnx", decimation=2)
+  with_metadata(policy, tmp_path / "mixed.onnx", decimation=2)
   with pytest.raises(ValueError, match=r"mixed\.onnx: decimation 2 does not match control_dt 0.02"):
     Sim2Sim(tmp_path / "mixed.onnx", "stairs15")
 

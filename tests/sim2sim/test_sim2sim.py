@@ -2,6 +2,7 @@
 ray caster sees exactly, the run is the task's own env (its command, clock, observation and
 fall test), and a default-pose policy keeps the robot standing as on MuJoCo Warp."""
 
+import json
 import math
 
 import mujoco
@@ -111,17 +112,20 @@ def test_the_run_is_the_tasks_env_on_the_cpu_engine(stairs_run):
   from faststair.engines import engine_of
 
   sim = stairs_run
+  from faststair.tasks.stairs_env_cfg import NOMINAL_EVENTS
+
   assert engine_of(sim.env) == "mujoco" and sim.env.num_envs == 1
-  # The robot stands at the scene's start, facing +x, at its default pose, nominal: the
-  # training's randomisation events are gone.
-  events = set(sim.env.event_manager.active_terms.get("startup", ()))
-  assert not events
+  # The robot stands at the scene's start, facing +x, at its default pose, nominal: of the
+  # training's events only the resets of the base and the joints are left (every mode).
+  events = {n for names in sim.env.event_manager.active_terms.values() for n in names}
+  assert events == set(NOMINAL_EVENTS)
   np.testing.assert_allclose(sim.base_pos()[:2], 0.0, atol=1e-6)
   assert sim.base_yaw() == pytest.approx(0.0, abs=1e-6)
-  # The policy's input is the task's actor observation, whose command term is the scene's.
-  obs = sim.observation()
-  assert obs.shape == (1, sum(d for _, d in sim.meta.observation_layout))
-  np.testing.assert_array_equal(obs, sim.env.obs_buf["actor"].numpy())
+  # The task's actor observation, the layout the policy was exported with; no critic, no
+  # rewards (only training reads them).
+  assert sim.observation().shape == (1, sum(d for _, d in sim.meta.observation_layout))
+  assert "critic" not in sim.env.observation_manager.active_terms
+  assert not sim.env.reward_manager.active_terms
 
 
 def test_the_scripted_command_and_the_clock_run_in_the_tasks_order(stairs_run):
@@ -151,7 +155,7 @@ def test_stairs_profile_by_hand():
 
 def test_a_fall_is_the_tasks_termination(stairs_run):
   """Tipping the base past the task's 70 deg ends the run in that step: `fallen()` is the
-  task's termination, and stepping on is refused (the env has reset the robot)."""
+  task's termination, the terminal state stays (no auto-reset), and stepping on is refused."""
   sim = stairs_run
   sim.reset()
   robot = sim.env.scene["robot"]
@@ -162,10 +166,59 @@ def test_a_fall_is_the_tasks_termination(stairs_run):
   sim.step()
   assert sim.fallen()
   assert sim.env.termination_manager.get_term("fell_over")[0]
-  with pytest.raises(RuntimeError, match="fell in the last step"):
+  assert sim.env.scene["robot"].data.projected_gravity_b[0, 2] > -math.cos(math.radians(70))
+  with pytest.raises(RuntimeError, match="episode ended in the last step"):
     sim.step()
   sim.reset()
-  assert not sim.fallen()
+  assert not sim.fallen() and sim.time == 0.0
+  assert sim.env.scene["robot"].data.projected_gravity_b[0, 2] == pytest.approx(-1.0, abs=1e-4)
+
+
+def test_a_run_stops_at_the_fall_and_reports_it(zero_policy, tmp_path):
+  """The default-pose hold tips over after ~1.4 s: the run ends in that step, the result
+  and the trajectory end at the terminal state, and the engine is recorded."""
+  import csv
+
+  from faststair.sim2sim.command import Sim2SimArgs
+
+  _, policy = zero_policy
+  res = Sim2SimArgs(policy=policy, duration=3.0, out=tmp_path).run()
+  assert res.fell and 0.8 < res.fell_at_s < 2.5 and res.engine == "mujoco"
+  assert res.simulated_s == pytest.approx(res.fell_at_s)
+  rows = list(csv.DictReader(open(tmp_path / "stairs15.csv")))
+  assert float(rows[-1]["t_s"]) == pytest.approx(res.fell_at_s)
+  assert float(rows[-1]["z_m"]) < float(rows[0]["z_m"]) - 0.1  # the base went down
+  assert res.outcome.final_x_m == pytest.approx(float(rows[-1]["x_m"]))
+  assert (tmp_path / "stairs15.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+  ("entry", "value", "named"),
+  [
+    ("joint_stiffness", "scaled", r"joint_stiffness\[0\] = "),
+    ("action_scale", 0.3, r"action_scale\[0\] = 0.3"),
+    ("observation_terms_scale", "first", r"observation_terms_scale\[0\]"),
+  ],
+)
+def test_an_export_of_another_task_version_is_refused(
+  zero_policy, tmp_path, with_metadata, entry, value, named
+):
+  """What the task applies around the policy (gains, action scale, observation scales) must
+  be what the policy was exported with, or the run would silently differ from training."""
+  import onnx
+
+  from faststair.utils.errors import FastStairInputError
+
+  _, policy = zero_policy
+  props = {p.key: p.value for p in onnx.load(str(policy)).metadata_props}
+  old = json.loads(props[entry])
+  if value == "scaled":
+    value = [2 * x for x in old]
+  elif value == "first":
+    value = [[2 * v for v in old[0]] if isinstance(old[0], list) else 2 * old[0], *old[1:]]
+  changed = with_metadata(policy, tmp_path / "other.onnx", **{entry: value})
+  with pytest.raises(FastStairInputError, match=named):
+    Sim2Sim(changed, "stairs15")
 
 
 def test_default_pose_policy_keeps_the_robot_standing(zero_policy, default_pose_rollout):

@@ -108,12 +108,14 @@ def _section_sim2sim(res: Sim2SimResult, path: Path, base: Path) -> list[str]:
     ("real-time factor", f"{res.real_time_factor:.2f}"),
     ("deadline misses", str(res.deadline_misses)),
     (
-      "compute per control step",
+      "policy inference per control step",
       f"{res.compute_ms_mean:.2f} ms (max {res.compute_ms_max:.2f})",
     ),
     ("peak forward speed", f"{res.peak_speed_mps:.2f} m/s"),
     ("fell", f"at {res.fell_at_s:.2f} s" if res.fell else "no"),
   ]
+  if res.engine is not None:
+    rows.append(("engine", {"mujoco": "MuJoCo C", "mjlab": "MuJoCo Warp (mjlab)"}[res.engine]))
   o = res.outcome
   if isinstance(o, TowerOutcome):
     title = f"### Tower: {o.steps} steps x {100 * o.rise_m:.0f} cm (the paper: 12 s)"

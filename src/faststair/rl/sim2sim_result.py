@@ -18,6 +18,7 @@ from faststair.utils.io import write_json_atomic
 Scene = Literal["stairs15", "tower"]
 SCENES: tuple[Scene, ...] = ("stairs15", "tower")
 PERCEPTIONS = ("ground-truth", "camera")
+ENGINES = ("mujoco", "mjlab")
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -91,7 +92,8 @@ class Sim2SimResult:
   real_time_factor: float
   """Simulated over wall time, rendering excluded."""
   compute_ms_mean: float
-  """Observation and inference per control step [ms]."""
+  """The policy's inference per control step [ms] (the observation is the env's, computed in
+  its step)."""
   compute_ms_max: float
   deadline_misses: int
   """Control steps whose compute took longer than the control period."""
@@ -103,6 +105,9 @@ class Sim2SimResult:
   """None without ``--video``."""
   map_quality: MapQuality | None
   """The camera's map (with ``--perception camera``; None with the ray-cast truth)."""
+  engine: Literal["mujoco", "mjlab"] | None = None
+  """The engine the run's one-env task ran on (None in a result written before it was
+  recorded)."""
 
   def __post_init__(self) -> None:
     want = StairsOutcome if self.scene == "stairs15" else TowerOutcome
@@ -135,6 +140,8 @@ class Sim2SimResult:
       "fell": self.fell,
       "perception": self.perception,
     }
+    if self.engine is not None:
+      out["engine"] = self.engine
     if self.video is not None:
       v = self.video
       out.update(
@@ -213,6 +220,7 @@ class Sim2SimResult:
         outcome=outcome,
         video=video,
         map_quality=quality,
+        engine=f.choice("engine", ENGINES) if "engine" in f else None,
       )
       if f.flag("fell") != result.fell:
         raise FieldError(f"fell is {f.raw('fell')}, but fell_at_s is {result.fell_at_s}")

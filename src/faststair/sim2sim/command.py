@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 @dataclass(kw_only=True)
 class Sim2SimArgs:
-  """Run an exported policy on the task, one robot on MuJoCo C: 15 cm stairs or 33-step tower."""
+  """Run an exported policy on the task, one robot: the 15 cm stairs or the 33-step tower."""
 
   policy: Path
   """policy.onnx from `faststair export` (or RUN_DIR/policy.onnx from the pipeline)."""
@@ -45,6 +45,10 @@ class Sim2SimArgs:
   robot: str | None = None
   """The robot the policy must be for (g1, oli); default: whichever its metadata names."""
   robot_description: RobotDescription = None
+  engine: Literal["auto", "mujoco", "mjlab"] = "auto"
+  """The engine of the one-env task: mujoco (MuJoCo C, the CPU engine), mjlab (MuJoCo Warp,
+  a simulator other than the one a CPU-trained policy learnt on), or auto (mujoco; mjlab for
+  --perception camera, whose depth rays run there only)."""
   video: Path | None = None
   """Also render the run into this MP4: a camera that follows the robot from the side (on the
   tower from outside the ring), offscreen (EGL or OSMesa; see the README)."""
@@ -86,6 +90,9 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
     require_range("--duration", args.duration, 0.0, 3600.0, lo_open=True, unit="s")
   require_range("--gait-freq", args.gait_freq, 0.0, 4.0, lo_open=True, unit="Hz")
   require_range("--max-speed", args.max_speed, 0.0, 5.0, unit="m/s")
+  from faststair.sim2sim.runner import sim2sim_engine
+
+  sim2sim_engine(args.engine, args.perception)  # the camera on mujoco: refused now
   from faststair.rl.export import PolicyMetadata
 
   control_dt = PolicyMetadata.from_onnx(args.policy).control.control_dt
@@ -110,6 +117,7 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
     args.robot_description,
     args.robot,
     command=scene_command(args.scene, args.max_speed),
+    engine=args.engine,
   )
   _warn_untrained(args, sim.meta)
   duration = args.duration or (24.0 if args.scene == "stairs15" else 30.0)
@@ -157,10 +165,10 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
   else:
     outcome = StairsOutcome(
       rise_m=layout.rise,
-      final_x_m=float(rows[-1][3]) if rows else 0.0,
-      passed_descent=bool(rows and rows[-1][3] > layout.end_x),
+      final_x_m=float(rows[-1][3]),
+      passed_descent=bool(rows[-1][3] > layout.end_x),
     )
-  simulated = fell_at if fell_at is not None else (rows[-1][0] if rows else 0.0)
+  simulated = rows[-1][0] if rows else 0.0
   clip = None
   if video is not None:
     clip = Sim2SimVideo(
@@ -189,10 +197,11 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
     compute_ms_mean=float(computes_ms.mean()),
     compute_ms_max=float(computes_ms.max()),
     deadline_misses=int((computes_ms > 1e3 * sim.control_dt).sum()),
-    peak_speed_mps=float(max((r[2] for r in rows), default=0.0)),
+    peak_speed_mps=float(max(r[2] for r in rows)),
     outcome=outcome,
     video=clip,
     map_quality=quality,
+    engine=sim.engine,
   )
   args.out.mkdir(parents=True, exist_ok=True)
   with open(args.out / f"{args.scene}.csv", "w", newline="") as f:
@@ -235,14 +244,14 @@ def _rollout(sim, steps: int, video) -> tuple:
       video.frame(step)
     command = sim.commanded()  # the twist the policy acts on in this step
     computes.append(sim.step())
-    if sim.fallen():  # the env has reset the robot: its state is the next episode's
-      fell_at = sim.time
-      break
-    x, y, z = sim.base_pos()
+    x, y, z = sim.base_pos()  # after a fall, the terminal state (the env does not reset)
     rows.append((round(sim.time, 4), command[0], sim.forward_speed(), x, y, z))
     if isinstance(sim.layout, TowerLayout) and top_at is None:
       if sim.lowest_sole() >= sim.layout.top_height - 0.03:
         top_at = sim.time
+    if sim.fallen():
+      fell_at = sim.time
+      break
   # The real-time factor is the simulator's and the policy's: rendering is not part of it.
   wall = time.perf_counter() - wall_start - (video.render_s if video is not None else 0.0)
   return rows, computes, fell_at, top_at, wall

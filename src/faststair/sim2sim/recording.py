@@ -75,6 +75,10 @@ class SimVideo(CloseOrAbort):
     # faces) for edges that barely differ at video sizes.
     model.vis.quality.offsamples = 0
     self.renderer = open_renderer(lambda: mujoco.Renderer(model, height, width))
+    # No shadows or reflections (mjlab's scene lights cast shadows, its floor reflects): on a
+    # software rasteriser they take 3x and 1.7x the time per frame.
+    self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+    self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
     try:
       self.writer = Mp4Writer(path, self.fps)
     except Exception:

@@ -62,6 +62,55 @@ def stand_still(sim: Sim2Sim) -> np.ndarray:
   return np.zeros(3)
 
 
+DEPLOYMENT_ENTRIES = (
+  "joint_names",
+  "default_joint_pos",
+  "joint_stiffness",
+  "joint_damping",
+  "action_scale",
+  "observation_terms_scale",
+  "observation_terms_clip",
+  "observation_terms_history_length",
+  "observation_terms_flatten_history_dim",
+)
+"""The export's entries the task applies around the policy, checked against the built task."""
+
+
+def _first_difference(exported, built, path: str = "") -> tuple[str, object, object] | None:
+  """Where `exported` and `built` (nested numbers, strings, lists) differ: (index path, the
+  exported value, the built one), or None. Numbers agree to 1e-6 relative; a single number
+  stands for a list of equal ones (mjlab writes a uniform scale either way)."""
+  seq = (list, tuple)
+  if isinstance(exported, seq) or isinstance(built, seq):
+    a = list(exported) if isinstance(exported, seq) else [exported] * len(built)
+    b = list(built) if isinstance(built, seq) else [built] * len(a)
+    if len(a) != len(b):
+      return path, f"{len(a)} values", f"{len(b)}"
+    for i, (x, y) in enumerate(zip(a, b, strict=True)):
+      found = _first_difference(x, y, f"{path}[{i}]")
+      if found is not None:
+        return found
+    return None
+  if isinstance(exported, str) or isinstance(built, str) or isinstance(exported, bool):
+    return None if exported == built else (path, exported, built)
+  x, y = float(exported), float(built)
+  return None if x == y or math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9) else (path, x, y)
+
+
+def sim2sim_engine(engine: str, perception: str) -> str:
+  """The engine a run takes: `engine`, or for ``auto`` the CPU engine (mjlab for the camera,
+  whose depth rays are not vertical); the camera on ``mujoco`` is refused by name."""
+  if engine not in ("auto", "mujoco", "mjlab"):
+    raise FastStairInputError(f"--engine must be auto, mujoco or mjlab; got {engine!r}")
+  if engine == "auto":
+    return "mjlab" if perception == "camera" else "mujoco"
+  if engine == "mujoco" and perception == "camera":
+    raise FastStairInputError(
+      "--perception camera: the camera's depth rays run on --engine mjlab only"
+    )
+  return engine
+
+
 def sim2sim_env_cfg(
   robot: RobotSpec,
   stage: str,
@@ -80,6 +129,8 @@ def sim2sim_env_cfg(
   cfg.scene.num_envs = 1
   cfg.seed = 0
   sim_to_sim_scene(cfg, scene, profile=profile, gait_freq=gait_freq)
+  # A run ends at the first termination: no auto-reset, so its terminal state stays readable.
+  cfg.auto_reset = False
   if camera:
     use_camera_perception(cfg, robot)
   return cfg
@@ -97,9 +148,12 @@ class Sim2Sim:
     robot_description: Path | None = None,
     robot: str | None = None,
     command: CommandProfile = stand_still,
+    engine: str = "auto",
   ):
     """`command` is asked for the twist after every control step (and at the reset), where the
-    task's command terms run; the policy acts on it in the next step."""
+    task's command terms run; the policy acts on it in the next step. `engine`: ``mujoco``
+    (MuJoCo C), ``mjlab`` (MuJoCo Warp) or ``auto`` (mujoco, or mjlab for the camera, whose
+    depth rays are not vertical)."""
     import onnxruntime as ort
 
     from faststair.rl.export import PolicyMetadata
@@ -113,6 +167,7 @@ class Sim2Sim:
       )
     if perception not in ("ground-truth", "camera"):
       raise ValueError(f"perception must be 'ground-truth' or 'camera', got {perception!r}")
+    self.engine = sim2sim_engine(engine, perception)
     # The robot the policy was exported for, from the description it was trained on unless
     # another copy is given.
     self.robot = robot_spec(self.meta.robot, robot_description or self.meta.robot_description)
@@ -138,8 +193,7 @@ class Sim2Sim:
 
   # --- the env ----------------------------------------------------------------------------
   def _build_env(self):
-    """The policy's stage of the task on the scene, one robot: on the CPU engine, or on mjlab
-    where the map comes from the head camera (its depth rays are not vertical)."""
+    """The policy's stage of the task on the scene, one robot, on `engine`."""
     from faststair.engines import make_env
 
     control = self.meta.control
@@ -156,8 +210,7 @@ class Sim2Sim:
         f"the policy was trained at a {control.physics_dt} s physics step, the robot's "
         f"task now uses {cfg.sim.mujoco.timestep} s"
       )
-    engine = "mjlab" if self.perception == "camera" else "mujoco"
-    return make_env(cfg, "cpu", engine=engine, threads=1)
+    return make_env(cfg, "cpu", engine=self.engine, threads=1)
 
   def _check_task(self, policy: Path) -> None:
     """The task built here gives the observation and takes the action the policy was
@@ -182,6 +235,19 @@ class Sim2Sim:
       raise FastStairInputError(
         f"{policy} runs every {meta.control.control_dt} s; the task steps every {env.step_dt} s"
       )
+    # What the task applies around the policy (observation scales, clips and history, the
+    # action's scale and offset, the PD gains) must be what it was exported with: the export
+    # records mjlab's deployment entries, read here off the built env the same way.
+    from mjlab.rl.exporter_utils import get_base_metadata
+
+    built = get_base_metadata(env, "")
+    for key in DEPLOYMENT_ENTRIES:
+      where = _first_difference(getattr(meta, key), built[key])
+      if where is not None:
+        raise FastStairInputError(
+          f"{policy} was exported with {key}{where[0]} = {where[1]}; the task builds "
+          f"{where[2]} (a policy of another task version or robot description)"
+        )
     self.control_dt = float(env.step_dt)
     self.decimation = int(env.cfg.decimation)
 
@@ -213,13 +279,12 @@ class Sim2Sim:
     self.data.qpos[:] = sim_data.qpos[0].cpu().numpy()
     self.data.qvel[:] = sim_data.qvel[0].cpu().numpy()
     self.data.ctrl[:] = sim_data.ctrl[0].cpu().numpy()
-    self.data.time = self.steps * self.control_dt
+    self.data.time = self.time
     mujoco.mj_forward(self.model, self.data)
 
   def reset(self) -> None:
     """The task's reset (`env.reset()`): the robot at the scene's start, the clock at 0."""
-    self.steps = 0
-    self.terminated = False
+    self.done = False
     self.obs, _ = self.env.reset()
     self._sync_data()
 
@@ -229,8 +294,9 @@ class Sim2Sim:
   # --- state ------------------------------------------------------------------------------
   @property
   def time(self) -> float:
-    """Seconds since the reset [s]: after a control step, the time the next one starts."""
-    return self.steps * self.control_dt
+    """Seconds since the reset [s] (the task's episode clock): after a control step, and in
+    the command profile it runs, the time the next step starts."""
+    return float(self.env.episode_length_buf[0]) * self.control_dt
 
   @property
   def phase(self) -> float:
@@ -260,9 +326,10 @@ class Sim2Sim:
     return float(self.foothold.feet_w()[0, :, 2].min())
 
   def fallen(self) -> bool:
-    """Whether the last control step ended the episode by one of the task's terminations
-    (the fall tests of training: tilt past 70 deg, the base or torso on the terrain)."""
-    return self.terminated
+    """Whether the last control step ended the episode: one of the task's terminations (the
+    fall tests of training: tilt past 70 deg, the base or torso on the terrain). The env does
+    not reset itself: the state is the terminal one."""
+    return self.done
 
   def observation(self) -> np.ndarray:
     """The actor observation ``[1, D]`` the policy takes next: the task's own."""
@@ -274,23 +341,21 @@ class Sim2Sim:
 
   # --- stepping ---------------------------------------------------------------------------
   def step(self) -> float:
-    """One control step of the env; returns the compute time (observation + inference) [s].
-    After a step that ended the episode (`fallen`), the env has reset itself: stop there."""
-    if self.terminated:
-      raise RuntimeError("the robot fell in the last step; reset() before stepping on")
-    start = time.perf_counter()
+    """One control step of the env; returns the policy's inference time [s] (the observation
+    is the env's, computed in its previous step). After a step that ended the episode
+    (`fallen`), `reset()` before the next."""
+    if self.done:
+      raise RuntimeError("the episode ended in the last step; reset() before stepping on")
     obs = self.observation()
+    start = time.perf_counter()
     action = self.policy_runtime.run(None, {self.input_name: obs})[0]
     compute = time.perf_counter() - start
     if self.clip_actions is not None:
       action = np.clip(action, -self.clip_actions, self.clip_actions)
-    # The clock first: the command the task computes inside this step is for the next one,
-    # which starts at the new time.
-    self.steps += 1
-    self.obs, _, terminated, _, _ = self.env.step(torch.as_tensor(action))
-    self.terminated = bool(terminated[0])
+    self.obs, _, terminated, truncated, _ = self.env.step(torch.as_tensor(action))
+    self.done = bool(terminated[0] | truncated[0])
     self._sync_data()
-    if self.camera_map is not None and not self.terminated:
+    if self.camera_map is not None:
       self._map_quality()
     return compute
 

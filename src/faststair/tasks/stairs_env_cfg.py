@@ -462,8 +462,8 @@ def sim_to_sim_scene(
   # The patch's spawn origin is the start (x, y); the reset adds the base's default pose.
   yaw = start_pose(scene_layout(scene))[2]
   # Before the first reset the robot stands at the world origin, inside the tower's column
-  # (129 contacts for the G1), and MuJoCo Warp refuses to start when that rest pose has more
-  # contacts than nconmax: room for them, in the one world a scene has.
+  # (129 contacts for the G1, 155 for Oli), and MuJoCo Warp refuses to start when that rest
+  # pose has more contacts than nconmax: room for them, in the one world a scene has.
   cfg.sim.nconmax = max(cfg.sim.nconmax or 0, SCENE_REST_NCONMAX)
   gen = cfg.scene.terrain.terrain_generator
   gen.sub_terrains = {scene: SceneTerrainCfg(scene=scene)}
@@ -483,9 +483,10 @@ def sim_to_sim_scene(
     resampling_time_range=(1e9, 1e9),
     ranges=dataclasses.replace(twist.ranges, heading=None),
     profile=profile,
-    debug_vis=twist.debug_vis,
   )
-  cfg.commands["foothold"].gait_freq_range = (gait_freq, gait_freq)
+  foothold = cfg.commands["foothold"]
+  foothold.gait_freq_range = (gait_freq, gait_freq)
+  foothold.debug_vis = False  # mjlab's viewer markers: a run renders through MuJoCo's renderer
   # What only training reads: the rewards and the critic's observation (about 8 of a one-env
   # step's 19 ms of mjlab's managers on a CPU, against a 20 ms control period).
   cfg.rewards.clear()

@@ -1,7 +1,7 @@
 """The sim-to-sim scenes as mjlab sub-terrains: the 15 cm flight and the 33-step tower.
 
 `faststair sim2sim` runs the stair task itself on one of these instead of the curriculum grid
-(`faststair.tasks.stairs_env_cfg.scene_terrain`): mjlab's terrain generator builds them as one
+(`faststair.tasks.stairs_env_cfg.sim_to_sim_scene`): mjlab's terrain generator builds them as one
 patch, centred on the world origin, so each layout's coordinates are world coordinates. Every
 geom is in geom group 0 (the group the map scan sees) on mjlab's static ``terrain`` body and
 named ``terrain_*``; the stairs are boxes (the tower's turned about z) and the tower's column a

@@ -39,15 +39,18 @@ import torch
 _BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
 _HFIELD = int(mujoco.mjtGeom.mjGEOM_HFIELD)
 _CYLINDER = int(mujoco.mjtGeom.mjGEOM_CYLINDER)
+SOLID_BLOCK = 1 << 22
+"""Most point-solid pairs tested at once (64 MiB of float64 per intermediate)."""
 
 
 class StaticTerrainCaster:
   """Exact vertical ray casts onto the static geoms of `groups` in a compiled model.
 
   Built once from `model` and a `data` after `mj_forward` (for the geoms' world poses). Every
-  geom of those groups must sit on a static body (welded to the world), be a box or a height
-  field, and be axis-aligned (boxes may turn by a multiple of 90 deg); anything else is a
-  `ValueError` naming the geom, since a vertical-ray table would then be wrong.
+  geom of those groups must sit on a static body (welded to the world) and be upright: a box
+  turned about z only, a cylinder standing on its axis, or an axis-aligned height field;
+  anything else is a `ValueError` naming the geom, since a vertical-ray table would then be
+  wrong.
   """
 
   def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, groups: tuple[int, ...]):
@@ -112,7 +115,20 @@ class StaticTerrainCaster:
 
   def _solids(self, xy, z, floor, geom, normal) -> None:
     """Raise `z` to the highest turned box or cylinder top over each point where that is
-    higher (in place; its normal +z)."""
+    higher (in place; its normal +z). In blocks of points, so the ``[points, solids]`` tests
+    stay within `SOLID_BLOCK` elements however many rays a terrain of solids gets."""
+    step = max(1, SOLID_BLOCK // len(self._solid_ids))
+    for start in range(0, len(xy), step):
+      rows = slice(start, start + step)
+      top, k = self._solid_tops(xy[rows])
+      higher = top > z[rows]
+      idx = torch.arange(start, start + len(top))[higher]
+      z[idx], floor[idx] = top[higher], self._solid_bottom[k[higher]]
+      geom[idx] = self._solid_ids[k[higher]]
+      normal[idx] = normal.new_tensor((0.0, 0.0, 1.0))
+
+  def _solid_tops(self, xy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The highest solid top over each point ``[N]`` (-inf where none) and which solid."""
     d = xy[:, None, :] - self._solid_c  # [N, K, 2]
     c, s = self._solid_axis[:, 0], self._solid_axis[:, 1]
     lx, ly = c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]  # R_yaw^T d
@@ -120,12 +136,7 @@ class StaticTerrainCaster:
     in_box = (lx.abs() <= hx) & (ly.abs() <= hy)
     in_cyl = d.square().sum(-1) <= hx.square()
     inside = torch.where(self._solid_cyl, in_cyl, in_box)
-    tops = torch.where(inside, self._solid_top, -torch.inf)
-    top, k = tops.max(dim=1)
-    higher = top > z
-    z[higher], floor[higher] = top[higher], self._solid_bottom[k[higher]]
-    geom[higher] = self._solid_ids[k[higher]]
-    normal[higher] = normal.new_tensor((0.0, 0.0, 1.0))
+    return torch.where(inside, self._solid_top, -torch.inf).max(dim=1)
 
   def _build_raster(self, model, data, boxes) -> None:
     """The box tops (and which height field covers a cell) on the grid of every box and height
@@ -138,6 +149,8 @@ class StaticTerrainCaster:
     hf_lo, hf_hi = hf_pos[:, :2] - hf_half, hf_pos[:, :2] + hf_half
     xs = np.unique(np.r_[lo[:, 0], hi[:, 0], hf_lo[:, 0], hf_hi[:, 0]])
     ys = np.unique(np.r_[lo[:, 1], hi[:, 1], hf_lo[:, 1], hf_hi[:, 1]])
+    if len(xs) < 2 or len(ys) < 2:  # no axis-aligned box or height field: one empty cell
+      xs = ys = np.zeros(2)
     top = np.full((len(xs) - 1, len(ys) - 1), -np.inf)
     bottom = np.full(top.shape, -np.inf)
     top_geom = np.full(top.shape, -1, dtype=np.int32)

@@ -5,8 +5,8 @@ reward, observation and the foothold planner read) whose command is, at every up
 `profile` returns for the env's current state: the stairs15 run's speed ramp as a function of
 time, the tower's circle follower as a function of the base pose. It runs where mjlab runs a
 command term, after the step's physics, resets and ``forward()`` and before the observations,
-so the policy sees the command of the step it acts in, and on both reset paths (a reset
-resamples, which here is the same update).
+so the policy sees the command of the step it acts in; on both reset paths too, where mjlab
+computes the commands after the reset's ``forward()``.
 """
 
 from __future__ import annotations
@@ -35,8 +35,10 @@ class ScriptedTwistCommand(UniformVelocityCommand):
   cfg: ScriptedTwistCommandCfg
 
   def _resample_command(self, env_ids: torch.Tensor) -> None:
-    del env_ids  # a function of the state: every env is refreshed
-    self._update_command()
+    # Nothing to draw. A reset resamples inside `_reset_idx`, before `forward()`, on stale
+    # derived state; the command manager's compute right after the forward updates it (both
+    # reset paths), so the profile only ever sees fresh state.
+    del env_ids
 
   def _update_command(self, env_ids: torch.Tensor | None = None) -> None:
     del env_ids
