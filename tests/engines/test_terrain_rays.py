@@ -101,6 +101,21 @@ def test_solids_over_boxes_inside_them_and_alone():
   assert z[0] == pytest.approx(1.0) and np.isneginf(z[1:]).all()
 
 
+def test_solids_in_blocks_give_the_same_heights(scene, monkeypatch):
+  """The `[points, solids]` tests run in blocks of `SOLID_BLOCK` pairs: blocks of a few points
+  give what one block gives."""
+  from faststair.engines.mujoco_c import terrain_rays
+
+  _, _, caster = scene
+  pnt = torch.tensor(np.random.default_rng(1).uniform(-0.8, 0.8, (257, 2)) + [0.3, 6.0])
+  whole = caster.heights(pnt)
+  monkeypatch.setattr(terrain_rays, "SOLID_BLOCK", 5)  # 2 solids: 2 points a block
+  blocks = caster.heights(pnt)
+  for a, b in zip(whole, blocks, strict=True):
+    torch.testing.assert_close(a, b, rtol=0, atol=0)
+  assert torch.isfinite(whole[0]).sum() > 50  # the solids were hit
+
+
 def test_height_field_triangles_by_hand(scene):
   _, _, caster = scene
   # MuJoCo stores the XML's elevation rows from +y down: compiled rows r (y = -1, 0, 1) are

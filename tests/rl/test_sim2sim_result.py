@@ -51,6 +51,7 @@ TOWER = Sim2SimResult(
   ),
   video=Sim2SimVideo(path="v.mp4", fps=25.0, frames=188, render_ms_mean=4.0),
   map_quality=MapQuality(rmse_m=0.02, coverage=0.6, perception_ms_mean=9.0),
+  engine="mjlab",
 )
 
 
@@ -65,6 +66,9 @@ def test_the_file_round_trips(result, tmp_path):
   assert d["fell"] is (result.fell_at_s is not None)
   assert ("reached_top" in d) is (result.scene == "tower")
   assert ("video" in d) is (result.video is not None)
+  # The engine where the run recorded one; a result written before it was recorded reads back
+  # without (STAIRS stands for one).
+  assert d.get("engine") == result.engine
 
 
 @pytest.mark.parametrize(
@@ -93,6 +97,7 @@ def test_a_missing_field_names_the_file_and_the_field(result, field, tmp_path):
     ("deadline_misses", 1.5, r"deadline_misses must be an integer >= 0, got 1.5"),
     ("fell", True, r"fell is True, but fell_at_s is None"),
     ("perception", "lidar", r"perception must be one of \['ground-truth', 'camera'\]"),
+    ("engine", "warp", r"engine must be one of \['mujoco', 'mjlab'\], got 'warp'"),
   ],
 )
 def test_a_malformed_field_names_the_file_and_the_field(field, value, message, tmp_path):

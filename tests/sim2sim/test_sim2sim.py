@@ -172,6 +172,20 @@ def test_a_fall_is_the_tasks_termination(stairs_run):
   sim.reset()
   assert not sim.fallen() and sim.time == 0.0
   assert sim.env.scene["robot"].data.projected_gravity_b[0, 2] == pytest.approx(-1.0, abs=1e-4)
+  sim.step()  # the explicit reset cleared mjlab's pending reset: the run steps on
+  assert not sim.fallen() and sim.time == pytest.approx(sim.control_dt)
+
+
+def test_first_difference_by_hand():
+  from faststair.sim2sim.runner import _first_difference
+
+  inf = math.inf
+  assert _first_difference([[-inf, inf], [0.0, 1.0]], [[-inf, inf], [0.0, 1.0 + 1e-9]]) is None
+  assert _first_difference(0.5, [0.5, 0.5, 0.5]) is None  # one number for a uniform list
+  assert _first_difference([1.0, [2.0, 3.0]], [1.0, [2.0, 3.1]]) == ("[1][1]", 3.0, 3.1)
+  assert _first_difference(["a", "b"], ["a", "c"]) == ("[1]", "b", "c")
+  assert _first_difference([1, 2], [1, 2, 3]) == ("", "2 values", "3")
+  assert _first_difference([True], [False]) == ("[0]", True, False)
 
 
 def test_a_run_stops_at_the_fall_and_reports_it(zero_policy, tmp_path):

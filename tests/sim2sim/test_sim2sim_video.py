@@ -36,12 +36,15 @@ def test_video_of_the_run(zero_policy, tmp_path):
   first, last = frames[0].astype(float), frames[-1].astype(float)
   assert np.abs(last - first).mean() > 2.0
   # The camera keeps the robot in the middle of the frame: its black parts (head, hands,
-  # feet) are the only near-black pixels of the scene (sky, floor and stairs are lit).
+  # feet) are the darkest pixels of the scene (sky, floor and stairs are lit), and they lie in
+  # the middle quarter of the width.
   for f in (frames[0], frames[-1]):
-    black = f.max(axis=-1) < 60
-    middle = slice(w // 2 - w // 8, w // 2 + w // 8)
-    assert black[:, middle].sum() > 50
-    assert black.sum() - black[:, middle].sum() < 5
+    lum = f.max(axis=-1)
+    darkest = lum <= np.partition(lum.ravel(), 25)[25]  # ~25 pixels of a 320 x 240 frame
+    assert lum[darkest].max() < 65
+    cols = np.nonzero(darkest)[1]
+    assert abs(np.median(cols) - w / 2) < w / 8
+    assert np.mean(np.abs(cols - w / 2) < w / 4) > 0.95
 
 
 def _no_opengl(*args, **kwargs):

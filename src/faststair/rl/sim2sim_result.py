@@ -18,7 +18,8 @@ from faststair.utils.io import write_json_atomic
 Scene = Literal["stairs15", "tower"]
 SCENES: tuple[Scene, ...] = ("stairs15", "tower")
 PERCEPTIONS = ("ground-truth", "camera")
-ENGINES = ("mujoco", "mjlab")
+SIM2SIM_ENGINES = ("mujoco", "mjlab")
+"""The engines a run's result names (``--engine auto`` resolves to one of them)."""
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -220,7 +221,7 @@ class Sim2SimResult:
         outcome=outcome,
         video=video,
         map_quality=quality,
-        engine=f.choice("engine", ENGINES) if "engine" in f else None,
+        engine=f.choice("engine", SIM2SIM_ENGINES) if "engine" in f else None,
       )
       if f.flag("fell") != result.fell:
         raise FieldError(f"fell is {f.raw('fell')}, but fell_at_s is {result.fell_at_s}")

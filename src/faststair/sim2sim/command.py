@@ -168,7 +168,7 @@ def run_sim2sim(args: Sim2SimArgs) -> Sim2SimResult:
       final_x_m=float(rows[-1][3]),
       passed_descent=bool(rows[-1][3] > layout.end_x),
     )
-  simulated = rows[-1][0] if rows else 0.0
+  simulated = rows[-1][0]  # --duration is at least one control step: one row at least
   clip = None
   if video is not None:
     clip = Sim2SimVideo(
@@ -246,12 +246,12 @@ def _rollout(sim, steps: int, video) -> tuple:
     computes.append(sim.step())
     x, y, z = sim.base_pos()  # after a fall, the terminal state (the env does not reset)
     rows.append((round(sim.time, 4), command[0], sim.forward_speed(), x, y, z))
-    if isinstance(sim.layout, TowerLayout) and top_at is None:
-      if sim.lowest_sole() >= sim.layout.top_height - 0.03:
-        top_at = sim.time
     if sim.fallen():
       fell_at = sim.time
       break
+    if isinstance(sim.layout, TowerLayout) and top_at is None:  # standing, not falling, there
+      if sim.lowest_sole() >= sim.layout.top_height - 0.03:
+        top_at = sim.time
   # The real-time factor is the simulator's and the policy's: rendering is not part of it.
   wall = time.perf_counter() - wall_start - (video.render_s if video is not None else 0.0)
   return rows, computes, fell_at, top_at, wall

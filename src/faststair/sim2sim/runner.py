@@ -3,8 +3,9 @@
 Sim-to-sim is the CPU engine's one-env case: the stair task of the policy's stage and robot
 (`faststair.tasks.stairs_env_cfg.stairs_env_cfg`, play mode) is built for one robot on a scene
 of `faststair.terrain.scenes` instead of the curriculum grid (`sim_to_sim_scene`: the nominal
-robot, a scripted twist command, a fixed gait frequency) and run by the engine training runs
-on, MuJoCo C (`--engine mujoco`), or by mjlab for the camera-perception variant. Nothing of
+robot, a scripted twist command, a fixed gait frequency) and run on MuJoCo C, the CPU engine
+(`--engine mujoco`, which `auto` takes), or on mjlab (`--engine mjlab`: MuJoCo Warp, a second
+simulator for a policy trained on the CPU engine; the camera-perception variant's). Nothing of
 the task is rebuilt here: the actor observation, its clips and scales, the gait clock, the map
 scan, the foothold planner and the fall test (the task's terminations) are the task's terms,
 in mjlab's step order; only the policy runs outside, from its ONNX file, as on the robot.

@@ -26,8 +26,8 @@ The box tops are rasterised once onto the grid of their own edges (every distinc
 coordinate), which is exact: inside one cell of that grid every box either covers all of it or
 none of it. A query is two `searchsorted` and a gather; points over a height field add its
 triangle height. The turned boxes and cylinders (none on the training terrain) are tested
-against every query point, ``[points, solids]``: fine for one scene's few dozen, the reason the
-axis-aligned boxes are rasterised instead.
+against every query point, ``[points, solids]`` in blocks of `SOLID_BLOCK` pairs: fine for
+one scene's few dozen, the reason the axis-aligned boxes are rasterised instead.
 """
 
 from __future__ import annotations
@@ -40,7 +40,8 @@ _BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
 _HFIELD = int(mujoco.mjtGeom.mjGEOM_HFIELD)
 _CYLINDER = int(mujoco.mjtGeom.mjGEOM_CYLINDER)
 SOLID_BLOCK = 1 << 22
-"""Most point-solid pairs tested at once (64 MiB of float64 per intermediate)."""
+"""Most point-solid pairs tested at once (the largest intermediate, the offsets ``[pairs, 2]``
+in float64, is 64 MiB)."""
 
 
 class StaticTerrainCaster:
