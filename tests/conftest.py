@@ -93,22 +93,13 @@ def oli_zero_policy(tmp_path_factory, oli_description):
   return _zero_policy(tmp_path_factory.mktemp("oli_zero_policy"), robot)
 
 
-UNMATCHED_EVENTS = (
-  "randomize_terrain",
-  "pd_gains",
-  "link_inertia",
-  "restitution",
-  "foot_friction",
-  "encoder_bias",
-  "base_com",
-)
-"""Training randomisations a nominal robot's run leaves out."""
-
-
 def _without_randomisation(cfg):
-  """`cfg` without `UNMATCHED_EVENTS` (in place; returned for chaining)."""
-  for name in UNMATCHED_EVENTS:
-    cfg.events.pop(name, None)
+  """`cfg` with only the nominal robot's events, sim2sim's (`NOMINAL_EVENTS`: the resets of
+  the base and the joints), in place; returned for chaining."""
+  from faststair.tasks.stairs_env_cfg import NOMINAL_EVENTS
+
+  for name in [n for n in cfg.events if n not in NOMINAL_EVENTS]:
+    cfg.events.pop(name)
   return cfg
 
 

@@ -57,12 +57,15 @@ class PpoSettings:
       raise FastStairInputError(
         f"--ppo.desired-kl {self.desired_kl} needs the adaptive schedule, got --ppo.schedule fixed"
       )
-    lo, hi = (0.0, 1.0) if self.schedule == "fixed" else ADAPTIVE_LR_BOUNDS
-    if self.learning_rate is not None and not (
-      lo < self.learning_rate <= hi if lo == 0.0 else lo <= self.learning_rate <= hi
-    ):
-      where = f"(0, {hi:g}]" if lo == 0.0 else f"[{lo:g}, {hi:g}] under the adaptive schedule"
-      raise FastStairInputError(f"--ppo.learning-rate must be in {where}, got {self.learning_rate}")
+    lr = self.learning_rate
+    if lr is not None:
+      if self.schedule == "fixed":
+        ok, where = 0.0 < lr <= 1.0, "(0, 1]"
+      else:
+        lo, hi = ADAPTIVE_LR_BOUNDS
+        ok, where = lo <= lr <= hi, f"[{lo:g}, {hi:g}] under the adaptive schedule"
+      if not ok:
+        raise FastStairInputError(f"--ppo.learning-rate must be in {where}, got {lr}")
     if self.desired_kl is not None and not 0 < self.desired_kl <= 1.0:
       raise FastStairInputError(f"--ppo.desired-kl must be in (0, 1], got {self.desired_kl}")
 

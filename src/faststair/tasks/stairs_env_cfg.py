@@ -448,7 +448,7 @@ def sim_to_sim_scene(
   - The terrain is the scene (`faststair.terrain.scenes.SceneTerrainCfg`) as the generator's
     one patch, centred on the world origin, without a border (the patch is its own ground).
   - The robot is the nominal one: every randomisation and disturbance event is dropped, and the
-    reset puts the base at the scene's start pose (`faststair.terrain.scenes.start_pose`) at
+    reset puts the base at the scene's start pose (its layout's `start_pose`) at
     its default height and joints, at rest.
   - The ``twist`` command is `profile`'s (`faststair.tasks.mdp.twist_command`), the gait
     clock steps at `gait_freq` (training drew it per episode from its range).
@@ -457,10 +457,10 @@ def sim_to_sim_scene(
   planner) is the task's, unchanged.
   """
   from faststair.tasks.mdp.twist_command import ScriptedTwistCommandCfg
-  from faststair.terrain.scenes import SCENE_PATCH, SceneTerrainCfg, scene_layout, start_pose
+  from faststair.terrain.scenes import SCENE_PATCH, SceneTerrainCfg, scene_layout
 
   # The patch's spawn origin is the start (x, y); the reset adds the base's default pose.
-  yaw = start_pose(scene_layout(scene))[2]
+  yaw = scene_layout(scene).start_pose[2]
   # Before the first reset the robot stands at the world origin, inside the tower's column
   # (129 contacts for the G1, 155 for Oli), and MuJoCo Warp refuses to start when that rest
   # pose has more contacts than nconmax: room for them, in the one world a scene has.

@@ -32,6 +32,11 @@ class StairsLayout:
   top_length: float
 
   @property
+  def start_pose(self) -> tuple[float, float, float]:
+    """(x, y, yaw) of the robot's start: the world origin, facing the flight (+x)."""
+    return 0.0, 0.0, 0.0
+
+  @property
   def top_start(self) -> float:
     return self.start_x + self.steps * self.tread
 
@@ -226,7 +231,7 @@ def add_stairs(
     (layout.top_start + top_length / 2, 0.0, top_h / 2),
     (top_length / 2, width / 2, top_h / 2),
   )
-  return layout, b.output((0.0, 0.0))
+  return layout, b.output(layout.start_pose[:2])
 
 
 def tower_layout(
@@ -264,18 +269,12 @@ def tower_layout(
 def add_tower(
   spec: mujoco.MjSpec,
   size: tuple[float, float] = SCENE_PATCH,
-  *,
-  rise: float = 0.17,
-  steps: int = 33,
-  inner_radius: float = 1.6,
-  outer_radius: float = 3.2,
-  tread: float = 0.32,
-  run_up: float = 0.5,
-  top_length: float = 1.6,
+  layout: TowerLayout | None = None,
 ) -> tuple[TowerLayout, TerrainOutput]:
   """A spiral staircase around a central column (the paper's Canton Tower run: 33 steps of
-  17 cm), climbing counter-clockwise from a run-up on the ground, on a patch of `size`
-  centred on the column; the robot starts at `TowerLayout.start_pose`.
+  17 cm; `layout`, default `tower_layout()`), climbing counter-clockwise from a run-up on the
+  ground, on a patch of `size` centred on the column; the robot starts at
+  `TowerLayout.start_pose`.
 
   Geometry: walking radius R = (inner + outer) / 2 = 2.4 m, each tread spans the angle
   alpha = tread / R (0.32 m on R), 33 steps turn 4.4 rad, so the spiral and its landing stay
@@ -292,15 +291,9 @@ def add_tower(
   every tread is exactly its sector and every riser is radial. The landing's slabs are the
   same boxes at the top height, the last one laid back from the landing's end.
   """
-  layout = tower_layout(
-    rise=rise,
-    steps=steps,
-    inner_radius=inner_radius,
-    outer_radius=outer_radius,
-    tread=tread,
-    run_up=run_up,
-    top_length=top_length,
-  )
+  layout = layout or tower_layout()
+  rise, steps = layout.rise, layout.steps
+  inner_radius, outer_radius = layout.inner_radius, layout.outer_radius
   alpha = layout.step_angle
   landing = round(layout.top_angle / alpha)
   b = _Builder(spec, size)
@@ -329,8 +322,7 @@ def add_tower(
     (inner_radius, column_half, 0),
     rgba=[0.6, 0.6, 0.6, 1],
   )
-  x, y, _ = layout.start_pose
-  return layout, b.output((x, y))
+  return layout, b.output(layout.start_pose[:2])
 
 
 SCENES = ("stairs15", "tower")
@@ -346,11 +338,6 @@ def scene_layout(scene: str) -> StairsLayout | TowerLayout:
   if scene == "tower":
     return tower_layout()
   raise ValueError(f"unknown scene {scene!r}; scenes: {', '.join(SCENES)}")
-
-
-def start_pose(layout: StairsLayout | TowerLayout) -> tuple[float, float, float]:
-  """(x, y, yaw) where a scene's run starts: the origin facing +x, or the tower's start."""
-  return layout.start_pose if isinstance(layout, TowerLayout) else (0.0, 0.0, 0.0)
 
 
 @dataclass(kw_only=True)

@@ -49,7 +49,6 @@ class ScriptedTwistCommand(UniformVelocityCommand):
         f"{tuple(self.vel_command_b.shape)}"
       )
     self.vel_command_b[:] = twist.to(self.vel_command_b)
-    self.vel_command_w[:] = self.vel_command_b
 
 
 @dataclass(kw_only=True)
