@@ -134,17 +134,40 @@ def test_engine_choice_and_threads_are_checked_before_any_build():
 
 
 def test_each_env_steps_with_its_own_randomised_model_rows(envs):
+  """One physics step of each env equals `mj_step` of MuJoCo C on that env's model rows (and
+  differs from it on another env's rows, so the check has teeth)."""
+  import copy
+
+  import mujoco
+
   env = envs["mujoco"]
   _reset(envs)
   _step_both(envs)
   sim = env.sim
-  friction = sim.model.geom_friction[:].numpy()
-  masses = sim.model.body_mass[:].numpy()
-  assert not np.allclose(masses[0], masses[1])  # randomised per env
-  for k, envs_k in enumerate(sim._slices):
-    last = envs_k[-1]  # the thread's working model holds the last env it stepped
-    np.testing.assert_allclose(sim._models[k].geom_friction, friction[last], rtol=1e-6)
-    np.testing.assert_allclose(sim._models[k].body_mass, masses[last], rtol=1e-6)
+  assert not torch.allclose(sim.model.body_mass[0], sim.model.body_mass[1])  # randomised
+  before = sim.integration_states()
+  sim.step()
+  after = sim.integration_states()
+  spec = mujoco.mjtState.mjSTATE_INTEGRATION
+
+  def stepped(i: int, rows_of: int) -> np.ndarray:
+    m = copy.copy(sim.physics_model)
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    for f in sim.expanded_fields:
+      field = getattr(m, f)
+      field[...] = getattr(sim.model, f)[rows_of].numpy().reshape(field.shape)
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, before[i], spec)
+    mujoco.mj_step(m, d)
+    out = np.empty_like(before[i])
+    mujoco.mj_getState(m, d, out, spec)
+    return out
+
+  for i in range(NUM_ENVS):
+    own = np.abs(stepped(i, i) - after[i]).max()
+    other = np.abs(stepped(i, (i + 1) % NUM_ENVS) - after[i]).max()
+    assert own < 1e-6, (i, own)  # the rows in C keep float64 where no event wrote them
+    assert other > 100 * max(own, 1e-9), (i, own, other)
 
 
 def test_a_diverging_env_is_not_put_back_at_its_start(envs):

@@ -65,13 +65,15 @@ def test_joint_qpos_leaves_the_free_joint_alone():
 
 
 def test_g1_matches_its_hand_read_numbers():
-  from mjlab.asset_zoo.robots.unitree_g1.g1_constants import KNEES_BENT_KEYFRAME, get_spec
+  from mjlab.asset_zoo.robots.unitree_g1.g1_constants import KNEES_BENT_KEYFRAME
 
-  from faststair.robots import robot_spec
+  from faststair.robots.registry import g1 as g1_spec
 
-  g1 = robot_spec("g1")
+  # The planner's sole is the G1's own footprint: mjlab's seven capsules per foot (the task
+  # collides with two of them, 5.6 cm of the 7.2 cm width; faststair.robots.feet).
+  g1 = g1_spec(feet="capsules")
   s = measure_stance(
-    get_spec().compile(),
+    g1.entity_cfg().spec_fn().compile(),
     KNEES_BENT_KEYFRAME.joint_pos,
     base_body="pelvis",
     foot_sites=g1.foot_sites,

@@ -115,7 +115,11 @@ def test_targets_lie_on_the_map_and_on_treads(env):
   planner = cmd.planner_cfg
   half_x, half_y = (s / 2 for s in planner.map_size)  # 0.9 m, 0.6 m
   fx, fy = (n // 2 for n in planner.foot_kernel)  # 2, 1: a 5 x 3 cell foot box
+  env.reset()  # robots on the flights again, whatever the tests before did
   for _ in step(env, 20, scale=0.1, seed=1):
+    # The planner's claim is for a robot on its feet: one that random actions tipped over
+    # (tilt past ~37 deg) plans from a CoM near the ground.
+    upright = (robot.data.projected_gravity_b[:, 2] < -0.8).tolist()
     base = robot.data.root_link_pos_w
     target_yaw = world_to_yaw_xy(cmd.target_w[:, :2] - base[:, :2], robot.data.heading_w)
     x, y = target_yaw[:, 0], target_yaw[:, 1]
@@ -124,10 +128,12 @@ def test_targets_lie_on_the_map_and_on_treads(env):
     # The whole foot box around the target cell on one level.
     i, j = cell_index(planner, target_yaw)
     for e in range(NUM_ENVS):
+      if not upright[e]:
+        continue
       box = cmd.heights_w[e, max(i[e] - fx, 0) : i[e] + fx + 1, max(j[e] - fy, 0) : j[e] + fy + 1]
       on_tread += int(box.max() - box.min() < 0.01)
       total += 1
-  assert on_tread / total >= 0.9
+  assert total >= 60 and on_tread / total >= 0.9, (on_tread, total)
 
 
 def test_table_i_terms_have_the_stage_1_weights(env):
@@ -163,7 +169,10 @@ def test_starts_when_the_world_origin_lies_inside_a_flight():
   from mjlab.envs import ManagerBasedRlEnv
   from mjlab.scene import Scene
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
+  from faststair.robots.registry import g1
+
+  # mjlab's own soles (7 capsules a foot): the rest pose in the flight has the most contacts.
+  cfg = stairs_env_cfg(g1(feet="capsules"), "pretrain", play=True)
   cfg.scene.num_envs = 1
   gen = cfg.scene.terrain.terrain_generator
   gen.num_rows = gen.num_cols = 1

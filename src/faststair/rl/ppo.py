@@ -10,6 +10,7 @@ from collections.abc import Iterator
 import torch
 from rsl_rl.algorithms import PPO
 
+from faststair.rl.ppo_settings import ADAPTIVE_LR_BOUNDS
 from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision
 
 
@@ -34,14 +35,35 @@ class FastStairPPO(PPO):
     matmuls added to its base layer's fp32 output. Collection (`act`) stays fp32.
   """
 
-  def __init__(self, *args, update_precision: UpdatePrecision = "fp32", **kwargs) -> None:
+  def __init__(
+    self,
+    *args,
+    update_precision: UpdatePrecision = "fp32",
+    learning_rate_min: float = ADAPTIVE_LR_BOUNDS[0],
+    **kwargs,
+  ) -> None:
     if update_precision not in UPDATE_PRECISIONS:
       raise ValueError(
         f"update_precision must be one of {UPDATE_PRECISIONS}, got {update_precision!r}"
       )
+    self.learning_rate_min = float(learning_rate_min)
     super().__init__(*args, **kwargs)
     self.update_precision = update_precision
     self._moments_only = False
+
+  @property
+  def learning_rate(self) -> float:
+    """The step size in force. The adaptive schedule lowers it no further than
+    `learning_rate_min` (rsl_rl's own floor is 1e-5, in its update loop: the floor is kept by
+    this setter, which every adaptation goes through); a fixed schedule's rate and 0 (a
+    moments-only update) pass as they are."""
+    return self._learning_rate
+
+  @learning_rate.setter
+  def learning_rate(self, value: float) -> None:
+    adaptive = getattr(self, "schedule", None) == "adaptive"
+    floor = self.learning_rate_min if adaptive and value != 0.0 else 0.0
+    self._learning_rate = max(float(value), floor)
 
   def set_learning_rate(self, learning_rate: float) -> None:
     """Continue at `learning_rate` (the adaptive schedule, if on, adapts it from there)."""

@@ -30,6 +30,8 @@ class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
   update_precision: UpdatePrecision = "fp32"
   """fp32, or bf16: the update's matrix products in bfloat16 under autocast, the losses, the
   ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements)."""
+  learning_rate_min: float = 1e-5
+  """The adaptive schedule's lowest step size (rsl_rl's own floor: 1e-5)."""
 
 
 REFERENCE_CONTROL_DT = 0.02

@@ -41,6 +41,9 @@ class PpoSettings:
   schedule: Schedule | None = None
   """adaptive (the recipe) or fixed: the learning rate stays where the run starts it (the
   given one, else a resume's recorded one)."""
+  learning_rate_min: float | None = None
+  """The adaptive schedule's lowest step size, in [1e-5, 1e-2] (the recipe: rsl_rl's 1e-5); a
+  floor such as 1e-4 keeps a policy from freezing at the schedule's low end."""
 
   def check(self) -> None:
     """Raise `FastStairInputError` naming the first bad value (before any env is built)."""
@@ -66,6 +69,21 @@ class PpoSettings:
         ok, where = lo <= lr <= hi, f"[{lo:g}, {hi:g}] under the adaptive schedule"
       if not ok:
         raise FastStairInputError(f"--ppo.learning-rate must be in {where}, got {lr}")
+    floor = self.learning_rate_min
+    if floor is not None:
+      lo, hi = ADAPTIVE_LR_BOUNDS
+      if self.schedule == "fixed":
+        raise FastStairInputError(
+          f"--ppo.learning-rate-min {floor} needs the adaptive schedule, got --ppo.schedule fixed"
+        )
+      if not lo <= floor <= hi:
+        raise FastStairInputError(
+          f"--ppo.learning-rate-min must be in [{lo:g}, {hi:g}], got {floor}"
+        )
+      if lr is not None and lr < floor:
+        raise FastStairInputError(
+          f"--ppo.learning-rate {lr} is below --ppo.learning-rate-min {floor}"
+        )
     if self.desired_kl is not None and not 0 < self.desired_kl <= 1.0:
       raise FastStairInputError(f"--ppo.desired-kl must be in (0, 1], got {self.desired_kl}")
 
@@ -84,6 +102,7 @@ class PpoSettings:
       ("learning_rate", self.learning_rate),
       ("desired_kl", self.desired_kl),
       ("schedule", self.schedule),
+      ("learning_rate_min", self.learning_rate_min),
     ):
       if value is not None:
         setattr(alg, name, value)
@@ -126,6 +145,7 @@ class PpoSettings:
       learning_rate=opt("learning_rate", f.number),
       desired_kl=opt("desired_kl", f.number),
       schedule=opt("schedule", lambda k: f.choice(k, SCHEDULES)),
+      learning_rate_min=opt("learning_rate_min", f.number),
     )
     try:
       settings.check()

@@ -37,6 +37,7 @@ from faststair.tasks.stages import (
   check_gait_contact_weight,
   stage_spec,
 )
+from faststair.tasks.walk_levers import WalkLevers
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.lock import run_dir_lock
@@ -78,6 +79,9 @@ class TrainArgs:
   `gait_contact_phase_match`), in [0, 10]; 0 (the recipe) leaves the term out. Not a Table I
   term: a lever for a policy that stands instead of stepping (docs/learning.md). A run option:
   a resume may change it, and the resolved env config records it."""
+  walk: WalkLevers = WalkLevers()
+  """Task levers of the walking protocol (run options, each off by default: the recipe;
+  docs/learning.md)."""
   update_precision: UpdatePrecision = "fp32"
   """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
   weights stay fp32). A run option, not part of the policy: a resume may change it."""
@@ -215,6 +219,7 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
       raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
   check_disturbance_scale(args.disturbance_scale)
   check_gait_contact_weight(args.gait_contact_weight)
+  args.walk.check()
   args.ppo.check()
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise FastStairInputError(
@@ -356,6 +361,7 @@ def _stage_cfgs(
   rank, _, _ = worker_rank()
   env_cfg = scale_disturbances(stairs_env_cfg(robot, stage), args.disturbance_scale)
   env_cfg = add_gait_contact_reward(env_cfg, args.gait_contact_weight)
+  env_cfg = args.walk.apply(env_cfg)
   env_cfg.scene.num_envs = args.num_envs
   # Each GPU worker its own seed, as in mjlab's train (different rollouts per rank), and each
   # resume another one: a chunked run would otherwise replay the same random streams.

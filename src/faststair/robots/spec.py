@@ -72,6 +72,10 @@ class RobotSpec:
   description: Path | None = None
   """The robot description this spec was built from, for robots read from a path
   (``--robot-description``); None for robots shipped with mjlab."""
+  second_simulator: Callable[[], RobotSpec] | None = None
+  """The same robot with its richer source contact model, which ``sim2sim --engine mjlab``
+  runs a policy on (the G1: mjlab's seven capsules per sole, where the task steps two); None:
+  this spec itself."""
 
   def mujoco_options(self) -> MujocoCfg:
     """The MuJoCo solver options (timestep, integrator, cone, iterations, ...) of the robot's

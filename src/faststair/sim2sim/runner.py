@@ -172,6 +172,10 @@ class Sim2Sim:
     # The robot the policy was exported for, from the description it was trained on unless
     # another copy is given.
     self.robot = robot_spec(self.meta.robot, robot_description or self.meta.robot_description)
+    if self.engine == "mjlab" and self.robot.second_simulator is not None:
+      # The second simulator also models the contacts as the robot's source does (the G1's
+      # seven capsules per sole, where the task trains on two): a real sim-to-sim step.
+      self.robot = self.robot.second_simulator()
     self.layout: StairsLayout | TowerLayout = scene_layout(scene)
     self.scene, self.perception, self.gait_freq = scene, perception, gait_freq
     self.command = command

@@ -1,37 +1,39 @@
-"""mjlab's `Simulation` with its physics on MuJoCo C: N `MjData` stepped in threads.
+"""mjlab's `Simulation` with its physics on MuJoCo C: N simulations stepped by mjbatch.
 
 mjlab's managers, entities, sensors and every FastStair term reach physics only through
 ``sim.data`` and ``sim.model``: bridges that expose MuJoCo Warp's arrays as float32 torch views
 (``[num_envs, ...]``), written only by ``field[idx] = value``. This simulation keeps those arrays
 exactly as mjlab builds them on the CPU (they are the views every consumer already holds) and
-moves the physics under them:
+moves the physics under them, onto mjbatch's `Batch` (PyPI ``mjbatch-uni``: MuJoCo C's
+``mj_step`` over N integration states on a C++ thread pool, with the GIL released). This is the
+one module that imports mjbatch; MuJoCo 4's own batched executor replaces it here alone.
 
-- the envs' `MjData` are of `physics_model`: mjlab's model without its visual meshes, the same
-  physics field by field; the mirrors keep MuJoCo Warp's arrays but only the rest pose's
-  contact and constraint rows, which nothing reads on this engine.
-- ``step()`` / ``forward()``: the rows the managers wrote since the last sync (compared against a
-  snapshot, so any in-place write counts) are copied into the envs' `MjData`; `mj_step` /
-  `mj_forward` run over the envs in `threads` threads (the bindings release the GIL); then
-  `sensordata` is copied back at once (mjlab's sensors keep views of it, taken at start-up, and
-  the contact sensors read them every substep) and every other mirrored field when it is next
-  read (``sim.data.<field>``), so a field no term reads is never copied.
-- per-env model fields (domain randomisation): mjlab expands them to ``[num_envs, ...]`` and its
-  events write rows; each thread owns one working `MjModel` and patches an env's rows into it
-  before stepping that env (`recompute_constants` runs mjlab's own `set_const` on those rows).
+- The batch steps `physics_model`: mjlab's model without its visual meshes, the same physics
+  field by field; the mirrors keep MuJoCo Warp's arrays but only the rest pose's contact and
+  constraint rows, which nothing reads on this engine.
+- The batch's float32 bindings (``Batch.bind(field, float32)``) are its copies of the mirrored
+  fields: copied out of C after every physics call, and copied into C before the next one
+  element by element, only where they changed. ``step()`` / ``forward()`` copy the mirrors of
+  the input fields into them (so any in-place write of a term counts, and C keeps float64
+  wherever no term wrote), run one ``Batch.step()`` / ``Batch.forward()``, then copy
+  ``sensordata`` back at once (mjlab's sensors keep views of it, taken at start-up, and the
+  contact sensors read them every substep) and every other mirrored field when it is next read
+  (``sim.data.<field>``), so a field no term reads is never copied into torch.
+- One ``Batch.step()`` per mjlab substep: mjlab's decimation loop applies the actions, writes
+  the scene and updates the contact sensors (their air and contact times) after every substep,
+  and that loop is the task's step order (``Batch.step(nstep=decimation)`` would sample the feet
+  once per control step instead; `faststair bench env` times it as the physics limit).
+- Per-env model fields (domain randomisation): mjlab expands them to ``[num_envs, ...]`` and its
+  events write rows; they are copied into the batch's per-simulation rows (``Batch.expand``),
+  which mjbatch applies before each simulation runs. ``recompute_constants`` runs mjlab's own
+  ``set_const`` on those rows, so the constants are MuJoCo Warp's, bit for bit, on both engines.
 - ``reset(env_ids)``: mjlab's `reset_data` on the arrays (it leaves derived quantities such as
-  ``cvel`` as they were, which FastStair's terms rely on) and `mj_resetData` on the C side.
+  ``cvel`` as they were, which FastStair's terms rely on) and ``Batch.reset`` on the C side.
 - ``sense()``: the map scan's vertical rays against the static terrain
   (`StaticTerrainCaster`), written into the sensor's buffers between mjlab's ``prepare()`` and
   ``finalize()``.
 
-State in C stays float64: an env's row is written back to C only when a term changed it.
-
-The first physics step after ``forward()`` reuses that forward's position and velocity stages
-(`mj_forwardSkip` from the velocity stage, then the integrator: what `mj_step` computes, bit for
-bit) for every env whose qpos, qvel, mocap pose and model rows no term changed in between. In
-mjlab's step only the actions' ``ctrl`` changes there, so the end-of-step ``forward()`` costs
-the next step's collision and kinematics once, not twice (`tests/engines/test_simulation.py`
-holds the two paths bit-identical).
+State in C stays float64: an element is written back to C only when a term changed it.
 """
 
 from __future__ import annotations
@@ -39,8 +41,8 @@ from __future__ import annotations
 import copy
 import time
 from collections import defaultdict
-from concurrent.futures import ThreadPoolExecutor, wait
 
+import mjbatch
 import mujoco
 import mujoco_warp as mjwarp
 import numpy as np
@@ -64,7 +66,7 @@ INPUT_FIELDS = (
   "mocap_pos",
   "mocap_quat",
 )
-"""Data fields the managers write and MuJoCo reads: copied into C where a row changed."""
+"""Data fields the managers write and MuJoCo reads: copied into C where they changed."""
 STATE_FIELDS = ("qpos", "qvel", "act", "qacc_warmstart")
 """Input fields that physics also advances (so they are stale after a step until read)."""
 DERIVED_FIELDS = (
@@ -100,16 +102,6 @@ DERIVED_FIELDS = (
 )
 """Fields MuJoCo computes, copied out of C when read after a step or forward."""
 MIRRORED = frozenset(INPUT_FIELDS + DERIVED_FIELDS + ("time",))
-POSITION_INPUTS = frozenset({"qpos", "qvel", "mocap_pos", "mocap_quat"})
-"""Input fields the position and velocity stages read (the rest act from the acceleration
-stage on: ``ctrl``, ``act``, applied forces)."""
-SINGLE_STEP_INTEGRATORS = {
-  mujoco.mjtIntegrator.mjINT_EULER: mujoco.mj_Euler,
-  mujoco.mjtIntegrator.mjINT_IMPLICIT: mujoco.mj_implicit,
-  mujoco.mjtIntegrator.mjINT_IMPLICITFAST: mujoco.mj_implicit,
-}
-"""`mj_step`'s integrator call, by ``opt.integrator``, for the integrators whose step is one
-forward pass and one update (RK4 evaluates the dynamics four times)."""
 UNPATCHED_CONST_FIELDS = ("eq_data", "qpos_spring")
 """Model fields MuJoCo Warp's `set_const` may change that mjlab does not expand per env."""
 
@@ -141,8 +133,8 @@ class MujocoCSimulation(Simulation):
   """The stepping, forward, reset and sensing of a built mjlab `Simulation`, on MuJoCo C.
 
   `base` is the simulation mjlab built for the env (its MuJoCo Warp arrays on the CPU are the
-  bridges' storage); its state is adopted, not rebuilt. `threads` worker threads step the envs
-  in contiguous slices.
+  bridges' storage); its state is adopted, not rebuilt. mjbatch steps the envs on `threads`
+  worker threads.
   """
 
   def __init__(self, base: Simulation, threads: int, *, spec: mujoco.MjSpec | None = None) -> None:
@@ -165,31 +157,18 @@ class MujocoCSimulation(Simulation):
       njmax=max(self._mj_data.nefc, 1),
     )
     # The envs step `physics_model`: mjlab's model without its visual meshes (the same
-    # physics, checked field by field; 0.75 MB less per env for the G1 and a faster mj_step).
-    # Without the `spec` mjlab compiled, or with mesh variants (whose per-env geom_dataid rows
-    # number mjlab's meshes), the envs step mjlab's model itself.
+    # physics, checked field by field; a faster mj_step). Without the `spec` mjlab compiled, or
+    # with mesh variants (whose per-env geom_dataid rows number mjlab's meshes), the envs step
+    # mjlab's model itself.
     strip = spec is not None and not self.world_to_variant
     self._physics_model = (
       physics_model(spec, self._mj_model, self.cfg.mujoco) if strip else self._mj_model
     )
-    self._datas = [mujoco.MjData(self._physics_model) for _ in range(n)]
-    integrate = SINGLE_STEP_INTEGRATORS.get(self._physics_model.opt.integrator)
-    # mj_step's forward/inverse comparison sits between the forward and the integrator, and
-    # sleeping trees wake in the position stage on applied forces: neither may be skipped.
-    enbl = mujoco.mjtEnableBit
-    unsafe = self._physics_model.opt.enableflags & (enbl.mjENBL_FWDINV | enbl.mjENBL_SLEEP)
-    self._integrate = None if unsafe else integrate
-    """`mj_step`'s integrator, where a step may reuse the last forward (None: never)."""
-    self._fresh = np.zeros(n, dtype=bool)
-    """Envs whose C data holds the position and velocity stages of their current state."""
-    bounds = np.linspace(0, n, min(threads, n) + 1).round().astype(int)
-    self._slices = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-    self._models = [copy.copy(self._physics_model) for _ in self._slices]
-    for m in self._models:
-      # MuJoCo C would put a diverging env back at qpos0 mid-episode and only warn; MuJoCo Warp
-      # lets the NaN through, where mjlab's terminations and nan guard see it.
-      m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-    self._pool = ThreadPoolExecutor(len(self._slices)) if len(self._slices) > 1 else None
+    stepped = copy.copy(self._physics_model)  # the batch copies it again at construction
+    # MuJoCo C would put a diverging env back at qpos0 mid-episode and only warn; MuJoCo Warp
+    # lets the NaN through, where mjlab's terminations and nan guard see it.
+    stepped.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    self._batch = mjbatch.Batch(stepped, n, num_threads=min(threads, n))
     # Every array and every struct of arrays (``contact``, ``efc``) outside the mirrors.
     self._not_mirrored = {
       name
@@ -199,27 +178,19 @@ class MujocoCSimulation(Simulation):
     }  # fmt: skip
     self._data_bridge = _DataBridge(self._wp_data, self)
     self._np = {f: self._wp_data.__getattribute__(f).numpy().reshape(n, -1) for f in MIRRORED}
-    # Each env's C arrays as flat views, taken once: a Python attribute read per env and field
-    # on every sync cost more than the copy itself.
-    self._views = {f: [_flat_view(getattr(d, f)) for d in self._datas] for f in MIRRORED - {"time"}}
-    self._flat = {f: _flat_view(self._np[f]) for f in self._views}
-    for f in self._views:
-      size = self._views[f][0].size
-      if self._np[f].shape[1] != size:
+    self._bound = {f: self._batch.bind(f, np.float32).reshape(n, -1) for f in MIRRORED}
+    for f, bound in self._bound.items():
+      if self._np[f].shape != bound.shape:
         raise RuntimeError(
-          f"sim.data.{f}: MuJoCo Warp holds {self._np[f].shape[1]} per env, C {size}"
+          f"sim.data.{f}: MuJoCo Warp holds {self._np[f].shape[1]} per env, C {bound.shape[1]}"
         )
-    self._snapshot = {f: self._np[f].copy() for f in INPUT_FIELDS}
+    self._inputs = [f for f in INPUT_FIELDS if self._np[f].shape[1] > 0]
     self._stale: set[str] = set()
     self._casters: list[tuple[object, StaticTerrainCaster]] = []
-    self._model_rows: list[tuple[str, np.ndarray]] = []
-    self._model_views: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in self._models]
-    """Per thread: (its working model's field, flat; the mirror ``[num_envs, size]``)."""
-    self._model_snapshot: list[np.ndarray] = []
-    """The per-env model rows as the last ``forward()`` saw them."""
-    self._must_push = np.ones(n, dtype=bool)
+    self._model_rows: list[tuple[np.ndarray, np.ndarray]] = []
+    """Per-env model fields: (the batch's rows, the mirror), both ``[num_envs, size]``."""
     self.phase_s: defaultdict[str, float] = defaultdict(float)
-    """Seconds spent so far in "physics" (the threads), "sync" (torch <-> C) and "rays"."""
+    """Seconds spent so far in "physics" (the batch), "sync" (torch <-> C) and "rays"."""
     self._push()
 
   @property
@@ -227,20 +198,18 @@ class MujocoCSimulation(Simulation):
     """The model the envs step (mjlab's ``mj_model`` without its visual meshes)."""
     return self._physics_model
 
+  def integration_states(self) -> np.ndarray:
+    """A copy of every env's state in C, float64 ``[num_envs, nstate]``, in `mj_getState`'s
+    ``mjSTATE_INTEGRATION`` order (time, qpos, qvel, act, ..., ctrl, applied forces, mocap,
+    qacc_warmstart): what the next physics call starts from, less writes not yet pushed."""
+    return self._batch.bind("state").copy()
+
   # Sync between the torch mirrors and C.
 
   def _pull(self, name: str) -> None:
-    """Copy field `name` of every env from C into its mirror."""
+    """Copy field `name` of every env from the batch into its mirror."""
     t0 = time.perf_counter()
-    out = self._np[name]
-    if name == "time":
-      out[:, 0] = [d.time for d in self._datas]
-    else:
-      # One C loop over the envs (a Python assignment per env cost more than the copy); the
-      # float64 -> float32 cast is the same as an element assignment's.
-      np.concatenate(self._views[name], out=self._flat[name])
-    if name in self._snapshot:
-      self._snapshot[name][:] = out
+    np.copyto(self._np[name], self._bound[name])
     self._stale.discard(name)
     self.phase_s["sync"] += time.perf_counter() - t0
 
@@ -249,80 +218,24 @@ class MujocoCSimulation(Simulation):
       self._pull(name)
 
   def _push(self) -> None:
-    """Copy into C every input row a term wrote since the last sync."""
+    """Copy the mirrors of the input fields and model rows into the batch, which writes C
+    only where an element changed. A stale mirror was not read since the last physics call,
+    hence not written, and is skipped (its old values would overwrite the new state)."""
     t0 = time.perf_counter()
-    for f in INPUT_FIELDS:
-      if f in self._stale or self._np[f].shape[1] == 0:
-        continue  # a stale field was not read, hence not written
-      mirror, snap = self._np[f], self._snapshot[f]
-      rows = np.flatnonzero((mirror != snap).any(axis=1) | self._must_push)
-      views = self._views[f]
-      for i in rows:
-        views[i][:] = mirror[i]
-      snap[rows] = mirror[rows]
-      if f in POSITION_INPUTS:  # rows a reset or set_const marked `_must_push` included
-        self._fresh[rows] = False
-    self._must_push[:] = False
+    for f in self._inputs:
+      if f not in self._stale:
+        np.copyto(self._bound[f], self._np[f])
+    for rows, mirror in self._model_rows:
+      np.copyto(rows, mirror)
     self.phase_s["sync"] += time.perf_counter() - t0
 
-  def _refresh_model_rows(self) -> None:
-    """The per-env model fields, as (field, mirror ``[num_envs, ...]``) pairs."""
-    rows = [
-      (f, getattr(self._wp_model, f).numpy().reshape(self.num_envs, -1))
-      for f in sorted(self._expanded_fields)
-    ]
-    # Empty fields (the G1 has no tendons) cost a Python call per env-substep for nothing.
-    self._model_rows = [(f, m) for f, m in rows if m.shape[1] > 0]
-    self._model_views = [
-      [(_flat_view(getattr(m, f)), mirror) for f, mirror in self._model_rows] for m in self._models
-    ]
-    self._model_snapshot = [mirror.copy() for _, mirror in self._model_rows]
-    self._fresh[:] = False
+  def _after_physics(self) -> None:
+    self._stale.update(DERIVED_FIELDS + STATE_FIELDS + ("time",))
+    self._pull("sensordata")
 
-  def _reusable_forward(self) -> np.ndarray | None:
-    """The envs whose next `mj_step` may reuse the last forward's position and velocity
-    stages: fresh, and no per-env model row of theirs changed since (None: no env)."""
-    if self._integrate is None or not self._fresh.any():
-      return None
-    reuse = self._fresh.copy()
-    for (_, mirror), snap in zip(self._model_rows, self._model_snapshot, strict=True):
-      reuse &= ~(mirror != snap).any(axis=1)
-    return reuse
-
-  def _step_reusing_forward(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-    """`mj_step` whose position and velocity stages are already in `d` (mj_step's body with
-    ``mj_forward`` started at the acceleration stage). Equal to `mj_step` only because the
-    models' auto-reset is off: with it, `mj_checkPos`/`mj_checkVel` could reset `d` and leave
-    the skipped stages stale."""
-    mujoco.mj_checkPos(m, d)
-    mujoco.mj_checkVel(m, d)
-    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)
-    mujoco.mj_checkAcc(m, d)
-    self._integrate(m, d)
-
-  def _run(self, fn, reuse: np.ndarray | None = None) -> None:
-    """`fn(model, data)` for every env, one slice of envs per thread; where `reuse[i]`,
-    env i steps from its last forward instead (`_step_reusing_forward`)."""
+  def _physics(self, call) -> None:
     t0 = time.perf_counter()
-    reused = self._step_reusing_forward
-
-    def work(k: int) -> None:
-      m, views = self._models[k], self._model_views[k]
-      for i in self._slices[k]:
-        for field, mirror in views:
-          field[:] = mirror[i]
-        if reuse is not None and reuse[i]:
-          reused(m, self._datas[i])
-        else:
-          fn(m, self._datas[i])
-
-    if self._pool is None:
-      work(0)
-    else:
-      futures = [self._pool.submit(work, k) for k in range(len(self._slices))]
-      wait(futures)  # every thread done with its envs before an error surfaces
-      for future in futures:
-        future.result()
+    call()
     self.phase_s["physics"] += time.perf_counter() - t0
 
   # mjlab's Simulation interface.
@@ -337,16 +250,21 @@ class MujocoCSimulation(Simulation):
         "so mjlab's mesh ids do not apply to it; run this task on --engine mjlab"
       )
     super().expand_model_fields(fields)
-    self._refresh_model_rows()
+    n = self.num_envs
+    rows = []
+    for f in sorted(self._expanded_fields):
+      mirror = getattr(self._wp_model, f).numpy().reshape(n, -1)
+      if mirror.shape[1] > 0:  # the G1 has no tendons
+        rows.append((self._batch.expand(f, np.float32).reshape(n, -1), mirror))
+    self._model_rows = rows
 
   def recompute_constants(self, level) -> None:
-    """mjlab's `set_const` on the per-env rows; it runs kinematics on the mirrors at qpos0, so
-    the mirrors are synced first and every env is written back to C after. `set_const` also
-    writes model fields mjlab does not expand; one it changed would not reach the C models, so
-    that is an error naming it."""
+    """mjlab's `set_const` on the per-env rows (MuJoCo Warp's constants, which the batch's rows
+    then copy); it runs kinematics on the mirrors at qpos0, so the mirrors are synced first.
+    `set_const` also writes model fields mjlab does not expand; one it changed would not reach
+    the batch, so that is an error naming it."""
     self._pull_all()
     super().recompute_constants(level)
-    self._must_push[:] = True
     for f in UNPATCHED_CONST_FIELDS:
       template = getattr(self._mj_model, f).ravel()
       if template.size == 0:
@@ -360,31 +278,27 @@ class MujocoCSimulation(Simulation):
 
   def forward(self) -> None:
     self._push()
-    self._run(mujoco.mj_forward)
-    self._fresh[:] = True
-    for (_, mirror), snap in zip(self._model_rows, self._model_snapshot, strict=True):
-      np.copyto(snap, mirror)
-    self._stale.update(DERIVED_FIELDS + STATE_FIELDS + ("time",))
-    self._pull("sensordata")
+    self._physics(self._batch.forward)
+    self._after_physics()
 
   def step(self) -> None:
     with self.nan_guard.watch(self.data):
       self._push()
-      reuse = self._reusable_forward()
-      self._fresh[:] = False
-      self._run(mujoco.mj_step, reuse)
-      self._stale.update(DERIVED_FIELDS + STATE_FIELDS + ("time",))
-      self._pull("sensordata")
+      self._physics(self._batch.step)
+      self._after_physics()
 
   def reset(self, env_ids: torch.Tensor | None = None) -> None:
     """mjlab's reset of the mirrors (state to the model's defaults; derived fields kept, as
-    MuJoCo Warp keeps them) and `mj_resetData` of the envs' C data."""
+    MuJoCo Warp keeps them) and ``Batch.reset`` (``mj_resetData``) of the envs in C."""
     self._pull_all()
     super().reset(env_ids)
-    ids = range(self.num_envs) if env_ids is None else env_ids.cpu().numpy().ravel()
-    for i in ids:
-      mujoco.mj_resetData(self._physics_model, self._datas[int(i)])
-    self._must_push[np.asarray(ids)] = True
+    ids = None if env_ids is None else np.unique(env_ids.cpu().numpy().ravel())
+    self._push()  # the other envs' pending writes are theirs, not the reset's
+    self._physics(lambda: self._batch.reset(ids))
+    # The batch's reset ends in a forward of the reset state: its derived rows are fresh, but
+    # the mirrors keep theirs until the next forward, as on MuJoCo Warp.
+    for f in STATE_FIELDS + ("time",):
+      self._pull(f)
 
   def set_sensor_context(self, ctx) -> None:
     if ctx.has_cameras:
@@ -420,16 +334,7 @@ class MujocoCSimulation(Simulation):
     ctx.finalize()
 
   def close(self) -> None:
-    if self._pool is not None:
-      self._pool.shutdown()
-
-
-def _flat_view(array: np.ndarray) -> np.ndarray:
-  """`array` flattened without a copy (writes through it reach `array`), or a RuntimeError."""
-  flat = array.reshape(-1)
-  if flat.size and not np.shares_memory(flat, array):
-    raise RuntimeError(f"an array of shape {array.shape} has no flat view")
-  return flat
+    """Nothing to release: the batch's threads end with it."""
 
 
 def _casts_straight_down(sensor: RayCastSensor) -> bool:

@@ -1,5 +1,6 @@
 """FastStair's mjlab MDP terms (the rest come from mjlab.envs.mdp and mjlab.tasks.velocity.mdp)."""
 
+from faststair.tasks.mdp.curriculums import penalty_curriculum
 from faststair.tasks.mdp.foothold_command import FootholdCommand, FootholdCommandCfg
 from faststair.tasks.mdp.observations import (
   base_height,
@@ -11,6 +12,7 @@ from faststair.tasks.mdp.observations import (
 from faststair.tasks.mdp.rewards import (
   base_height_wrt_feet_exp,
   base_lin_acc_l2,
+  feet_phase_height_exp,
   feet_stumble,
   feet_swing_height,
   foothold_tracking_exp,
@@ -27,6 +29,7 @@ __all__ = [
   "base_height_wrt_feet_exp",
   "base_lin_acc_l2",
   "elevation_map",
+  "feet_phase_height_exp",
   "feet_stumble",
   "feet_swing_height",
   "foothold_target_b",
@@ -35,6 +38,7 @@ __all__ = [
   "joint_acc",
   "joint_power_l1",
   "joint_torques",
+  "penalty_curriculum",
   "torque_rate_l2",
   "track_planar_velocity_exp",
 ]

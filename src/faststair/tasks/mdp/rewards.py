@@ -14,6 +14,8 @@ from mjlab.managers.scene_entity_config import SceneEntityCfg
 from mjlab.tasks.velocity import mdp as vel_mdp
 from mjlab.utils.lab_api.math import quat_apply_inverse, yaw_quat
 
+from faststair.utils.frames import world_to_yaw_xy, yaw_of_quat
+
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
 
@@ -181,3 +183,106 @@ class feet_swing_height(vel_mdp.feet_swing_height):  # noqa: N801
 
   def reset(self, env_ids: torch.Tensor | slice | None = None) -> None:
     self.peak_heights[slice(None) if env_ids is None else env_ids] = 0.0
+
+
+def feet_phase_target_height(
+  progress: torch.Tensor, swing_left: torch.Tensor, apex: float
+) -> torch.Tensor:
+  """Clock target of each sole's height over the ground, (left, right) ``[B, 2]`` [m].
+
+  The swing foot follows a bump h(s) = apex B(1 - |2s - 1|) of its swing progress s in [0, 1)
+  ``[B]`` (`swing_left` ``[B]`` says which foot swings), i.e. apex B(2s) on the way up and
+  apex B(2 - 2s) on the way down, with B(t) = t^3 + 3 t^2 (1 - t) = 3 t^2 - 2 t^3 the cubic
+  Bezier of control points (0, 0, 1, 1) (UniLab's / holosoma's ``feet_phase`` bump):
+  B(0) = 0, B(1) = 1 and B'(t) = 6 t (1 - t) vanishes at both, so h is 0 with zero vertical
+  velocity at lift-off (s = 0) and touch-down (s = 1) and peaks at `apex` with zero velocity at
+  s = 1/2 (h(1/4) = apex / 2). The stance foot's target is 0.
+  """
+  t = 1.0 - torch.abs(2.0 * progress - 1.0)  # 2s rising, 2 - 2s falling, in [0, 1]
+  bump = apex * t * t * (3.0 - 2.0 * t)  # [B]
+  zero = torch.zeros_like(bump)
+  left = torch.where(swing_left, bump, zero)
+  right = torch.where(swing_left, zero, bump)
+  return torch.stack((left, right), dim=1)
+
+
+def feet_phase_exp(height_b2: torch.Tensor, target_b2: torch.Tensor, sigma: float) -> torch.Tensor:
+  """exp(-(e_L^2 + e_R^2) / sigma) ``[B]``, e = sole height - its target ``[B, 2]`` [m].
+
+  `sigma` [m^2] divides the squared error as it is (UniLab's convention, not sigma^2): 0.008
+  pays exp(-1) for a 9 cm miss of one foot. A NaN height (no ground seen under that sole)
+  counts as no error, so the term neither pays nor charges for what the map did not observe.
+  """
+  error = torch.nan_to_num(height_b2 - target_b2, nan=0.0)
+  return torch.exp(-torch.sum(torch.square(error), dim=1) / sigma)
+
+
+def ground_under_soles_w(
+  feet_w: torch.Tensor,
+  feet_yaw: torch.Tensor,
+  hits_w: torch.Tensor,
+  hit: torch.Tensor,
+  foot_size: tuple[float, float],
+  reach: float = 0.02,
+) -> torch.Tensor:
+  """Highest terrain under each sole, world z ``[B, 2]`` (NaN where no point is under it).
+
+  The ground points are ray hits, world ``[B, N, 3]`` with `hit` ``[B, N]`` marking the rays
+  that hit; a sole is the `foot_size` (length, width) rectangle centred on its site
+  `feet_w` ``[B, 2, 3]`` and turned by its heading `feet_yaw` ``[B, 2]``. A point p is under it
+  when |R(yaw)^T (p - f)_xy| <= size / 2 componentwise. The maximum, not the nearest or the
+  lowest point: a rigid sole rests on the highest terrain beneath it, so a foot standing on a
+  tread with its heel over the edge is at height 0 there, not a riser above the step below, and
+  a swing foot's clearance is over whatever is highest under it (what it would stub a toe on).
+  A point more than `reach` [m] above the sole's site cannot be under it (the sole would be
+  inside that step): a sole on a lower tread whose footprint, on the map's 5 cm grid, takes in
+  a ray just past the riser ahead stands on its own tread, not 17 cm under the next one.
+  """
+  rel = hits_w[:, None, :, :2] - feet_w[:, :, None, :2]  # [B, 2, N, 2]
+  rel = world_to_yaw_xy(rel, feet_yaw[..., None])  # in each sole's frame
+  half_l, half_w = foot_size[0] / 2, foot_size[1] / 2
+  inside = (rel[..., 0].abs() <= half_l) & (rel[..., 1].abs() <= half_w) & hit[:, None]
+  inside &= hits_w[:, None, :, 2] <= feet_w[:, :, None, 2] + reach
+  z = torch.where(inside, hits_w[:, None, :, 2], -torch.inf)  # [B, 2, N]
+  top = z.amax(dim=-1)
+  return torch.where(torch.isfinite(top), top, torch.nan)
+
+
+def feet_phase_height_exp(
+  env: ManagerBasedRlEnv,
+  command_name: str = "foothold",
+  apex: float = 0.09,
+  sigma: float = 0.008,
+) -> torch.Tensor:
+  """exp(-(e_L^2 + e_R^2) / sigma), e = sole height over the ground - its clock target, in (0, 1].
+
+  UniLab's / holosoma's G1 ``feet_phase`` on FastStair's gait clock: the swing foot (the left
+  for phi < 1/2, the right for phi >= 1/2) should follow the `feet_phase_target_height` bump of
+  apex `apex` over its swing progress s = 2 (phi mod 1/2), the stance foot stay at 0.
+
+  Each sole's height is its site z minus the highest point of the noise-free map scan (the
+  planner's `heights_w`, here as the sensor's hit points, which carry their world xy) under the
+  sole's footprint (`ground_under_soles_w`, the planner's `foot_size`). Measured from the
+  terrain under each foot rather than from the stance sole: at lift-off on a flight the swing
+  foot is a step below (climbing down: above) the stance foot, and over the stance sole it would
+  be charged a riser at the very moment its target is 0. The scan is the one of the pose the
+  policy observed (rewards run after physics, before the next cast); it is world-fixed terrain,
+  so only its xy coverage depends on that pose, and the feet stay well inside the 1.8 m x 1.2 m
+  map. A standing sole site sits within ~1 cm of its ground (contact penetration, the sole
+  collision model's offset), small against sqrt(sigma) = 9 cm.
+
+  Paid under every command, as `gait_contact_phase_match`: the clock runs for every env and a
+  zero command means stepping in place (Table I's foothold term asks for it). A robot standing
+  still on flat ground scores exp(-h(s)^2 / sigma): 1 at lift-off and touch-down, exp(-1.01) at
+  mid-swing with the default apex and sigma.
+  """
+  cmd: FootholdCommand = env.command_manager.get_term(command_name)
+  feet_w = cmd.feet_w()  # [B, 2, 3] (left, right)
+  feet_yaw = yaw_of_quat(cmd.robot.data.site_quat_w[:, cmd.site_ids])  # [B, 2]
+  scan = cmd.sensor.data
+  ground = ground_under_soles_w(
+    feet_w, feet_yaw, scan.hit_pos_w, scan.distances >= 0, cmd.planner_cfg.foot_size
+  )
+  progress = 2.0 * torch.remainder(cmd.phase, 0.5)  # of the current swing, in [0, 1)
+  target = feet_phase_target_height(progress, cmd.swing_left, apex)
+  return feet_phase_exp(feet_w[..., 2] - ground, target, sigma)

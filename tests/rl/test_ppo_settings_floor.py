@@ -1,0 +1,43 @@
+"""The adaptive schedule's learning-rate floor (`--ppo.learning-rate-min`)."""
+
+from __future__ import annotations
+
+import pytest
+
+from faststair.rl.ppo_settings import PpoSettings
+from faststair.utils.errors import FastStairInputError
+
+
+@pytest.mark.parametrize(
+  ("settings", "message"),
+  [
+    (PpoSettings(learning_rate_min=1e-6), "--ppo.learning-rate-min must be in \\[1e-05, 0.01\\]"),
+    (PpoSettings(learning_rate_min=1e-4, schedule="fixed"), "needs the adaptive schedule"),
+    (PpoSettings(learning_rate_min=1e-4, learning_rate=5e-5), "is below --ppo.learning-rate-min"),
+  ],
+)
+def test_bad_floors_are_refused(settings, message):
+  with pytest.raises(FastStairInputError, match=message):
+    settings.check()
+
+
+def test_the_adaptive_schedule_stops_at_the_floor():
+  import torch
+
+  from faststair.rl.ppo import FastStairPPO
+
+  class _Alg(FastStairPPO):
+    def __init__(self, schedule):  # only what the setter reads
+      self.learning_rate_min, self.schedule = 1e-4, schedule
+
+  adaptive = _Alg("adaptive")
+  adaptive.learning_rate = max(1e-5, 1.2e-4 / 1.5)  # rsl_rl's own decrease
+  assert adaptive.learning_rate == 1e-4
+  adaptive.learning_rate = 3e-4
+  assert adaptive.learning_rate == 3e-4
+  adaptive.learning_rate = 0.0  # a moments-only update
+  assert adaptive.learning_rate == 0.0
+  fixed = _Alg("fixed")
+  fixed.learning_rate = 5e-6
+  assert fixed.learning_rate == 5e-6
+  del torch

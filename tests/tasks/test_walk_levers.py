@@ -1,0 +1,82 @@
+"""The walking protocol's task levers: refused out of range, and each wired as described."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from faststair.tasks.mdp.curriculums import penalty_scale
+from faststair.tasks.walk_levers import FEET_PHASE_TERM, PENALTY_CURRICULUM_TERM, WalkLevers
+from faststair.utils.errors import FastStairInputError
+
+
+@pytest.mark.parametrize(
+  ("levers", "message"),
+  [
+    (WalkLevers(feet_phase_weight=-1.0), "--walk.feet-phase-weight must be in \\[0, 10\\]"),
+    (WalkLevers(feet_phase_weight=11.0), "got 11.0"),
+    (WalkLevers(penalty_curriculum=0.0), "--walk.penalty-curriculum must be in \\(0, 1\\]"),
+    (WalkLevers(penalty_curriculum=1.5), "got 1.5"),
+  ],
+)
+def test_bad_levers_are_refused_by_name(levers, message):
+  with pytest.raises(FastStairInputError, match=message):
+    levers.check()
+
+
+def test_penalty_scale_by_hand():
+  assert penalty_scale(0.0, 20.0, 0.1) == pytest.approx(0.1)
+  assert penalty_scale(5.0, 20.0, 0.1) == pytest.approx(0.1 + 0.9 * 0.5)  # episodes ~10 s
+  assert penalty_scale(10.0, 20.0, 0.1) == pytest.approx(1.0)
+  assert penalty_scale(15.0, 20.0, 0.25) == pytest.approx(1.0)  # capped at the full weight
+
+
+def test_levers_off_leave_the_task_as_it_is():
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  rewards, curriculum = set(cfg.rewards), set(cfg.curriculum)
+  WalkLevers().apply(cfg)
+  assert set(cfg.rewards) == rewards and set(cfg.curriculum) == curriculum
+  assert not cfg.scene.terrain.terrain_generator.sub_terrains["rough"].scale_with_difficulty
+  assert WalkLevers().summary() == "recipe"
+
+
+def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
+  from faststair.engines import make_env
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  levers = WalkLevers(feet_phase_weight=2.0, penalty_curriculum=0.1, rough_with_level=True)
+  cfg = levers.apply(stairs_env_cfg(robot_spec("g1"), "pretrain"))
+  assert cfg.rewards[FEET_PHASE_TERM].weight == 2.0
+  assert cfg.scene.terrain.terrain_generator.sub_terrains["rough"].scale_with_difficulty
+  base = {name: term.weight for name, term in cfg.rewards.items() if term is not None}
+  cfg.scene.num_envs = 2
+  gen = cfg.scene.terrain.terrain_generator
+  gen.num_rows, gen.num_cols = 2, 4
+  env = make_env(cfg, "cpu", engine="mujoco", threads=1)
+  try:
+    env.reset()
+    rm = env.reward_manager
+    for _ in range(5):
+      env.step(torch.zeros(2, env.action_manager.total_action_dim))
+    env.episode_length_buf[:] = int(0.25 * env.max_episode_length)  # ~5 s old: episodes ~10 s
+    env.curriculum_manager.compute(env_ids=torch.tensor([0]))
+    scale = penalty_scale(0.25 * env.max_episode_length * env.step_dt, 20.0, 0.1)
+    assert 0.5 < scale < 0.6
+    negative = [n for n in rm.active_terms if base[n] < 0]
+    assert negative  # the check has teeth
+    for name in rm.active_terms:
+      want = base[name] * scale if base[name] < 0 else base[name]
+      assert rm.get_term_cfg(name).weight == pytest.approx(want), name
+    assert PENALTY_CURRICULUM_TERM in env.curriculum_manager.active_terms
+  finally:
+    env.close()
+
+
+def test_levers_round_trip_through_json():
+  levers = WalkLevers(feet_phase_weight=1.5, penalty_curriculum=0.1)
+  assert WalkLevers.from_json(levers.to_json()) == levers
+  assert levers.summary() == "feet_phase_weight=1.5, penalty_curriculum=0.1"
