@@ -49,6 +49,7 @@ COMMANDS: dict[str, str | dict[str, str]] = {
     "policy": "faststair.bench.policy:BenchPolicyArgs",
     "perception": "faststair.bench.perception:BenchPerceptionArgs",
     "learning": "faststair.bench.learning:BenchLearningArgs",
+    "walk": "faststair.bench.walk:BenchWalkArgs",
   },
   "plot": {
     "planner": "faststair.viz.planner:PlotPlannerArgs",

@@ -42,6 +42,11 @@ def test_bench_env_prints_the_ratios_last(tmp_path, capsys):
   assert phases["physics"] > 0 and phases["rays"] > 0 and phases["sync"] > 0
   assert phases["managers"] > 0  # the rest of the step: what the engine does not time
   assert saved["tasks"][ours]["planner_ms_per_step"] > 0
+  # The bare physics of the task's model: the engine's limit, above the whole env step (which
+  # adds the managers, the sync and the rays to the same physics); the mjlab tasks have none.
+  limit = saved["tasks"][cpu]["physics_limit_env_steps_per_s"]
+  assert limit > rates[cpu]
+  assert "physics_limit_env_steps_per_s" not in saved["tasks"][ours]
   # Each env's resident memory: positive (its MjData, MuJoCo Warp's arrays, the sensors), and
   # printed with its task.
   assert all(t["memory_gib"] > 0 for t in saved["tasks"].values())

@@ -82,3 +82,20 @@ def test_a_term_write_reaches_c_and_the_rest_stays_float64(envs):
   qpos = c[:, 1 : 1 + m.nq]
   assert (qpos != qpos.astype(np.float32).astype(np.float64)).mean() > 0.5
   assert mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION) == c.shape[1]
+
+
+def test_a_model_write_that_is_not_per_env_is_refused_at_build():
+  """A term that writes a model field mjlab did not expand would change a model the batch's
+  simulations never see: refused when the env is built, naming the field."""
+  from mjlab.managers.event_manager import EventTermCfg
+
+  from faststair.utils.errors import FastStairInputError
+
+  def widen_margins(env, env_ids):
+    del env_ids
+    env.sim.model.geom_margin[0] = 0.01  # an unexpanded field: one row all envs share
+
+  cfg = _cfg()
+  cfg.events["widen_margins"] = EventTermCfg(mode="startup", func=widen_margins)
+  with pytest.raises(FastStairInputError, match="model.geom_margin was changed by a task term"):
+    MujocoCRlEnv(cfg, "cpu", threads=1)

@@ -1,4 +1,4 @@
-"""The clock's swing-height reward `feet_phase_height_exp` (UniLab's / holosoma's ``feet_phase``):
+"""The swing-height reward `feet_phase_height_exp` (after UniLab's / holosoma's ``feet_phase``):
 its kernels on hand-computed numbers, then the term on the real stair env (CPU, MuJoCo C)."""
 
 from __future__ import annotations
@@ -160,7 +160,8 @@ def test_a_standing_robot_scores_the_swing_target_alone(stairs_env, phase):
   cmd = stairs_env.command_manager.get_term("foothold")
   saved = cmd.phase.clone(), cmd.swing_left.clone()
   try:
-    cmd.phase = torch.full_like(cmd.phase, phase)
+    # The term scores the clock at the end of the step, phi + f dt: set it one step earlier.
+    cmd.phase = torch.remainder(phase - cmd.freq * stairs_env.step_dt, 1.0)
     cmd.swing_left = cmd.phase < 0.5
     got = feet_phase_height_exp(stairs_env)
   finally:

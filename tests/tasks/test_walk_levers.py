@@ -17,11 +17,13 @@ from faststair.utils.errors import FastStairInputError
     (WalkLevers(feet_phase_weight=11.0), "got 11.0"),
     (WalkLevers(penalty_curriculum=0.0), "--walk.penalty-curriculum must be in \\(0, 1\\]"),
     (WalkLevers(penalty_curriculum=1.5), "got 1.5"),
+    (WalkLevers(reference_init=0.0), "--walk.reference-init must be in \\(0, 1\\]"),
+    (WalkLevers(reference_init=0.5, motions="/nonexistent"), "--walk.motions /nonexistent is not"),
   ],
 )
 def test_bad_levers_are_refused_by_name(levers, message):
   with pytest.raises(FastStairInputError, match=message):
-    levers.check()
+    levers.check_inputs()
 
 
 def test_penalty_scale_by_hand():
@@ -63,6 +65,14 @@ def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
     for _ in range(5):
       env.step(torch.zeros(2, env.action_manager.total_action_dim))
     env.episode_length_buf[:] = int(0.25 * env.max_episode_length)  # ~5 s old: episodes ~10 s
+    # As rsl_rl's random initial ages: older than the 5 steps trained, so not survival.
+    env.curriculum_manager.compute(env_ids=torch.tensor([0]))
+    first = penalty_scale(env.common_step_counter * env.step_dt, 20.0, 0.1)
+    assert first < 0.12
+    for name in rm.active_terms:
+      if base[name] < 0:
+        assert rm.get_term_cfg(name).weight == pytest.approx(base[name] * first), name
+    env.common_step_counter = env.max_episode_length  # a long training: the ages count
     env.curriculum_manager.compute(env_ids=torch.tensor([0]))
     scale = penalty_scale(0.25 * env.max_episode_length * env.step_dt, 20.0, 0.1)
     assert 0.5 < scale < 0.6
@@ -76,7 +86,23 @@ def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
     env.close()
 
 
-def test_levers_round_trip_through_json():
+def test_levers_round_trip_through_json(tmp_path):
   levers = WalkLevers(feet_phase_weight=1.5, penalty_curriculum=0.1)
   assert WalkLevers.from_json(levers.to_json()) == levers
+  rsi = WalkLevers(reference_init=0.3, motions=tmp_path)
+  assert WalkLevers.from_json(rsi.to_json()) == rsi
   assert levers.summary() == "feet_phase_weight=1.5, penalty_curriculum=0.1"
+
+
+def test_reference_init_is_the_last_reset_event(tmp_path):
+  from faststair.robots import robot_spec
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.tasks.walk_levers import REFERENCE_INIT_TERM
+
+  cfg = WalkLevers(reference_init=0.25, motions=tmp_path).apply(
+    stairs_env_cfg(robot_spec("g1"), "pretrain")
+  )
+  resets = [name for name, term in cfg.events.items() if term.mode == "reset"]
+  assert resets[-1] == REFERENCE_INIT_TERM and "reset_base" in resets[:-1]
+  params = cfg.events[REFERENCE_INIT_TERM].params
+  assert params["probability"] == 0.25 and params["motions_dir"] == tmp_path

@@ -87,6 +87,9 @@ def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads)
   if phases is not None:
     phase_ms = {k: 1e3 * v / steps for k, v in phases.items()}
     phase_ms["managers"] = ms_per_step - sum(phase_ms.values())
+  limit = None
+  if engine == "mujoco":
+    limit = env.sim.bare_step_rate(steps, env.cfg.decimation)
   planner_ms = None
   if "foothold" in env.command_manager.active_terms:
     command = env.command_manager.get_term("foothold")
@@ -104,6 +107,7 @@ def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads)
     phase_ms_per_step=phase_ms,
     planner_ms_per_step=planner_ms,
     memory_gib=memory_gib,
+    physics_limit_env_steps_per_s=limit,
   )
 
 
@@ -134,6 +138,8 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotTh
       extra += f", {r.memory_gib:.2f} GiB resident"
     if r.phase_ms_per_step is not None:
       extra += "; ms per step: " + ", ".join(f"{k} {v:.1f}" for k, v in r.phase_ms_per_step.items())
+    if r.physics_limit_env_steps_per_s is not None:
+      extra += f"; bare mjbatch physics {r.physics_limit_env_steps_per_s:.0f} env-steps/s"
     if r.ppo_samples_per_s is not None:
       extra += f"; whole PPO iterations {r.ppo_samples_per_s:.0f} env-steps/s"
     print(

@@ -1,6 +1,7 @@
 """The engines that run the one stair task: mjlab (MuJoCo Warp; GPUs, and the reference) and
-``mujoco`` (MuJoCo C in threads; CPUs). Both build mjlab's `ManagerBasedRlEnv` from the same task
-config, so every term, command, event and the planner call is the same code on both."""
+``mujoco`` (MuJoCo C batched by mjbatch; CPUs). Both build mjlab's `ManagerBasedRlEnv` from the
+same task config, so every term, command, event and the planner call is the same code on
+both."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ ENGINES = ("auto", "mjlab", "mujoco")
 EngineOption = Annotated[
   Engine,
   tyro.conf.arg(
-    help="Physics engine: mujoco (MuJoCo C, N envs stepped in threads: CPUs), mjlab (MuJoCo "
+    help="Physics engine: mujoco (MuJoCo C, N envs batched by mjbatch: CPUs), mjlab (MuJoCo "
     "Warp: GPUs, and the reference), or auto (mujoco on a CPU device, mjlab on CUDA)."
   ),
 ]

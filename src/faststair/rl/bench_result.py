@@ -50,6 +50,11 @@ class TaskThroughput:
   """Env steps per second of wall time over whole PPO iterations of stage 1 on this task and
   engine (rollout and update, as `faststair train` runs them; the median of every iteration
   but the first); None where not timed (``--ppo-iterations 0``, or mjlab's velocity task)."""
+  physics_limit_env_steps_per_s: float | None = None
+  """The MuJoCo C engine only: env steps per second of a bare mjbatch batch of the task's own
+  physics model at the same N and threads, from the envs' states after the timed steps, one
+  control step a call (``Batch.step(nstep=decimation)``, no managers, sync or rays): the limit
+  for this robot and contact model."""
 
   def to_json(self) -> dict[str, Any]:
     out: dict[str, Any] = {
@@ -65,6 +70,8 @@ class TaskThroughput:
       out["memory_gib"] = self.memory_gib
     if self.ppo_samples_per_s is not None:
       out["ppo_samples_per_s"] = self.ppo_samples_per_s
+    if self.physics_limit_env_steps_per_s is not None:
+      out["physics_limit_env_steps_per_s"] = self.physics_limit_env_steps_per_s
     return out
 
   @classmethod
@@ -81,6 +88,7 @@ class TaskThroughput:
       planner_ms_per_step=(f.number("planner_ms_per_step") if "planner_ms_per_step" in f else None),
       memory_gib=f.number("memory_gib") if "memory_gib" in f else None,
       ppo_samples_per_s=f.number("ppo_samples_per_s") if "ppo_samples_per_s" in f else None,
+      physics_limit_env_steps_per_s=_optional(f, "physics_limit_env_steps_per_s"),
     )
 
 

@@ -35,6 +35,7 @@ from faststair.tasks.stages import (
   check_gait_contact_weight,
   stage_spec,
 )
+from faststair.tasks.walk_levers import WalkLevers
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 from faststair.utils.fields import FieldError, Fields, read_json, reading
@@ -68,6 +69,8 @@ class ChunkRecipe:
   """`--gait-contact-weight` (chunks before it recorded none: 0, the recipe)."""
   ppo: PpoSettings = PpoSettings()
   """`--ppo.*` (chunks before them recorded none: the recipe's)."""
+  walk: WalkLevers = WalkLevers()
+  """`--walk.*` (chunks before them recorded none: the recipe's, every lever off)."""
 
   @classmethod
   def of(cls, args: ChunkRunArgs, *, fresh_actor: bool) -> ChunkRecipe:
@@ -84,6 +87,7 @@ class ChunkRecipe:
       disturbance_scale=args.disturbance_scale,
       gait_contact_weight=args.gait_contact_weight,
       ppo=args.ppo,
+      walk=args.walk,
     )
 
   def to_json(self) -> dict:
@@ -94,14 +98,14 @@ class ChunkRecipe:
       del data["gait_contact_weight"]
     if self.ppo == PpoSettings():
       del data["ppo"]
+    if self.walk == WalkLevers():
+      del data["walk"]
     return data
 
   @classmethod
   def from_json(cls, data: dict, path: str = "recipe") -> ChunkRecipe:
     f = Fields(data, path)
-    unknown = set(f.keys()) - {x.name for x in fields(cls)}
-    if unknown:
-      raise FieldError(f"{path} has unknown fields {sorted(unknown)}")
+    f.only(x.name for x in fields(cls))
     recipe = cls(
       init_std=f.number_or_none("init_std"),
       output_init_gain=f.number_or_none("output_init_gain"),
@@ -109,6 +113,7 @@ class ChunkRecipe:
       disturbance_scale=f.number("disturbance_scale"),
       gait_contact_weight=f.number("gait_contact_weight") if "gait_contact_weight" in f else 0.0,
       ppo=PpoSettings.from_json(f.raw("ppo"), f.name("ppo")) if "ppo" in f else PpoSettings(),
+      walk=WalkLevers.from_json(f.raw("walk"), f.name("walk")) if "walk" in f else WalkLevers(),
     )
     for key in ("init_std", "output_init_gain"):
       value = getattr(recipe, key)
@@ -133,8 +138,9 @@ class ChunkRecipe:
     )
     gait = f"; gait contact {self.gait_contact_weight:g}" if self.gait_contact_weight else ""
     ppo = f"; PPO {self.ppo.summary()}" if self.ppo != PpoSettings() else ""
+    walk = f"; walk levers {self.walk.summary()}" if self.walk != WalkLevers() else ""
     disturbances = f"disturbances x{self.disturbance_scale:g}"
-    return f"{actor}; update {self.update_precision}; {disturbances}{gait}{ppo}"
+    return f"{actor}; update {self.update_precision}; {disturbances}{gait}{ppo}{walk}"
 
 
 @dataclass(kw_only=True)
@@ -191,9 +197,7 @@ class ChunkReport:
     """The report in `data` (at `path` in its file); every field typed, none filled in except
     ``bench`` (reports written before benchmarks were recorded have none)."""
     f = Fields(data, path)
-    unknown = set(f.keys()) - {x.name for x in fields(cls)}
-    if unknown:
-      raise FieldError(f"{path or 'the report'} has unknown fields {sorted(unknown)}")
+    f.only((x.name for x in fields(cls)), "the report")
     bench = f.raw("bench") if "bench" in f else None
     if bench is not None and not isinstance(bench, dict):
       raise FieldError(f"{f.name('bench')} must be an object or null, got {bench!r}")
@@ -275,6 +279,8 @@ class ChunkRunArgs:
   """`faststair train --gait-contact-weight` (0: the recipe, no such term)."""
   ppo: PpoSettings = PpoSettings()
   """`faststair train --ppo.*`: PPO settings that differ from the recipe's."""
+  walk: WalkLevers = WalkLevers()
+  """`faststair train --walk.*`: the walking protocol's task levers."""
   verbose: bool = False
   """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
@@ -370,6 +376,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   check_disturbance_scale(args.disturbance_scale)
   check_gait_contact_weight(args.gait_contact_weight)
   args.ppo.check()
+  args.walk.check_inputs()
   if stage_spec(args.stage).fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before any training, not at commit.
@@ -417,6 +424,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
     disturbance_scale=args.disturbance_scale,
     gait_contact_weight=args.gait_contact_weight,
     ppo=args.ppo,
+    walk=args.walk,
     save_interval=50,
     max_minutes=train_min,
     verbose=args.verbose,

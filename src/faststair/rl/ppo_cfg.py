@@ -32,6 +32,9 @@ class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
   ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements)."""
   learning_rate_min: float = 1e-5
   """The adaptive schedule's lowest step size (rsl_rl's own floor: 1e-5)."""
+  symmetry_cfg: dict | None = None
+  """rsl_rl's symmetry extension (``data_augmentation_func``, ``use_data_augmentation``,
+  ``use_mirror_loss``, ``mirror_loss_coeff``), set by ``--ppo.symmetry``; None: off."""
 
 
 REFERENCE_CONTROL_DT = 0.02

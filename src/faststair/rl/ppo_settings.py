@@ -13,6 +13,11 @@ if TYPE_CHECKING:
 
 Schedule = Literal["adaptive", "fixed"]
 SCHEDULES: tuple[Schedule, ...] = ("adaptive", "fixed")
+Symmetry = Literal["augmentation", "mirror-loss"]
+SYMMETRY_MODES: tuple[Symmetry, ...] = ("augmentation", "mirror-loss")
+SYMMETRY_FUNC = "faststair.rl.symmetry:g1_symmetry_augmentation"
+"""rsl_rl's ``data_augmentation_func`` for the stair task: the left-right mirror of its
+observations and actions (`faststair.rl.symmetry`)."""
 ADAPTIVE_LR_BOUNDS = (1e-5, 1e-2)
 """rsl_rl's adaptive schedule clamps the learning rate to these at its first adjustment."""
 
@@ -44,6 +49,11 @@ class PpoSettings:
   learning_rate_min: float | None = None
   """The adaptive schedule's lowest step size, in [1e-5, 1e-2] (the recipe: rsl_rl's 1e-5); a
   floor such as 1e-4 keeps a policy from freezing at the schedule's low end."""
+  symmetry: Symmetry | None = None
+  """rsl_rl's left-right symmetry with the task's mirror (`faststair.rl.symmetry`):
+  augmentation (every mini-batch also holds its mirrored samples: twice the update's work) or
+  mirror-loss (a loss on the policy's disagreement with its own mirror); None: off (the
+  recipe)."""
 
   def check(self) -> None:
     """Raise `FastStairInputError` naming the first bad value (before any env is built)."""
@@ -54,6 +64,10 @@ class PpoSettings:
     ):
       if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
         raise FastStairInputError(f"--ppo.{option} must be an integer >= 1, got {value!r}")
+    if self.symmetry is not None and self.symmetry not in SYMMETRY_MODES:
+      raise FastStairInputError(
+        f"--ppo.symmetry must be one of {SYMMETRY_MODES}, got {self.symmetry!r}"
+      )
     if self.schedule is not None and self.schedule not in SCHEDULES:
       raise FastStairInputError(f"--ppo.schedule must be one of {SCHEDULES}, got {self.schedule!r}")
     if self.schedule == "fixed" and self.desired_kl is not None:
@@ -106,8 +120,20 @@ class PpoSettings:
     ):
       if value is not None:
         setattr(alg, name, value)
+    if self.symmetry is not None:
+      alg.symmetry_cfg = {
+        "data_augmentation_func": SYMMETRY_FUNC,
+        "use_data_augmentation": self.symmetry == "augmentation",
+        "use_mirror_loss": self.symmetry == "mirror-loss",
+        "mirror_loss_coeff": 1.0,
+      }
     if alg.schedule == "fixed":
       alg.desired_kl = None  # rsl_rl then skips the KL estimate it would only log
+    if alg.learning_rate < alg.learning_rate_min and alg.schedule == "adaptive":
+      raise FastStairInputError(
+        f"--ppo.learning-rate-min {alg.learning_rate_min} is above this stage's starting "
+        f"learning rate {alg.learning_rate} (give --ppo.learning-rate too)"
+      )
     samples = None if num_envs is None else num_envs * cfg.num_steps_per_env
     if samples is not None and alg.num_mini_batches > samples:
       raise FastStairInputError(
@@ -131,9 +157,7 @@ class PpoSettings:
   @classmethod
   def from_json(cls, data: object, path: str = "ppo") -> PpoSettings:
     f = Fields(data, path)
-    unknown = set(f.keys()) - set(asdict(cls()))
-    if unknown:
-      raise FieldError(f"{path} has unknown fields {sorted(unknown)}")
+    f.only(asdict(cls()))
 
     def opt(key, read):
       return None if key not in f or f.raw(key) is None else read(key)
@@ -146,6 +170,7 @@ class PpoSettings:
       desired_kl=opt("desired_kl", f.number),
       schedule=opt("schedule", lambda k: f.choice(k, SCHEDULES)),
       learning_rate_min=opt("learning_rate_min", f.number),
+      symmetry=opt("symmetry", lambda k: f.choice(k, SYMMETRY_MODES)),
     )
     try:
       settings.check()

@@ -219,7 +219,7 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
       raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
   check_disturbance_scale(args.disturbance_scale)
   check_gait_contact_weight(args.gait_contact_weight)
-  args.walk.check()
+  args.walk.check_inputs()
   args.ppo.check()
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise FastStairInputError(

@@ -18,9 +18,10 @@ every term that names the feet apply to them unchanged:
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import mujoco
+if TYPE_CHECKING:  # mujoco is imported where a spec is edited: the CLI's help must not wait
+  import mujoco
 
 FootModel = Literal["capsules", "capsules2", "box", "spheres"]
 """A sole collision model of the G1 (``capsules``: mjlab's own)."""
@@ -79,6 +80,8 @@ def with_feet(
 
 def _sole(model: FootModel) -> list[tuple[int, list[float], list[float]]]:
   """(type, size, pos) of each geom of one sole under `model` (ankle-roll link frame)."""
+  import mujoco
+
   if model == "box":
     half = [(SOLE_X[1] - SOLE_X[0]) / 2 + RADIUS, (SOLE_Y[1] - SOLE_Y[0]) / 2 + RADIUS, RADIUS]
     centre = [(SOLE_X[0] + SOLE_X[1]) / 2, (SOLE_Y[0] + SOLE_Y[1]) / 2, SOLE_Z]

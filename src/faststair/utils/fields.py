@@ -37,6 +37,13 @@ class Fields:
     """`key`'s path in the file."""
     return f"{self.path}.{key}" if self.path else key
 
+  def only(self, allowed, what: str = "the object") -> None:
+    """An error naming the fields outside `allowed` (a reader's known fields), if any; `what`
+    names the object where it has no path."""
+    unknown = set(self.d) - set(allowed)
+    if unknown:
+      raise FieldError(f"{self.path or what} has unknown fields {sorted(unknown)}")
+
   def __contains__(self, key: str) -> bool:
     return key in self.d
 

@@ -1,4 +1,4 @@
-"""The CPU engine: mjlab's env with its physics on MuJoCo C, N `MjData` stepped in threads."""
+"""The CPU engine: mjlab's env with its physics on MuJoCo C, N simulations batched by mjbatch."""
 
 from faststair.engines.mujoco_c.env import MujocoCRlEnv
 from faststair.engines.mujoco_c.simulation import MujocoCSimulation

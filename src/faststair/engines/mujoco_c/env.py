@@ -24,6 +24,7 @@ class MujocoCRlEnv(ManagerBasedRlEnv):
   def __init__(self, cfg, device: str, *, threads: int, render_mode: str | None = None) -> None:
     self._threads = threads
     super().__init__(cfg=cfg, device=device, render_mode=render_mode)
+    self._sim.check_model_writes()
 
   @property
   def sim(self) -> MujocoCSimulation:

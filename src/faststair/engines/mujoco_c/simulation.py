@@ -33,7 +33,8 @@ one module that imports mjbatch; MuJoCo 4's own batched executor replaces it her
   (`StaticTerrainCaster`), written into the sensor's buffers between mjlab's ``prepare()`` and
   ``finalize()``.
 
-State in C stays float64: an element is written back to C only when a term changed it.
+State in C stays float64: an element is written back to C only when a term changed it (a
+reset env's state is mjlab's float32 reset values, as on the thread-pool engine before).
 """
 
 from __future__ import annotations
@@ -104,6 +105,11 @@ DERIVED_FIELDS = (
 MIRRORED = frozenset(INPUT_FIELDS + DERIVED_FIELDS + ("time",))
 UNPATCHED_CONST_FIELDS = ("eq_data", "qpos_spring")
 """Model fields MuJoCo Warp's `set_const` may change that mjlab does not expand per env."""
+
+
+RENDER_ONLY_PREFIXES = ("cam_", "light_")
+"""Model fields no physics step reads (camera and light poses: mjlab's `set_const` recomputes
+their references, which mjlab does not expand per env): `check_model_writes` skips them."""
 
 
 class MirrorUnavailable(AttributeError):
@@ -178,7 +184,7 @@ class MujocoCSimulation(Simulation):
     }  # fmt: skip
     self._data_bridge = _DataBridge(self._wp_data, self)
     self._np = {f: self._wp_data.__getattribute__(f).numpy().reshape(n, -1) for f in MIRRORED}
-    self._bound = {f: self._batch.bind(f, np.float32).reshape(n, -1) for f in MIRRORED}
+    self._bound = {f: _rows(self._batch.bind(f, np.float32), n, f) for f in MIRRORED}
     for f, bound in self._bound.items():
       if self._np[f].shape != bound.shape:
         raise RuntimeError(
@@ -191,6 +197,12 @@ class MujocoCSimulation(Simulation):
     """Per-env model fields: (the batch's rows, the mirror), both ``[num_envs, size]``."""
     self.phase_s: defaultdict[str, float] = defaultdict(float)
     """Seconds spent so far in "physics" (the batch), "sync" (torch <-> C) and "rays"."""
+    self._model_template = {
+      name: value.numpy().copy()
+      for name in dir(self._wp_model)
+      if not name.startswith("_") and isinstance(value := getattr(self._wp_model, name), wp.array)
+    }
+    """Every model array as mjlab built it, before any event ran (`check_model_writes`)."""
     self._push()
 
   @property
@@ -198,11 +210,43 @@ class MujocoCSimulation(Simulation):
     """The model the envs step (mjlab's ``mj_model`` without its visual meshes)."""
     return self._physics_model
 
+  def check_model_writes(self) -> None:
+    """A `FastStairInputError` naming the first model field that a term changed without it
+    being per env: only the fields mjlab expanded (an event's declared domain-randomisation
+    fields and what their recompute derives) reach the batch's simulations, so a write to any
+    other one would train a model the engine does not step. `MujocoCRlEnv` calls it once the
+    managers are built and the startup events have run."""
+    for name, template in self._model_template.items():
+      if name in self._expanded_fields or name.startswith(RENDER_ONLY_PREFIXES):
+        continue
+      now = getattr(self._wp_model, name).numpy()
+      if now.shape != template.shape or not np.array_equal(now, template, equal_nan=True):
+        raise FastStairInputError(
+          f"model.{name} was changed by a task term but is not a per-env field (declare it in "
+          "the event's domain-randomisation fields, mjlab's `requires_model_fields`): the "
+          "MuJoCo C engine would not step it"
+        )
+
   def integration_states(self) -> np.ndarray:
     """A copy of every env's state in C, float64 ``[num_envs, nstate]``, in `mj_getState`'s
     ``mjSTATE_INTEGRATION`` order (time, qpos, qvel, act, ..., ctrl, applied forces, mocap,
     qacc_warmstart): what the next physics call starts from, less writes not yet pushed."""
     return self._batch.bind("state").copy()
+
+  def bare_step_rate(self, steps: int, nstep: int) -> float:
+    """Env steps per second of a bare batch of the physics model: the envs' current states,
+    the same threads, `steps` calls of ``Batch.step(nstep=nstep)`` under the current controls
+    (per-env model rows not copied: the template's), nothing else. The physics limit of the
+    robot and its contact model on this machine (`faststair bench env`)."""
+    stepped = copy.copy(self._physics_model)
+    stepped.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    bare = mjbatch.Batch(stepped, self.num_envs, num_threads=self._batch.num_threads)
+    bare.bind("state")[:] = self._batch.bind("state")
+    bare.step(nstep=nstep)  # warm-up: the workers' data
+    t0 = time.perf_counter()
+    for _ in range(steps):
+      bare.step(nstep=nstep)
+    return self.num_envs * steps / (time.perf_counter() - t0)
 
   # Sync between the torch mirrors and C.
 
@@ -255,7 +299,7 @@ class MujocoCSimulation(Simulation):
     for f in sorted(self._expanded_fields):
       mirror = getattr(self._wp_model, f).numpy().reshape(n, -1)
       if mirror.shape[1] > 0:  # the G1 has no tendons
-        rows.append((self._batch.expand(f, np.float32).reshape(n, -1), mirror))
+        rows.append((_rows(self._batch.expand(f, np.float32), n, f), mirror))
     self._model_rows = rows
 
   def recompute_constants(self, level) -> None:
@@ -335,6 +379,15 @@ class MujocoCSimulation(Simulation):
 
   def close(self) -> None:
     """Nothing to release: the batch's threads end with it."""
+
+
+def _rows(array: np.ndarray, n: int, name: str) -> np.ndarray:
+  """`array` (a batch binding, ``[n, ...]``) as ``[n, size]`` without a copy: writes through
+  it must reach the batch, or a RuntimeError naming the field."""
+  flat = array.reshape(n, -1)
+  if flat.size and not np.shares_memory(flat, array):
+    raise RuntimeError(f"the batch's {name} has no row view (shape {array.shape})")
+  return flat
 
 
 def _casts_straight_down(sensor: RayCastSensor) -> bool:

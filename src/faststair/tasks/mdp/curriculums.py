@@ -16,9 +16,12 @@ def penalty_scale(mean_age_s: float, episode_s: float, start: float) -> float:
   """The penalty curriculum's factor, from `start` to 1: start + (1 - start) min(1, 2 a / T)
   for a mean age a [s] of the running episodes and an episode length T [s].
 
-  The envs' running episodes are, on average, half as old as the episodes last (for steady
-  resets), so 2 a / T estimates the mean episode length as a fraction of T without any state
-  kept across resets or resumes; a policy that survives whole episodes gets the full penalties.
+  In steady state the running episodes' mean age is E[L^2] / (2 E[L]) for episode lengths L,
+  which is E[L] / 2 when they vary little: 2 a / T then estimates the mean episode length as a
+  fraction of T, with no state kept across resets or resumes, and a policy that survives whole
+  episodes gets the full penalties. With mixed lengths the estimate leans to the long ones
+  (half at 1 s and half at 20 s of T = 20 s: 0.96 against a mean of 0.53), so the penalties
+  come in as soon as a good share of the robots lives long.
   """
   return start + (1.0 - start) * min(1.0, max(0.0, 2.0 * mean_age_s / episode_s))
 
@@ -42,7 +45,10 @@ class penalty_curriculum(ManagerTermBase):  # noqa: N801 - mjlab names terms as 
     self._apply(env, cfg.params.get("start", 0.1))
 
   def _apply(self, env: ManagerBasedRlEnv, start: float) -> float:
-    age_s = float(env.episode_length_buf.float().mean()) * env.step_dt
+    # rsl_rl's runner starts the episodes at random ages (`init_at_random_ep_len`): an episode
+    # is no older than this process's training, so those first ages do not count as survival.
+    age = env.episode_length_buf.clamp(max=env.common_step_counter)
+    age_s = float(age.float().mean()) * env.step_dt
     scale = penalty_scale(age_s, env.max_episode_length_s, start)
     for term_cfg, base in self._terms:
       term_cfg.weight = base * scale

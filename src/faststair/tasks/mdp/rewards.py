@@ -256,9 +256,15 @@ def feet_phase_height_exp(
 ) -> torch.Tensor:
   """exp(-(e_L^2 + e_R^2) / sigma), e = sole height over the ground - its clock target, in (0, 1].
 
-  UniLab's / holosoma's G1 ``feet_phase`` on FastStair's gait clock: the swing foot (the left
-  for phi < 1/2, the right for phi >= 1/2) should follow the `feet_phase_target_height` bump of
-  apex `apex` over its swing progress s = 2 (phi mod 1/2), the stance foot stay at 0.
+  A clock-driven swing-height term after UniLab's / holosoma's G1 ``feet_phase``, on
+  FastStair's gait clock: the swing foot (the left for phi < 1/2, the right for phi >= 1/2)
+  should follow the `feet_phase_target_height` bump of apex `apex` over its swing progress
+  s = 2 (phi mod 1/2), the stance foot stay at 0. Theirs spreads one bump over each foot's
+  whole cycle (feet pi apart, no foot held at 0); this one fits the bump in the clock's swing
+  half, where Table I's swing reference also lifts the foot, so at the same gait frequency it
+  rises twice as fast and their weights and sigma do not carry over one for one. The phase is
+  the one at the end of this step, phi + f dt (rewards run after the physics, before the
+  command manager advances the clock), so the target and the feet are of the same instant.
 
   Each sole's height is its site z minus the highest point of the noise-free map scan (the
   planner's `heights_w`, here as the sensor's hit points, which carry their world xy) under the
@@ -283,6 +289,7 @@ def feet_phase_height_exp(
   ground = ground_under_soles_w(
     feet_w, feet_yaw, scan.hit_pos_w, scan.distances >= 0, cmd.planner_cfg.foot_size
   )
-  progress = 2.0 * torch.remainder(cmd.phase, 0.5)  # of the current swing, in [0, 1)
-  target = feet_phase_target_height(progress, cmd.swing_left, apex)
+  phase = torch.remainder(cmd.phase + cmd.freq * env.step_dt, 1.0)  # at the feet's instant
+  progress = 2.0 * torch.remainder(phase, 0.5)  # of the current swing, in [0, 1)
+  target = feet_phase_target_height(progress, phase < 0.5, apex)
   return feet_phase_exp(feet_w[..., 2] - ground, target, sigma)

@@ -1,4 +1,4 @@
-"""The adaptive schedule's learning-rate floor (`--ppo.learning-rate-min`)."""
+"""The walking protocol's PPO levers: the learning-rate floor and the symmetry extension."""
 
 from __future__ import annotations
 
@@ -41,3 +41,31 @@ def test_the_adaptive_schedule_stops_at_the_floor():
   fixed.learning_rate = 5e-6
   assert fixed.learning_rate == 5e-6
   del torch
+
+
+def test_bad_symmetry_is_refused():
+  with pytest.raises(FastStairInputError, match="--ppo.symmetry must be one of"):
+    PpoSettings(symmetry="both").check()
+
+
+def test_symmetry_trains_through_rsl_rl_with_the_task_mirror(tmp_path):
+  """Two PPO iterations with the augmentation: rsl_rl resolves the task's mirror function
+  and its update runs on the doubled mini-batches; the resolved agent config records it."""
+  from faststair.rl.train import TrainPretrainArgs, train_stage
+
+  train_stage(
+    "pretrain",
+    TrainPretrainArgs(
+      num_envs=4,
+      iterations=2,
+      device="cpu",
+      engine="mujoco",
+      threads=1,
+      run_dir=tmp_path,
+      ppo=PpoSettings(symmetry="augmentation", mini_batches=2),
+    ),
+  )
+  agent = (tmp_path / "pretrain" / "params" / "agent.yaml").read_text()
+  assert "use_data_augmentation: true" in agent and "use_mirror_loss: false" in agent
+  assert "data_augmentation_func: faststair.rl.symmetry:g1_symmetry_augmentation" in agent
+  assert (tmp_path / "pretrain" / "model_1.pt").is_file()
