@@ -27,6 +27,7 @@ COMMANDS: dict[str, str | dict[str, str]] = {
     "lora": "faststair.rl.train:TrainLoraArgs",
     "baseline": "faststair.rl.train:TrainBaselineArgs",
     "stage1-only": "faststair.rl.train:TrainStage1OnlyArgs",
+    "amp": "faststair.rl.train:TrainAmpArgs",
   },
   "chunk": {
     "run": "faststair.rl.chunk:ChunkRunArgs",

@@ -56,6 +56,19 @@ def test_bench_env_prints_the_ratios_last(tmp_path, capsys):
   assert ppo["Mjlab-Velocity-Rough-Unitree-G1"] is None and ppo[ours] > 0 and ppo[cpu] > 0
   assert abs(saved["ppo_engine_ratio"] - ppo[cpu] / ppo[ours]) < 1e-9
   assert BenchEnvResult.read(out) == result  # the file holds every field
+  assert saved["actions"] == "policy"  # the recipe's fresh policy's draws, the default
+
+
+def test_bench_env_times_envpool_beside_the_engine(tmp_path):
+  """The peer anchor, where the ``peers`` extra is installed: EnvPool's Playground G1 at the
+  same N, and the engine's ratio to it."""
+  pytest.importorskip("envpool")
+  from faststair.bench.env import BenchEnvArgs
+
+  result = BenchEnvArgs(num_envs=4, steps=4, warmup=2, device="cpu", engine="mujoco").run()
+  assert result.envpool is not None and result.envpool.env_steps_per_s > 0
+  cpu = result.tasks["FastStair-Pretrain-G1 (mujoco)"].env_steps_per_s
+  assert result.envpool_ratio == pytest.approx(cpu / result.envpool.env_steps_per_s)
 
 
 @pytest.mark.parametrize("iterations", [1, -2])

@@ -4,11 +4,12 @@ file and the field; `faststair chunk run --bench` reads it through the type."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
 
-from faststair.rl.bench_result import BenchEnvResult, G1Throughput, TaskThroughput
+from faststair.rl.bench_result import BenchEnvResult, G1Throughput, PeerThroughput, TaskThroughput
 from faststair.rl.chunk import ChunkRunArgs, _read_bench
 
 PHASES = {"physics": 9.0, "sync": 1.5, "rays": 2.0, "managers": 6.5}
@@ -64,7 +65,20 @@ OLI_MUJOCO = BenchEnvResult(
 )
 
 
-@pytest.mark.parametrize("result", [G1_MJLAB, OLI_MUJOCO], ids=["g1-mjlab", "oli-mujoco"])
+WITH_ENVPOOL = dataclasses.replace(
+  OLI_MUJOCO,
+  g1=None,
+  actions="policy",
+  envpool=PeerThroughput(
+    task="G1JoystickFlatTerrain-v1", env_steps_per_s=1400.0, ms_per_step=11.4, memory_gib=0.5
+  ),
+  envpool_ratio=840.0 / 1400.0,
+)
+
+
+@pytest.mark.parametrize(
+  "result", [G1_MJLAB, OLI_MUJOCO, WITH_ENVPOOL], ids=["g1-mjlab", "oli-mujoco", "envpool"]
+)
 def test_the_file_round_trips(result, tmp_path):
   path = result.write(tmp_path / "out" / "bench_env.json")
   assert BenchEnvResult.read(path) == result
@@ -74,9 +88,18 @@ def test_the_file_round_trips(result, tmp_path):
   on_c = result.engine == "mujoco"
   top = ["device", "num_envs", "robot", "engine", *(["threads"] if on_c else []), "tasks", "ratio"]
   top += (["engine_ratio"] if on_c else []) + (["g1"] if result.g1 is not None else [])
+  top += ["actions"] if result.actions != "zero" else []
+  top += ["envpool", "envpool_ratio"] if result.envpool is not None else []
   assert list(d) == top
   ours = d["tasks"][f"FastStair-Pretrain-{result.robot.upper()}"]
   assert list(ours) == ["engine", "env_steps_per_s", "ms_per_step", "planner_ms_per_step"]
+
+
+def test_the_envpool_anchor_comes_with_its_ratio_on_the_mujoco_engine():
+  with pytest.raises(ValueError, match="envpool and envpool_ratio come together"):
+    dataclasses.replace(WITH_ENVPOOL, envpool_ratio=None)
+  with pytest.raises(ValueError, match="mujoco engine"):
+    dataclasses.replace(G1_MJLAB, envpool=WITH_ENVPOOL.envpool, envpool_ratio=1.0)
 
 
 def test_the_planner_time_is_the_stair_task_on_mjlab():

@@ -99,7 +99,10 @@ def test_resume_skips_one_damaged_checkpoint_and_says_so(zero_policy, tmp_path, 
     shutil.copy(zero_policy[0], stage / f"model_{it}.pt")
   data = zero_policy[0].read_bytes()
   (stage / "model_9.pt").write_bytes(data[:1000])
-  assert resumable_checkpoint(stage) == (stage / "model_5.pt", 5)
+  found = resumable_checkpoint(stage)
+  assert (found.path, found.iteration) == (stage / "model_5.pt", 5)
+  assert found.form == "compact"  # an actor-only file: no optimiser
+  assert found.state is not None  # read once, handed on to the resume
   assert "model_9.pt is damaged or truncated" in capsys.readouterr().out
   # Set aside, so it cannot become the stage's final checkpoint again.
   names = sorted(p.name for p in stage.iterdir())

@@ -144,3 +144,11 @@ def test_a_malformed_summary_field_names_the_file_and_the_field(field, value, me
   (tmp_path / "pipeline.json").write_text(json.dumps(SUMMARY.to_json() | {field: value}))
   with pytest.raises(ValueError, match=r"pipeline\.json: " + message):
     PipelineSummary.read(tmp_path / "pipeline.json")
+
+
+def test_iterations_for_a_stage_the_run_does_not_train_are_named(tmp_path):
+  from faststair.utils.errors import FastStairInputError
+
+  with pytest.raises(FastStairInputError, match=r"does not train \['amp'\]"):
+    PipelineArgs(run_dir=tmp_path, device="cpu", iterations={"amp": 2}).run()
+  assert not any(tmp_path.iterdir())  # refused before any stage ran

@@ -56,7 +56,8 @@ def test_resume_continues_to_the_total(run_dir, capsys):
   assert "resuming pretrain from" in out and "[faststair] pretrain it 4/5 [########..]" in out
   # One line per iteration: rsl_rl's block and mjlab's manager tables only with --verbose.
   assert "Learning iteration" not in out and "Active Reward Terms" not in out
-  path, it = latest_checkpoint(run_dir / "pretrain")
+  found = latest_checkpoint(run_dir / "pretrain")
+  path, it = found.path, found.iteration
   assert it == 4
   after = torch.load(path, weights_only=False)
   # The resumed run started from the saved weights: the optimiser's step count carries on.
@@ -88,7 +89,7 @@ def test_max_minutes_writes_a_checkpoint_stops_and_resumes(tmp_path, capsys):
   TrainPretrainArgs(iterations=2, resume=True, verbose=True, **args).run()
   out = capsys.readouterr().out
   assert "resuming pretrain from" in out and "Learning iteration 1/2" in out
-  assert latest_checkpoint(tmp_path / "pretrain")[1] == 1
+  assert latest_checkpoint(tmp_path / "pretrain").iteration == 1
   with pytest.raises(ValueError, match="--max-minutes must be > 0, got 0"):
     TrainPretrainArgs(iterations=1, max_minutes=0, **args).run()
 

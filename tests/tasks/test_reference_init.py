@@ -9,11 +9,8 @@ import pytest
 import torch
 
 from faststair.robots import motions
-from faststair.tasks.mdp.reference_init import (
-  TERM_NAME,
-  ReferenceStateInit,
-  reference_init_event,
-)
+from faststair.tasks.mdp.reference_init import ReferenceStateInit, reference_init_event
+from faststair.tasks.names import REFERENCE_INIT_TERM as TERM_NAME
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.frames import yaw_of_quat
 

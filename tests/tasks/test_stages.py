@@ -90,7 +90,7 @@ def test_baseline_has_no_foothold_guidance(env_cfgs):
     else:
       assert set(guided.observations["critic"].terms) - set(critic) == {"foothold_target"}
       assert cfg.rewards["foothold"].weight == 0.0
-  assert [s for s in STAGE_SPECS if not stage_spec(s).foothold_guidance] == ["baseline"]
+  assert [s for s in STAGE_SPECS if not stage_spec(s).foothold_guidance] == ["baseline", "amp"]
   assert all(stage_spec(b).double_actor for b in BASELINES)
   assert not any(stage_spec(s).double_actor for s in STAGES)
 

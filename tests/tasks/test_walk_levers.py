@@ -19,6 +19,8 @@ from faststair.utils.errors import FastStairInputError
     (WalkLevers(penalty_curriculum=1.5), "got 1.5"),
     (WalkLevers(reference_init=0.0), "--walk.reference-init must be in \\(0, 1\\]"),
     (WalkLevers(reference_init=0.5, motions="/nonexistent"), "--walk.motions /nonexistent is not"),
+    (WalkLevers(baseline_scale=0.0), "--walk.baseline-scale must be in \\(0, 2\\], got 0.0"),
+    (WalkLevers(baseline_scale=float("nan")), "--walk.baseline-scale must be in"),
   ],
 )
 def test_bad_levers_are_refused_by_name(levers, message):
@@ -84,6 +86,26 @@ def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
     assert PENALTY_CURRICULUM_TERM in env.curriculum_manager.active_terms
   finally:
     env.close()
+
+
+def test_baseline_scale_scales_mjlabs_terms_only():
+  """0.5 halves every reward of mjlab's velocity task (angular tracking 2 -> 1, upright, pose,
+  its penalties) and leaves Table I's terms and the levers' own at their weights."""
+  from faststair.robots import robot_spec
+  from faststair.tasks.stages import TABLE_I
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  base = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  before = {n: t.weight for n, t in base.rewards.items()}
+  cfg = WalkLevers(baseline_scale=0.5, feet_phase_weight=1.0).apply(base)
+  assert cfg.rewards["track_angular_velocity"].weight == before["track_angular_velocity"] / 2
+  for name, weight in before.items():
+    want = weight if name in TABLE_I else 0.5 * weight
+    assert cfg.rewards[name].weight == want, name
+  assert cfg.rewards["track_linear_velocity"].weight == 1.0  # Table I's
+  assert cfg.rewards[FEET_PHASE_TERM].weight == 1.0
+  assert WalkLevers.from_json(WalkLevers(baseline_scale=0.5).to_json()).baseline_scale == 0.5
+  assert WalkLevers(baseline_scale=0.5).summary() == "baseline_scale=0.5"
 
 
 def test_levers_round_trip_through_json(tmp_path):

@@ -2,7 +2,8 @@
 and of the stair task on the MuJoCo C engine beside the same task on mjlab.
 
 Every task is built for the same robot, number of environments and device, and stepped with
-the same (zero, i.e. default-pose) actions, so the first ratio isolates what FastStair adds per
+the same actions (``--actions policy``: N(0, 1) draws, as the recipe's fresh policy of std 1
+draws them; ``zero``: the default pose), so the first ratio isolates what FastStair adds per
 step (the 37 x 25 elevation-map ray cast, the planner, the swing reference and the extra terms)
 and the second what the engine changes. On the MuJoCo C engine the step is split into phases:
 physics (`mj_step`/`mj_forward` in the threads), sync (rows written into C and fields copied
@@ -14,7 +15,9 @@ engine (`faststair train pretrain`, rollout and update, in a temporary run direc
 reports their env steps per second of wall time.
 The planner's ms/step is timed after the throughput, in steps CUDA-synchronised around the
 planner call alone (so the stalls do not bias the throughput). For
-a robot other than the G1 the G1's two tasks are timed too and reported beside it.
+a robot other than the G1 the G1's two tasks are timed too and reported beside it. On the
+MuJoCo C engine with the ``peers`` extra installed, EnvPool's MuJoCo Playground G1 is timed at
+the same N, threads and actions as an anchor (`faststair.bench.peers`).
 """
 
 from __future__ import annotations
@@ -22,10 +25,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Literal
 
 from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.bench_result import BenchEnvResult, G1Throughput, RobotThroughput, TaskThroughput
 from faststair.robots.spec import RobotDescription
+from faststair.tasks.names import FOOTHOLD_COMMAND
 from faststair.utils.errors import FastStairInputError
 
 
@@ -47,6 +52,12 @@ class BenchEnvArgs:
   steps: int = 100
   """Timed env steps per task (after warm-up)."""
   warmup: int = 10
+  actions: Literal["zero", "policy"] = "policy"
+  """policy: N(0, 1) draws each step, as the recipe's fresh policy (std 1) acts in training;
+  zero: the default pose (a standing robot: fewer contacts change)."""
+  envpool: bool = True
+  """On the MuJoCo C engine, also time EnvPool's Playground G1 at the same N, threads and
+  actions when the ``peers`` extra is installed."""
   ppo_iterations: int = 0
   """Also time this many whole PPO iterations (rollout and update) of stage 1 on each engine of
   the stair task, the first left out as start-up: 0 (skip) or at least 2."""
@@ -57,7 +68,20 @@ class BenchEnvArgs:
     return bench_env(self)
 
 
-def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads) -> TaskThroughput:
+def _action_source(kind: str, shape: tuple[int, int], device: str):
+  """A function giving each step's actions ``[num_envs, A]``: zeros, or N(0, 1) draws."""
+  import torch
+
+  zeros = torch.zeros(shape, device=device)
+  if kind == "zero":
+    return lambda: zeros
+  gen = torch.Generator(device=device).manual_seed(0)
+  return lambda: torch.randn(shape, generator=gen, device=device)
+
+
+def _throughput(
+  cfg, device: str, steps: int, warmup: int, engine: str, threads, actions: str = "policy"
+) -> TaskThroughput:
   import torch
 
   from faststair.bench.memory import release_freed_memory, resident_bytes
@@ -67,17 +91,18 @@ def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads)
   before = resident_bytes()
   env = make_env(cfg, device, engine=engine, threads=threads)
   env.reset()
-  actions = torch.zeros(env.num_envs, env.action_manager.total_action_dim, device=device)
+  draw = _action_source(actions, (env.num_envs, env.action_manager.total_action_dim), device)
   sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
   for _ in range(warmup):
-    env.step(actions)
+    env.step(draw())
   sync()
   phases = getattr(env.sim, "phase_s", None)
   if phases is not None:
     phases.clear()
+  batches = [draw() for _ in range(steps)]  # drawn before the clock starts
   start = time.perf_counter()
-  for _ in range(steps):
-    env.step(actions)
+  for a in batches:
+    env.step(a)
   sync()
   elapsed = time.perf_counter() - start
   after = resident_bytes()
@@ -91,12 +116,12 @@ def _throughput(cfg, device: str, steps: int, warmup: int, engine: str, threads)
   if engine == "mujoco":
     limit = env.sim.bare_step_rate(steps, env.cfg.decimation)
   planner_ms = None
-  if "foothold" in env.command_manager.active_terms:
-    command = env.command_manager.get_term("foothold")
+  if FOOTHOLD_COMMAND in env.command_manager.active_terms:
+    command = env.command_manager.get_term(FOOTHOLD_COMMAND)
     command.cfg.sync_planner_timing = True
     timed = []
     for _ in range(min(steps, 50)):
-      env.step(actions)
+      env.step(draw())
       timed.append(command.planner_ms)
     planner_ms = sum(timed) / len(timed)
   env.close()
@@ -128,7 +153,7 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotTh
     cfg = make()
     cfg.scene.num_envs = args.num_envs
     print(f"[bench env] {name}: building {args.num_envs} envs on {device} ...", flush=True)
-    r = _throughput(cfg, device, args.steps, args.warmup, on, args.threads)
+    r = _throughput(cfg, device, args.steps, args.warmup, on, args.threads, args.actions)
     if args.ppo_iterations and name != robot.velocity_task_id:
       print(f"[bench env] {name}: {args.ppo_iterations} PPO iterations ...", flush=True)
       r = replace(r, ppo_samples_per_s=_ppo_samples_per_s(robot, args, device, on))
@@ -207,6 +232,20 @@ def bench_env(args: BenchEnvArgs) -> BenchEnvResult:
   threads = check_threads(args.threads)
   robot = robot_spec(args.robot, args.robot_description)
   own = _bench_robot(robot, args, device, engine)
+  peer = None
+  if engine == "mujoco" and args.envpool:
+    from faststair.bench.peers import ENVPOOL_TASK, envpool_throughput
+
+    print(f"[bench env] EnvPool {ENVPOOL_TASK}: {args.num_envs} envs ...", flush=True)
+    peer = envpool_throughput(args.num_envs, threads, args.steps, args.warmup, args.actions)
+    if peer is None:
+      print("[bench env] EnvPool is not installed (pip install -e '.[peers]'): no anchor")
+    else:
+      print(
+        f"[bench env] EnvPool {ENVPOOL_TASK}: {peer.env_steps_per_s:.0f} env-steps/s "
+        f"({peer.ms_per_step:.2f} ms per step)",
+        flush=True,
+      )
   g1 = None
   if robot.name != "g1" and args.beside_g1:
     ref_run = _bench_robot(robot_spec("g1"), args, device, engine)
@@ -236,9 +275,22 @@ def bench_env(args: BenchEnvArgs) -> BenchEnvResult:
     engine_ratio=own.engine_ratio,
     ppo_engine_ratio=own.ppo_engine_ratio,
     g1=g1,
+    actions=args.actions,
+    envpool=peer,
+    envpool_ratio=(
+      own.tasks[f"FastStair-Pretrain-{robot.name.upper()} (mujoco)"].env_steps_per_s
+      / peer.env_steps_per_s
+      if peer is not None
+      else None
+    ),
   )
   if args.out is not None:
     result.write(args.out)
+  if result.envpool_ratio is not None:
+    print(
+      f"ratio FastStair on mujoco ({threads} threads) / EnvPool {result.envpool.task}, "
+      f"env-steps/s at N={args.num_envs}: {result.envpool_ratio:.2f}"
+    )
   print(
     f"ratio FastStair/{robot.velocity_task_id} env-steps/s at N={args.num_envs}: {result.ratio:.3f}"
   )

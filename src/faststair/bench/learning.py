@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Literal
 from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.precision import UpdatePrecision, check_update_precision
 from faststair.robots.spec import RobotDescription
+from faststair.tasks.names import FOOTHOLD_REWARD, TRACK_LINEAR_VELOCITY_REWARD, TWIST_COMMAND
 from faststair.utils.errors import FastStairInputError, InputNotADirectory
 
 if TYPE_CHECKING:  # torch is imported where it runs: `--help` must not wait for it
@@ -143,7 +144,7 @@ def wiring_preset(robot, preset: Preset):
     env_cfg.curriculum.pop("terrain_levels", None)
     env_cfg.scene.terrain.max_init_terrain_level = None
   if preset.commands:
-    twist = env_cfg.commands["twist"].ranges
+    twist = env_cfg.commands[TWIST_COMMAND].ranges
     twist.lin_vel_x, twist.lin_vel_y, twist.ang_vel_z = (
       preset.lin_vel_x,
       preset.lin_vel_y,
@@ -151,7 +152,7 @@ def wiring_preset(robot, preset: Preset):
     )
     # Yaw from the band above, not from mjlab's heading controller (which can ask up to its
     # own ang_vel_z limit to turn towards a random heading).
-    env_cfg.commands["twist"].heading_command = False
+    env_cfg.commands[TWIST_COMMAND].heading_command = False
     twist.heading = None
   if not preset.pushes:
     env_cfg.events.pop("push_robot", None)
@@ -190,7 +191,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
     shrink_actor_output(alg.actor, preset.output_init_gain)
   initial = _actor_state(alg.actor).clone()
   terms = env.reward_manager.active_terms
-  term_index = {n: terms.index(n) for n in ("foothold", "track_linear_velocity")}
+  term_index = {n: terms.index(n) for n in (FOOTHOLD_REWARD, TRACK_LINEAR_VELOCITY_REWARD)}
   causes = list(env.termination_manager.active_terms)
   rows: list[dict] = []
   obs = vec_env.get_observations().to(device)
@@ -259,7 +260,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
         "episode_return": statistics.mean(ended_ret) if ended_ret else math.nan,
         "termination_rate": terminations / steps,
         "reward_per_step": float(reward_sum) / agent_cfg.num_steps_per_env,
-        "foothold_reward": per_step_h["foothold"],
+        "foothold_reward": per_step_h[FOOTHOLD_REWARD],
         "tracking_reward": per_step_h["track_linear_velocity"],
         "terminations": counts,
         "env_steps_per_s": steps / elapsed,

@@ -25,6 +25,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from faststair.engines import EngineOption, ThreadsOption
+from faststair.rl.checkpoints import Checkpoint, list_checkpoints
+from faststair.tasks.names import ACTOR_GROUP, FEET_CONTACT, TWIST_COMMAND
 from faststair.utils.errors import FastStairInputError
 
 WALK_SPEEDS = (0.3, 0.6, 0.9)
@@ -202,9 +204,7 @@ def check_walk_args(args: BenchWalkArgs) -> dict[str, Path]:
   return _arms(args.arm)
 
 
-def _selected(stage_dir: Path, every: int) -> list[tuple[int, Path]]:
-  from faststair.rl.checkpoints import list_checkpoints
-
+def _selected(stage_dir: Path, every: int) -> list[Checkpoint]:
   found = list_checkpoints(stage_dir)[::-1]  # oldest first
   if not found:
     raise FastStairInputError(f"{stage_dir} holds no model_<N>.pt checkpoint")
@@ -245,8 +245,8 @@ def walk_env_cfg(robot, stage: str, robots: int, duration: float, seed: int):
     twist[:, 0] = speeds.to(env.device)
     return twist
 
-  twist = cfg.commands["twist"]
-  cfg.commands["twist"] = ScriptedTwistCommandCfg(
+  twist = cfg.commands[TWIST_COMMAND]
+  cfg.commands[TWIST_COMMAND] = ScriptedTwistCommandCfg(
     entity_name=twist.entity_name,
     resampling_time_range=(1e9, 1e9),
     ranges=twist.ranges,
@@ -288,7 +288,7 @@ def score_checkpoint(
     base = env.scene["robot"].data
     start_xy = base.root_link_pos_w[:, :2].clone()
     heading = torch.stack((torch.cos(base.heading_w), torch.sin(base.heading_w)), dim=1)
-    contact = env.scene["feet_ground_contact"]
+    contact = env.scene[FEET_CONTACT]
     alive = torch.ones(n, dtype=torch.bool)
     fell = torch.zeros(n, dtype=torch.bool)
     distance = torch.zeros(n)
@@ -297,7 +297,7 @@ def score_checkpoint(
     steps = int(round(args.duration / dt))
     with torch.inference_mode():
       for _ in range(steps):
-        actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
+        actions = actor(TensorDict({ACTOR_GROUP: obs[ACTOR_GROUP]}, batch_size=[n]))
         obs, _, terminated, truncated, _ = env.step(actions)
         ended = terminated | truncated
         fell |= alive & terminated
@@ -339,7 +339,7 @@ def bench_walk(args: BenchWalkArgs) -> WalkResult:
   arms = check_walk_args(args)
   plans = {name: (_selected(d, args.every), _env_steps(d)) for name, d in arms.items()}
   for name, (picked, steps) in plans.items():
-    missing = [it for it, _ in picked if it not in steps]
+    missing = [c.iteration for c in picked if c.iteration not in steps]
     if missing:
       raise FastStairInputError(
         f"--arm {name}: progress.csv has no row for checkpoint iteration {missing[0]}"
@@ -348,8 +348,9 @@ def bench_walk(args: BenchWalkArgs) -> WalkResult:
   for name, stage_dir in arms.items():
     picked, steps = plans[name]
     scores = []
-    for iteration, path in picked:
-      score = score_checkpoint(path, args, iteration, steps[iteration])
+    for checkpoint in picked:
+      iteration = checkpoint.iteration
+      score = score_checkpoint(checkpoint.path, args, iteration, steps[iteration])
       print(
         f"[faststair] walk {name} it {iteration} ({score.env_steps:,} env steps): score "
         f"{score.walk_score:.2f}, falls {score.falls:.0%}, single support "

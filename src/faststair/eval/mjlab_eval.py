@@ -30,6 +30,13 @@ from typing import TYPE_CHECKING, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
 from faststair.robots.spec import RobotDescription
+from faststair.tasks.names import (
+  ACTOR_GROUP,
+  FEET_CONTACT,
+  FOOTHOLD_COMMAND,
+  RESET_BASE,
+  TWIST_COMMAND,
+)
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
 if TYPE_CHECKING:  # numpy and torch are imported where they run: `--help` must not wait for them
@@ -181,7 +188,7 @@ def eval_env_cfg(
       border_width=border,
       size=size,
     )
-  cfg.events["reset_base"].params["pose_range"].update(x=(-0.5, 0.5), y=(-0.5, 0.5))
+  cfg.events[RESET_BASE].params["pose_range"].update(x=(-0.5, 0.5), y=(-0.5, 0.5))
   fixed_forward_command(cfg, vx, resample_s)
   if camera:
     from faststair.tasks.stairs_env_cfg import use_camera_perception
@@ -254,9 +261,9 @@ def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray
 
   obs, _ = env.reset()
   robot = env.scene["robot"]
-  twist = env.command_manager.get_term("twist")
-  foothold = env.command_manager.get_term("foothold")
-  contact = env.scene["feet_ground_contact"]
+  twist = env.command_manager.get_term(TWIST_COMMAND)
+  foothold = env.command_manager.get_term(FOOTHOLD_COMMAND)
+  contact = env.scene[FEET_CONTACT]
   n = env.num_envs
   origin = env.scene.env_origins[:, :2].clone()
   alive = torch.ones(n, dtype=torch.bool, device=device)  # first episode still running
@@ -284,7 +291,7 @@ def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray
         # The swing in effect during this step: its foot and its (re-planned) target.
         target, swing_left = foothold.target_w[:, :2].clone(), foothold.swing_left.clone()
         if act is None:
-          actions = actor(TensorDict({"actor": obs["actor"]}, batch_size=[n]))
+          actions = actor(TensorDict({ACTOR_GROUP: obs[ACTOR_GROUP]}, batch_size=[n]))
         else:
           actions = act(env, obs)
         obs, _, terminated, truncated, _ = env.step(actions)

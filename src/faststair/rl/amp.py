@@ -14,7 +14,9 @@ where it is a vector, as the legged-robot AMP ports use it (Escontrela et al., I
 - joint positions ``[B, J]`` and velocities ``[B, J]``;
 - key body positions (feet, hands, ...) relative to the base, base frame ``[B, 3 K]``;
 
-so D = 13 + 2 J + 3 K. The discriminator sees a pair x = [s, s'] ``[B, 2 D]``
+so D = 13 + 2 J + 3 K. (The AMP baseline's own state, `faststair.tasks.mdp.amp_state`, keeps
+the velocities, gravity and joints only: D = 9 + 2 J; its docstring says why.) The
+discriminator sees a pair x = [s, s'] ``[B, 2 D]``
 (`make_pairs`), s' one control step (the env's ``step_dt``) after s; the reference clips
 must be resampled at that step, and their states built by the same function as the
 policy's. After a reset the env's next observation is the new episode's first state: the

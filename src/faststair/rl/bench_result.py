@@ -12,7 +12,10 @@ layer below both, because rl sits below bench (tests/test_layers.py). The file::
    "ratio", "engine_ratio" (the MuJoCo C engine only),
    "ppo_engine_ratio" (the MuJoCo C engine, with --ppo-iterations),
    "g1": {"tasks", "ratio", "engine_ratio", "faststair_throughput_vs_g1"} (a robot other
-         than the G1, timed beside it)}
+         than the G1, timed beside it),
+   "actions" ("policy"; absent: zero actions, as every earlier run),
+   "envpool": {"task", "env_steps_per_s", "ms_per_step", "memory_gib"}, "envpool_ratio"
+         (the MuJoCo C engine with EnvPool installed: its Playground G1 at the same N)}
 """
 
 from __future__ import annotations
@@ -92,6 +95,43 @@ class TaskThroughput:
     )
 
 
+@dataclass(kw_only=True, frozen=True)
+class PeerThroughput:
+  """A peer simulator's timing at the same N, threads and actions (an anchor, no FastStair
+  task)."""
+
+  task: str
+  """The peer's task id (EnvPool's ``G1JoystickFlatTerrain-v1``)."""
+  env_steps_per_s: float
+  ms_per_step: float
+  """Wall time of one step of every env [ms]."""
+  memory_gib: float | None = None
+  """Resident host memory the peer added to the process [GiB]; None where unreadable."""
+
+  def to_json(self) -> dict[str, Any]:
+    out: dict[str, Any] = {
+      "task": self.task,
+      "env_steps_per_s": self.env_steps_per_s,
+      "ms_per_step": self.ms_per_step,
+    }
+    if self.memory_gib is not None:
+      out["memory_gib"] = self.memory_gib
+    return out
+
+  @classmethod
+  def from_json(cls, f: Fields) -> PeerThroughput:
+    return cls(
+      task=f.text("task"),
+      env_steps_per_s=f.number("env_steps_per_s"),
+      ms_per_step=f.number("ms_per_step"),
+      memory_gib=_optional(f, "memory_gib"),
+    )
+
+
+ACTION_KINDS = ("zero", "policy")
+"""`faststair bench env --actions`: the default pose, or the recipe's fresh policy's draws."""
+
+
 def _optional(f: Fields, name: str) -> float | None:
   return f.number(name) if name in f else None
 
@@ -163,6 +203,13 @@ class BenchEnvResult(RobotThroughput):
   """The MuJoCo C engine's threads; None on mjlab."""
   g1: G1Throughput | None = None
   """The G1's tasks, for a robot other than the G1 (``--beside-g1``); else None."""
+  actions: Literal["zero", "policy"] = "zero"
+  """The actions every task was stepped with (`ACTION_KINDS`)."""
+  envpool: PeerThroughput | None = None
+  """EnvPool's MuJoCo Playground G1 at the same N, threads and actions (the MuJoCo C engine
+  with the ``peers`` extra installed); else None."""
+  envpool_ratio: float | None = None
+  """The stair task on the MuJoCo C engine / EnvPool's G1, env-steps/s; None without it."""
 
   def __post_init__(self) -> None:
     # The MuJoCo C engine's fields come with it and only with it.
@@ -175,6 +222,8 @@ class BenchEnvResult(RobotThroughput):
         raise ValueError(
           f"{name} is written with the mujoco engine and only then; this run's is {self.engine}"
         )
+    if (self.envpool is None) != (self.envpool_ratio is None) or (self.envpool and not on_c):
+      raise ValueError("envpool and envpool_ratio come together, with the mujoco engine")
 
   @property
   def planner_ms_per_step(self) -> float | None:
@@ -196,6 +245,11 @@ class BenchEnvResult(RobotThroughput):
     out |= self._json()
     if self.g1 is not None:
       out["g1"] = self.g1.to_json()
+    if self.actions != "zero":  # earlier runs, which record none, stepped zero actions
+      out["actions"] = self.actions
+    if self.envpool is not None:
+      out["envpool"] = self.envpool.to_json()
+      out["envpool_ratio"] = self.envpool_ratio
     return out
 
   @classmethod
@@ -215,6 +269,9 @@ class BenchEnvResult(RobotThroughput):
         engine_ratio=f.number("engine_ratio") if "engine_ratio" in f else None,
         ppo_engine_ratio=_optional(f, "ppo_engine_ratio"),
         g1=G1Throughput.from_json(f.obj("g1")) if "g1" in f else None,
+        actions=f.choice("actions", ACTION_KINDS) if "actions" in f else "zero",
+        envpool=PeerThroughput.from_json(f.obj("envpool")) if "envpool" in f else None,
+        envpool_ratio=_optional(f, "envpool_ratio"),
       )
 
   def write(self, path: Path) -> Path:

@@ -126,6 +126,12 @@ class RunRecord:
     )
 
 
+DISCRIMINATOR_KEY = "amp_discriminator_state_dict"
+"""The AMP baseline's discriminator in a checkpoint (`faststair.rl.amp_ppo`), kept compact."""
+AMP_SETTINGS_KEY = "amp_settings"
+"""The AMP baseline's recorded settings (clips, discriminator), kept compact."""
+
+
 def is_compact(state: dict) -> bool:
   """Whether a loaded checkpoint holds no optimiser state (the committed form)."""
   return "optimizer_state_dict" not in state
@@ -150,12 +156,18 @@ def compact_state(state: dict, source: Path | str = "checkpoint") -> dict:
     lr = float(state["optimizer_state_dict"]["param_groups"][0]["lr"])
     record = replace(record, learning_rate=lr)
   infos[INFOS_KEY] = replace(record, form="compact").to_infos()
-  return {
+  compact = {
     "actor_state_dict": state["actor_state_dict"],
     "critic_state_dict": state["critic_state_dict"],
     "iter": int(state["iter"]),
     "infos": infos,
   }
+  for key in (DISCRIMINATOR_KEY, AMP_SETTINGS_KEY):
+    # The AMP baseline's discriminator and settings are part of the run (its style reward),
+    # not an optimiser's state: a resume without them would restart or change the reward.
+    if key in state:
+      compact[key] = state[key]
+  return compact
 
 
 def write_compact(checkpoint: Path, dst: Path) -> Path:
@@ -175,37 +187,68 @@ CHECKPOINT = re.compile(r"^model_(\d+)\.pt$")
 """A checkpoint's file name; the group is its iteration."""
 
 
-def list_checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
-  """(iteration, ``model_<iter>.pt``) of `stage_dir`, newest first."""
-  paths = Path(stage_dir).glob("model_*.pt")
-  return sorted(((int(m[1]), p) for p in paths if (m := CHECKPOINT.match(p.name))), reverse=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Checkpoint:
+  """One ``model_<iteration>.pt`` of a stage directory, and its contents once read."""
+
+  path: Path
+  iteration: int
+  state: dict | None = None
+  """The loaded file (`load_checkpoint`, on the CPU) once something has read it, handed on so
+  that it is not read again; None until then."""
+
+  @property
+  def form(self) -> Literal["full", "compact"] | None:
+    """full (with the optimiser) or compact (`compact_state`); None before the file is read."""
+    if self.state is None:
+      return None
+    return "compact" if is_compact(self.state) else "full"
+
+  def loaded(self) -> Checkpoint:
+    """This checkpoint with its `state` (read now unless it was already)."""
+    return self if self.state is not None else replace(self, state=load_checkpoint(self.path))
+
+  def __eq__(self, other: object) -> bool:
+    if not isinstance(other, Checkpoint):
+      return NotImplemented
+    return (self.path, self.iteration) == (other.path, other.iteration)
+
+  def __hash__(self) -> int:
+    return hash((self.path, self.iteration))
 
 
-def latest_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
-  """The newest ``model_<iter>.pt`` in `stage_dir` and its iteration, or None."""
+def list_checkpoints(stage_dir: Path) -> list[Checkpoint]:
+  """The ``model_<iter>.pt`` of `stage_dir`, newest first (none read)."""
+  matched = ((p, CHECKPOINT.match(p.name)) for p in Path(stage_dir).glob("model_*.pt"))
+  found = [Checkpoint(path=p, iteration=int(m[1])) for p, m in matched if m]
+  return sorted(found, key=lambda c: c.iteration, reverse=True)
+
+
+def latest_checkpoint(stage_dir: Path) -> Checkpoint | None:
+  """The newest ``model_<iter>.pt`` in `stage_dir` (not read), or None."""
   found = list_checkpoints(stage_dir)
-  return (found[0][1], found[0][0]) if found else None
+  return found[0] if found else None
 
 
-def resumable_checkpoint(stage_dir: Path) -> tuple[Path, int] | None:
-  """The newest checkpoint of `stage_dir` that loads, and its iteration. A damaged newest one
-  (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
+def resumable_checkpoint(stage_dir: Path) -> Checkpoint | None:
+  """The newest checkpoint of `stage_dir` that loads, read (its `state` set). A damaged newest
+  one (a write cut short outside FastStair's atomic saves, a bad copy) is named, renamed to
   ``*.damaged`` and the one before it used; two damaged in a row is an error: nothing more is
   skipped without a word."""
   found = list_checkpoints(stage_dir)
   damaged = []
-  for it, path in found[:2]:
+  for checkpoint in found[:2]:
     try:
-      load_checkpoint(path)
+      checkpoint = checkpoint.loaded()
     except ValueError as e:
-      damaged.append((path, str(e)))
+      damaged.append((checkpoint.path, str(e)))
       continue
     for bad, why in damaged:
       # Renamed aside, kept for inspection: left in place it would become the stage's
       # "newest" checkpoint again (and the next stage's init) if this run ends before it.
       bad.rename(bad.with_name(bad.name + ".damaged"))
-      print(f"[faststair] {why}; moved to {bad.name}.damaged, resuming from {path.name}")
-    return path, it
+      print(f"[faststair] {why}; moved to {bad.name}.damaged, resuming from {checkpoint.path.name}")
+    return checkpoint
   if damaged:
     raise FastStairInputError(f"cannot resume {stage_dir}: " + "; ".join(w for _, w in damaged))
   return None

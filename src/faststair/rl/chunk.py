@@ -327,7 +327,7 @@ def newest(stage_dir: Path) -> Path | None:
   from faststair.rl.checkpoints import latest_checkpoint
 
   found = latest_checkpoint(stage_dir)
-  return found[0] if found else None
+  return found.path if found else None
 
 
 def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Path]:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
+from faststair.tasks.names import ACTOR_GROUP, CRITIC_GROUP, JOINT_POS_ACTION
 from faststair.tasks.stages import LORA_ALPHA, LORA_RANK, LORA_SWITCH_VX, Stage, stage_spec
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
@@ -526,11 +527,11 @@ class PolicyContract:
       activation=agent_cfg.actor.activation,
       obs_normalization=bool(agent_cfg.actor.obs_normalization),
       distribution=dict(agent_cfg.actor.distribution_cfg),
-      actor_obs_terms=tuple(om.active_terms["actor"]),
-      actor_obs_dims=tuple(int(d[0]) for d in om.group_obs_term_dim["actor"]),
-      critic_obs_dim=int(om.group_obs_dim["critic"][0]),
+      actor_obs_terms=tuple(om.active_terms[ACTOR_GROUP]),
+      actor_obs_dims=tuple(int(d[0]) for d in om.group_obs_term_dim[ACTOR_GROUP]),
+      critic_obs_dim=int(om.group_obs_dim[CRITIC_GROUP][0]),
       action_dim=int(env.action_manager.total_action_dim),
-      action_joint_names=tuple(env.action_manager.get_term("joint_pos").target_names),
+      action_joint_names=tuple(env.action_manager.get_term(JOINT_POS_ACTION).target_names),
       # The policy period is the task's (robot.control_dt through its decimation).
       control=ControlRate(
         control_dt=float(env.step_dt),

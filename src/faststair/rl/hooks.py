@@ -12,6 +12,7 @@ from pathlib import Path
 
 from faststair.rl.progress import PROGRESS_FILE, ProgressRow, append_row, progress_line
 from faststair.rl.runner import FastStairRunner, Iteration, RunnerHook
+from faststair.tasks.names import FOOTHOLD_COMMAND
 
 
 class ProgressHook(RunnerHook):
@@ -21,7 +22,7 @@ class ProgressHook(RunnerHook):
 
   def __init__(self, env, stage_dir: Path, stage: str) -> None:
     self.env, self.stage_dir, self.stage = env, Path(stage_dir), stage
-    self.command = env.command_manager.get_term("foothold")
+    self.command = env.command_manager.get_term(FOOTHOLD_COMMAND)
     self.began: float | None = None
     """When this process's first iteration began (monotonic), for the ETA."""
     self._nvml = None

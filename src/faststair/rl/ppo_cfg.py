@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from mjlab.rl import RslRlModelCfg, RslRlOnPolicyRunnerCfg, RslRlPpoAlgorithmCfg
 
@@ -35,6 +35,14 @@ class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
   symmetry_cfg: dict | None = None
   """rsl_rl's symmetry extension (``data_augmentation_func``, ``use_data_augmentation``,
   ``use_mirror_loss``, ``mirror_loss_coeff``), set by ``--ppo.symmetry``; None: off."""
+
+
+@dataclass(kw_only=True)
+class FastStairAmpAlgorithmCfg(FastStairPpoAlgorithmCfg):
+  """The AMP baseline's PPO settings: `FastStairPpoAlgorithmCfg` plus the clips and the
+  discriminator (`faststair.rl.amp_ppo.AmpSettings.to_dict`)."""
+
+  amp_cfg: dict
 
 
 REFERENCE_CONTROL_DT = 0.02
@@ -92,6 +100,13 @@ def stairs_ppo_cfg(
   from faststair.rl.ppo import FastStairPPO
 
   cfg.algorithm.class_name = class_path(FastStairPPO)
+  if spec.style_from_motions:
+    from faststair.rl.amp_ppo import AmpSettings, FastStairAmpPPO
+
+    cfg.algorithm = FastStairAmpAlgorithmCfg(
+      **{**asdict(cfg.algorithm), "class_name": class_path(FastStairAmpPPO)},
+      amp_cfg=AmpSettings().to_dict(),
+    )
   if spec.fuses_experts:
     # The dual-expert models' defaults are the paper's: LoRA alpha 16, rank 8, switch on the
     # first observation column (the commanded v_x) at 0.8 m/s.

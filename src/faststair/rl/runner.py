@@ -246,11 +246,15 @@ class FastStairRunner(MjlabOnPolicyRunner):
     load_cfg: dict | None = None,
     strict: bool = True,
     map_location: str | None = None,
+    *,
+    state: dict | None = None,
   ) -> dict:
     """mjlab's load (weights, optimiser, iteration, mjlab's step counter) from a checkpoint
     read with ``weights_only=True`` (`load_checkpoint`; mjlab's own reads any pickle), plus
-    the compact form's moment re-estimation and FastStair's counters and curriculum."""
-    state = load_checkpoint(Path(path), map_location or self.device)
+    the compact form's moment re-estimation and FastStair's counters and curriculum. `state`:
+    the file's contents where the caller has read them already (`Checkpoint.loaded`)."""
+    if state is None:
+      state = load_checkpoint(Path(path), map_location or self.device)
     if load_cfg is None:
       load_cfg = dict.fromkeys(("actor", "critic", "optimizer", "iteration", "rnd"), True)
     reestimate = bool(load_cfg.get("optimizer")) and is_compact(state)

@@ -41,6 +41,8 @@ from typing import TYPE_CHECKING
 
 import torch
 
+from faststair.tasks.names import FOOTHOLD_COMMAND
+
 if TYPE_CHECKING:
   import mujoco
   from tensordict import TensorDict
@@ -307,6 +309,18 @@ MIRRORS: dict[str, TermMirror] = {
   "foot_height": _feet((1.0,)),
   "foot_air_time": _feet((1.0,)),
   "foot_contact": _feet((1.0,)),
+  # The AMP baseline's discriminator state (`faststair.tasks.mdp.amp_state`): v_b, omega_b,
+  # g_b, then absolute q and qdot. Absolute q mirrors like q - q_0 because the joints' zeros
+  # are mirror images of each other (the same signed permutation).
+  "amp_state": lambda ctx: SignedPerm.cat(
+    (
+      SignedPerm.diag(_LINEAR),
+      SignedPerm.diag(_ANGULAR),
+      SignedPerm.diag(_LINEAR),
+      ctx.joints,
+      ctx.joints,
+    )
+  ),  # fmt: skip
 }
 """Each observation term's mirror, by term name. A new term needs its entry here: without one
 `group_mirror` raises, naming it."""
@@ -390,8 +404,8 @@ def env_mirrors(env) -> EnvMirrors:
       f"action terms name {len(action_names)} joints for {am.total_action_dim} actions"
     )
   map_shape = None
-  if "foothold" in env.command_manager.active_terms:
-    map_shape = tuple(env.command_manager.get_term("foothold").cfg.planner.map_shape)
+  if FOOTHOLD_COMMAND in env.command_manager.active_terms:
+    map_shape = tuple(env.command_manager.get_term(FOOTHOLD_COMMAND).cfg.planner.map_shape)
   ctx = MirrorContext(joints=joints, actions=joints.reordered(action_names), map_shape=map_shape)
   om = env.observation_manager
   groups = {}

@@ -29,6 +29,13 @@ import mujoco
 import numpy as np
 import torch
 
+from faststair.tasks.names import (
+  ACTOR_GROUP,
+  ELEVATION_MAP_TERM,
+  FOOTHOLD_COMMAND,
+  JOINT_POS_ACTION,
+  TWIST_COMMAND,
+)
 from faststair.terrain.scenes import StairsLayout, TowerLayout, scene_layout
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.frames import world_to_yaw_xy
@@ -224,14 +231,16 @@ class Sim2Sim:
     om = env.observation_manager
     layout = tuple(
       (name, int(dim[0]))
-      for name, dim in zip(om.active_terms["actor"], om.group_obs_term_dim["actor"], strict=True)
+      for name, dim in zip(
+        om.active_terms[ACTOR_GROUP], om.group_obs_term_dim[ACTOR_GROUP], strict=True
+      )
     )
     if layout != tuple(meta.observation_layout):
       raise FastStairInputError(
         f"{policy} takes the actor observation {list(meta.observation_layout)}; the task "
         f"builds {list(layout)}"
       )
-    joints = list(env.action_manager.get_term("joint_pos").target_names)
+    joints = list(env.action_manager.get_term(JOINT_POS_ACTION).target_names)
     if joints != self.act_names:
       raise FastStairInputError(
         f"{policy} acts on the joints {self.act_names}; the task's action is {joints}"
@@ -259,8 +268,8 @@ class Sim2Sim:
   def _index(self) -> None:
     env = self.env
     self.robot_entity = env.scene["robot"]
-    self.foothold = env.command_manager.get_term("foothold")
-    self.twist = env.command_manager.get_term("twist")
+    self.foothold = env.command_manager.get_term(FOOTHOLD_COMMAND)
+    self.twist = env.command_manager.get_term(TWIST_COMMAND)
     # mjlab's compiled model (with the robot's meshes: it renders) and a copy of the robot's
     # state in it, refreshed after every control step: `data` (contacts, sites, time).
     self.model = env.sim.mj_model
@@ -268,7 +277,7 @@ class Sim2Sim:
     self.base_body = self.model.body(f"robot/{self.robot.base_body}").id
     self.camera_map = None
     if self.perception == "camera":
-      self.camera_map = env.observation_manager.get_term_cfg("actor", "elevation_map").func
+      self.camera_map = env.observation_manager.get_term_cfg(ACTOR_GROUP, ELEVATION_MAP_TERM).func
     self.map_errors: list[tuple[float, float]] = []
     """Per control step with the camera: (RMSE over the cells both know [m], coverage)."""
     self.perception_ms: list[float] = []
@@ -338,7 +347,7 @@ class Sim2Sim:
 
   def observation(self) -> np.ndarray:
     """The actor observation ``[1, D]`` the policy takes next: the task's own."""
-    return self.obs["actor"].cpu().numpy()
+    return self.obs[ACTOR_GROUP].cpu().numpy()
 
   def commanded(self) -> np.ndarray:
     """The twist command in effect ``[3]`` (v_x, v_y, w_z)."""

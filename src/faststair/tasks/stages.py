@@ -12,10 +12,10 @@ from typing import Literal
 
 from faststair.utils.errors import FastStairInputError
 
-Stage = Literal["pretrain", "expert-low", "expert-high", "lora", "baseline", "stage1-only"]
+Stage = Literal["pretrain", "expert-low", "expert-high", "lora", "baseline", "stage1-only", "amp"]
 STAGES: tuple[Stage, ...] = ("pretrain", "expert-low", "expert-high", "lora")
 """FastStair's three stages, in pipeline order."""
-BASELINES: tuple[Stage, ...] = ("baseline", "stage1-only")
+BASELINES: tuple[Stage, ...] = ("baseline", "stage1-only", "amp")
 """The paper's comparison policies (Sec. IV-E), trained with the same command."""
 
 # reward term -> (stage 1, stage 2, stage 3) weights, in the paper's row order.
@@ -53,6 +53,9 @@ class StageSpec:
   fuses_experts: bool = False
   """The actor is the dual-expert LoRA network built from the `init_from` experts (stage 3);
   otherwise one MLP."""
+  style_from_motions: bool = False
+  """An AMP style reward from reference motion clips is mixed into the task reward (the AMP
+  baseline: `faststair.rl.amp_ppo`); the env then has an ``amp`` observation group."""
 
   def weights(self) -> dict[str, float]:
     """Table I's weights for this stage (foothold 0 without guidance)."""
@@ -95,6 +98,18 @@ STAGE_SPECS: dict[Stage, StageSpec] = {
   ),
   "stage1-only": StageSpec(
     name="stage1-only", table_column=0, lin_vel_x=(-0.3, 1.6), init_from=(), double_actor=True
+  ),
+  # Sec. IV-E: "AMP", exploration guided by retargeted human motions instead of the planner:
+  # the Baseline's task (no foothold term, no planner target, the same capacity and command)
+  # with the AMP style reward of Peng et al. 2021 from the clips.
+  "amp": StageSpec(
+    name="amp",
+    table_column=0,
+    lin_vel_x=(-0.3, 1.6),
+    init_from=(),
+    foothold_guidance=False,
+    double_actor=True,
+    style_from_motions=True,
   ),
 }
 

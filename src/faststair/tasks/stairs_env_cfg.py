@@ -31,8 +31,22 @@ from mjlab.utils.noise import UniformNoiseCfg as Unoise
 from faststair.robots import RobotSpec
 from faststair.robots.spec import control_decimation
 from faststair.tasks import mdp
+from faststair.tasks.mdp.amp_state import amp_state_b
 from faststair.tasks.mdp.events import geom_restitution
 from faststair.tasks.mdp.sensors import MapScanSensorCfg, RaisedGridPatternCfg
+from faststair.tasks.names import (
+  ACTOR_GROUP,
+  AMP_GROUP,
+  CRITIC_GROUP,
+  ELEVATION_MAP_TERM,
+  FOOTHOLD_COMMAND,
+  FOOTHOLD_REWARD,
+  GAIT_CONTACT_TERM,
+  HEAD_DEPTH,
+  MAP_SCAN,
+  RESET_BASE,
+  TWIST_COMMAND,
+)
 from faststair.tasks.stages import (
   ANG_VEL_Z,
   COMMAND_RESAMPLE_S,
@@ -53,9 +67,6 @@ from faststair.terrain.generators import (
 if TYPE_CHECKING:
   from faststair.tasks.mdp.twist_command import TwistProfile
 
-MAP_SCAN = "map_scan"
-"""Name of the ray-cast sensor that feeds the planner and the actor's `elevation_map` term."""
-
 ACTOR_TERMS = (
   "command",
   "base_ang_vel",
@@ -64,7 +75,7 @@ ACTOR_TERMS = (
   "joint_vel",
   "actions",
   "gait_clock",
-  "elevation_map",
+  ELEVATION_MAP_TERM,
 )
 """Actor observation layout, in order (paper Sec. III-B-1, deployable on the robot)."""
 CRITIC_EXTRA_TERMS = (
@@ -130,13 +141,13 @@ def stairs_env_cfg(
   cfg.scene.sensors = (*others, map_scan, base_contact)
 
   # Commands: the paper's bands, resampled every 10 s; the gait clock + planner term.
-  twist = cfg.commands["twist"]
+  twist = cfg.commands[TWIST_COMMAND]
   assert isinstance(twist, UniformVelocityCommandCfg)
   twist.resampling_time_range = (COMMAND_RESAMPLE_S, COMMAND_RESAMPLE_S)
   twist.ranges.lin_vel_x = spec.lin_vel_x
   twist.ranges.lin_vel_y = LIN_VEL_Y
   twist.ranges.ang_vel_z = ANG_VEL_Z
-  cfg.commands["foothold"] = mdp.FootholdCommandCfg(
+  cfg.commands[FOOTHOLD_COMMAND] = mdp.FootholdCommandCfg(
     planner=planner,
     foot_sites=robot.foot_sites,
     sensor_name=MAP_SCAN,
@@ -148,7 +159,7 @@ def stairs_env_cfg(
   )
   cfg.curriculum.pop("command_vel", None)  # the stage fixes the band
 
-  _observations(cfg, play, spec.foothold_guidance)
+  _observations(cfg, play, spec.foothold_guidance, spec.style_from_motions)
   _rewards(cfg, robot, spec.weights())
   _events(cfg, robot, play)
   cfg.terminations["base_contact"] = TerminationTermCfg(
@@ -158,8 +169,8 @@ def stairs_env_cfg(
   return cfg
 
 
-def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None:
-  old = cfg.observations["actor"].terms
+def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool, amp: bool) -> None:
+  old = cfg.observations[ACTOR_GROUP].terms
   actor = {
     "command": old["command"],
     "base_ang_vel": old["base_ang_vel"],
@@ -169,9 +180,9 @@ def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None
     "actions": old["actions"],
     # mjlab's command observation: the foothold command's `command` is its gait clock.
     "gait_clock": ObservationTermCfg(
-      func=envs_mdp.generated_commands, params={"command_name": "foothold"}
+      func=envs_mdp.generated_commands, params={"command_name": FOOTHOLD_COMMAND}
     ),
-    "elevation_map": ObservationTermCfg(
+    ELEVATION_MAP_TERM: ObservationTermCfg(
       func=mdp.elevation_map,
       params={"drop_prob": 0.0 if play else 0.05},
       noise=Unoise(n_min=-0.02, n_max=0.02),
@@ -181,12 +192,12 @@ def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None
   critic = {
     name: ObservationTermCfg(func=t.func, params=dict(t.params)) for name, t in actor.items()
   }
-  critic["elevation_map"] = ObservationTermCfg(func=mdp.elevation_map)
-  critic["joint_pos"] = cfg.observations["critic"].terms["joint_pos"]  # unbiased
+  critic[ELEVATION_MAP_TERM] = ObservationTermCfg(func=mdp.elevation_map)
+  critic["joint_pos"] = cfg.observations[CRITIC_GROUP].terms["joint_pos"]  # unbiased
   critic.update(
     base_lin_vel=ObservationTermCfg(func=envs_mdp.base_lin_vel),
     base_height=ObservationTermCfg(func=mdp.base_height),
-    foot_contact_forces=cfg.observations["critic"].terms["foot_contact_forces"],
+    foot_contact_forces=cfg.observations[CRITIC_GROUP].terms["foot_contact_forces"],
     joint_acc=ObservationTermCfg(func=mdp.joint_acc, scale=1e-3),
     joint_torques=ObservationTermCfg(func=mdp.joint_torques, scale=1e-2),
     foothold_target=ObservationTermCfg(func=mdp.foothold_target_b),
@@ -195,9 +206,21 @@ def _observations(cfg: ManagerBasedRlEnvCfg, play: bool, guidance: bool) -> None
   if not guidance:
     del critic["foothold_target"]
   cfg.observations = {
-    "actor": ObservationGroupCfg(terms=actor, concatenate_terms=True, enable_corruption=not play),
-    "critic": ObservationGroupCfg(terms=critic, concatenate_terms=True, enable_corruption=False),
+    ACTOR_GROUP: ObservationGroupCfg(
+      terms=actor, concatenate_terms=True, enable_corruption=not play
+    ),
+    CRITIC_GROUP: ObservationGroupCfg(
+      terms=critic, concatenate_terms=True, enable_corruption=False
+    ),
   }
+  if amp:
+    # The AMP baseline's discriminator input (`faststair.tasks.mdp.amp_state`): true states,
+    # built like the clips' (no noise), read by `FastStairAmpPPO`, not by the networks.
+    cfg.observations[AMP_GROUP] = ObservationGroupCfg(
+      terms={"amp_state": ObservationTermCfg(func=amp_state_b)},
+      concatenate_terms=True,
+      enable_corruption=False,
+    )
 
 
 def _rewards(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, w: dict[str, float]) -> None:
@@ -221,7 +244,7 @@ def _rewards(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, w: dict[str, float]) -
     "base_lin_acc_l2": (mdp.base_lin_acc_l2, {}),
     "projected_gravity_l2": (envs_mdp.flat_orientation_l2, {}),
     "feet_stumble": (mdp.feet_stumble, {}),
-    "foothold": (mdp.foothold_tracking_exp, {}),
+    FOOTHOLD_REWARD: (mdp.foothold_tracking_exp, {}),
   }
   for name, (func, params) in terms.items():
     r[name] = RewardTermCfg(func=func, weight=w[name], params=params)
@@ -232,7 +255,7 @@ def _events(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec, play: bool) -> None:
   """Paper Sec. IV-B: masses and inertias (base, waist, legs), friction, restitution, PD gains,
   pushes (velocity kicks) and force impulses. mjlab's reset, friction and CoM terms stay."""
   e = cfg.events
-  e["reset_base"].params["pose_range"]["yaw"] = (-math.pi, math.pi)
+  e[RESET_BASE].params["pose_range"]["yaw"] = (-math.pi, math.pi)
   e["link_inertia"] = EventTermCfg(
     mode="startup",
     func=dr.pseudo_inertia,
@@ -280,7 +303,7 @@ def use_camera_perception(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec) -> Manage
   the fused map (`faststair.tasks.mdp.camera_map.fused_camera_map`) in the ``elevation_map``
   slot. The planner keeps the true map (it only shapes training rewards)."""
   from faststair.perception import DepthCameraCfg
-  from faststair.tasks.mdp.camera_map import HEAD_DEPTH, fused_camera_map
+  from faststair.tasks.mdp.camera_map import fused_camera_map
   from faststair.tasks.mdp.sensors import HeadDepthPatternCfg
 
   body, mount, pitch = robot.head_camera
@@ -294,7 +317,9 @@ def use_camera_perception(cfg: ManagerBasedRlEnvCfg, robot: RobotSpec) -> Manage
     include_geom_groups=(0,),
   )
   cfg.scene.sensors = (*(cfg.scene.sensors or ()), camera)
-  cfg.observations["actor"].terms["elevation_map"] = ObservationTermCfg(func=fused_camera_map)
+  cfg.observations[ACTOR_GROUP].terms[ELEVATION_MAP_TERM] = ObservationTermCfg(
+    func=fused_camera_map
+  )
   return cfg
 
 
@@ -368,10 +393,6 @@ def scale_disturbances(cfg: ManagerBasedRlEnvCfg, scale: float) -> ManagerBasedR
   return cfg
 
 
-GAIT_CONTACT_TERM = "gait_contact"
-"""The reward term `add_gait_contact_reward` adds (mjlab's baseline side, not Table I's)."""
-
-
 def add_gait_contact_reward(cfg: ManagerBasedRlEnvCfg, weight: float) -> ManagerBasedRlEnvCfg:
   """Add the gait-contact reward `mdp.gait_contact_phase_match` at `weight` (in place; returns
   `cfg`); 0 leaves the config as it is (the recipe).
@@ -419,7 +440,7 @@ def fixed_forward_command(
   standing, world-frame or forward-only commands, a start at the commanded velocity), so
   every robot gets exactly that command; redrawn every `resample_s` s (default: the task's
   period)."""
-  twist = cfg.commands["twist"]
+  twist = cfg.commands[TWIST_COMMAND]
   assert isinstance(twist, UniformVelocityCommandCfg)
   twist.heading_command = False
   twist.rel_standing_envs = twist.rel_heading_envs = 0.0
@@ -436,7 +457,7 @@ def fixed_forward_command(
 SCENE_REST_NCONMAX = 512
 """Contacts a sim-to-sim scene's world allocates at least (see `sim_to_sim_scene`)."""
 
-NOMINAL_EVENTS = ("reset_base", "reset_robot_joints")
+NOMINAL_EVENTS = (RESET_BASE, "reset_robot_joints")
 """The events `sim_to_sim_scene` keeps: mjlab's reset of the base pose and the joints."""
 
 
@@ -471,24 +492,25 @@ def sim_to_sim_scene(
   _one_patch(cfg, SCENE_PATCH, 1)
   for name in [n for n in cfg.events if n not in NOMINAL_EVENTS]:
     cfg.events.pop(name)
-  reset = cfg.events["reset_base"].params
+  reset = cfg.events[RESET_BASE].params
   reset["pose_range"] = {"yaw": (yaw, yaw)}
   reset["velocity_range"] = {}
   joints = cfg.events["reset_robot_joints"].params
   joints["position_range"] = joints["velocity_range"] = (0.0, 0.0)
-  twist = cfg.commands["twist"]
+  twist = cfg.commands[TWIST_COMMAND]
   assert isinstance(twist, UniformVelocityCommandCfg)
-  cfg.commands["twist"] = ScriptedTwistCommandCfg(
+  cfg.commands[TWIST_COMMAND] = ScriptedTwistCommandCfg(
     entity_name=twist.entity_name,
     resampling_time_range=(1e9, 1e9),
     ranges=dataclasses.replace(twist.ranges, heading=None),
     profile=profile,
   )
-  foothold = cfg.commands["foothold"]
+  foothold = cfg.commands[FOOTHOLD_COMMAND]
   foothold.gait_freq_range = (gait_freq, gait_freq)
   foothold.debug_vis = False  # mjlab's viewer markers: a run renders through MuJoCo's renderer
   # What only training reads: the rewards and the critic's observation (about 8 of a one-env
   # step's 19 ms of mjlab's managers on a CPU, against a 20 ms control period).
   cfg.rewards.clear()
-  cfg.observations.pop("critic", None)
+  cfg.observations.pop(CRITIC_GROUP, None)
+  cfg.observations.pop(AMP_GROUP, None)
   return cfg

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from faststair.robots.spec import RobotDescription
+from faststair.tasks.names import ACTOR_GROUP, FEET_CONTACT, FOOTHOLD_COMMAND
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
 if TYPE_CHECKING:
@@ -94,7 +95,7 @@ def rollout(args: PlotEpisodeArgs) -> dict:
     actor.to(args.device)
 
     def policy(obs):
-      return actor(TensorDict({"actor": obs["actor"]}, batch_size=[obs.batch_size[0]]))
+      return actor(TensorDict({ACTOR_GROUP: obs[ACTOR_GROUP]}, batch_size=[obs.batch_size[0]]))
   else:
     zeros = torch.zeros(1, env.action_manager.total_action_dim, device=args.device)
 
@@ -102,8 +103,8 @@ def rollout(args: PlotEpisodeArgs) -> dict:
       return zeros
 
   obs = vec.get_observations()
-  cmd = env.command_manager.get_term("foothold")
-  contact = env.scene["feet_ground_contact"]
+  cmd = env.command_manager.get_term(FOOTHOLD_COMMAND)
+  contact = env.scene[FEET_CONTACT]
   rec = {k: [] for k in ("base", "hits", "targets", "touchdowns", "falls")}
   was_down = contact.data.found.bool().clone()
   planned = torch.full((1, 2, 2), torch.nan, device=args.device)

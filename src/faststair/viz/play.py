@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import tyro
 
 from faststair.robots.spec import RobotDescription
+from faststair.tasks.names import ACTOR_GROUP
 from faststair.utils.errors import FastStairInputError, InputFileNotFound, InputIsADirectory
 
 if TYPE_CHECKING:  # torch, mjlab and viser are imported where they run: `--help` must not wait
@@ -156,8 +157,8 @@ def play_env_cfg(args: PlayArgs, contract: PolicyContract) -> ManagerBasedRlEnvC
 def _check_layout(env, contract: PolicyContract, checkpoint: Path) -> None:
   """The built task's actor observation is the one the policy was trained on."""
   om = env.observation_manager
-  dims = (int(d[0]) for d in om.group_obs_term_dim["actor"])
-  layout = tuple(zip(om.active_terms["actor"], dims, strict=True))
+  dims = (int(d[0]) for d in om.group_obs_term_dim[ACTOR_GROUP])
+  layout = tuple(zip(om.active_terms[ACTOR_GROUP], dims, strict=True))
   if layout != contract.actor_obs_layout:
     raise FastStairInputError(
       f"{checkpoint}: the {contract.stage} play task's actor observation {layout} is not the "
@@ -184,7 +185,7 @@ def _checkpoint_manager(checkpoint: Path, device: str):
   def available() -> list[tuple[str, str]]:
     now = time.time()
     found = reversed(list_checkpoints(stage_dir))  # oldest first
-    return [(p.name, format_time_ago(int(now - p.stat().st_mtime))) for _, p in found]
+    return [(c.path.name, format_time_ago(int(now - c.path.stat().st_mtime))) for c in found]
 
   return CheckpointManager(
     current_name=Path(checkpoint).name,

@@ -18,12 +18,10 @@ from mjlab.utils.lab_api.math import matrix_from_quat
 from faststair.perception import DepthCameraCfg, DepthMapFusion, backproject, corrupt_depth
 from faststair.perception.camera import pixel_rays
 from faststair.perception.map_obs import relative_map
+from faststair.tasks.names import FOOTHOLD_COMMAND, HEAD_DEPTH
 
 if TYPE_CHECKING:
   from mjlab.envs import ManagerBasedRlEnv
-
-HEAD_DEPTH = "head_depth"
-"""Name of the head depth ray sensor."""
 
 
 class fused_camera_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as functions
@@ -33,7 +31,7 @@ class fused_camera_map(ManagerTermBase):  # noqa: N801 - mjlab names terms as fu
 
   def __init__(self, cfg, env: ManagerBasedRlEnv):
     super().__init__(env)
-    self.cmd = cmd = env.command_manager.get_term(cfg.params.get("command_name", "foothold"))
+    self.cmd = cmd = env.command_manager.get_term(cfg.params.get("command_name", FOOTHOLD_COMMAND))
     self.sensor = env.scene[cfg.params.get("sensor_name", HEAD_DEPTH)]
     self.cam = DepthCameraCfg()
     pattern = self.sensor.cfg.pattern

@@ -56,6 +56,8 @@ if TYPE_CHECKING:
 
 from mjlab.managers.command_manager import CommandTerm, CommandTermCfg
 
+from faststair.tasks.names import MAP_SCAN, TWIST_COMMAND
+
 # Debug visuals (`FootholdCommand._debug_vis_impl`): colours are RGBA in [0, 1], sizes in m.
 
 FOOT_RGB = ((0.95, 0.3, 0.25), (0.15, 0.85, 0.9))
@@ -117,9 +119,9 @@ class FootholdCommandCfg(CommandTermCfg):
   foot_sites: tuple[str, str]
   """(left, right) sole sites of the robot entity."""
   entity_name: str = "robot"
-  sensor_name: str = "map_scan"
+  sensor_name: str = MAP_SCAN
   """Ray-cast grid sensor in the planner's layout (yaw-aligned, base-centred)."""
-  twist_name: str = "twist"
+  twist_name: str = TWIST_COMMAND
   """Velocity command term whose [v_x, v_y] the planner follows."""
   gait_freq_range: tuple[float, float] = (1.0, 1.5)
   """Stepping frequency f [Hz] per environment (paper Sec. IV-B); resampled with the timer."""

@@ -9,6 +9,7 @@ import torch
 from mjlab.managers.scene_entity_config import SceneEntityCfg
 
 from faststair.perception.map_obs import relative_map
+from faststair.tasks.names import FOOTHOLD_COMMAND
 from faststair.utils.frames import world_to_yaw_xy
 
 if TYPE_CHECKING:
@@ -21,7 +22,7 @@ _ROBOT = SceneEntityCfg("robot")
 
 def elevation_map(
   env: ManagerBasedRlEnv,
-  command_name: str = "foothold",
+  command_name: str = FOOTHOLD_COMMAND,
   drop_prob: float = 0.0,
   asset_cfg: SceneEntityCfg = _ROBOT,
 ) -> torch.Tensor:
@@ -40,7 +41,7 @@ def elevation_map(
 
 
 def foothold_target_b(
-  env: ManagerBasedRlEnv, command_name: str = "foothold", asset_cfg: SceneEntityCfg = _ROBOT
+  env: ManagerBasedRlEnv, command_name: str = FOOTHOLD_COMMAND, asset_cfg: SceneEntityCfg = _ROBOT
 ) -> torch.Tensor:
   """The planner's landing target and the swing reference in the yaw frame ``[B, 6]``."""
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
@@ -54,7 +55,7 @@ def foothold_target_b(
   return torch.cat((to_yaw(cmd.target_w), to_yaw(cmd.desired_w)), dim=-1)
 
 
-def base_height(env: ManagerBasedRlEnv, command_name: str = "foothold") -> torch.Tensor:
+def base_height(env: ManagerBasedRlEnv, command_name: str = FOOTHOLD_COMMAND) -> torch.Tensor:
   """Base height over the stance sole ``[B, 1]`` (privileged)."""
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
   return (cmd.robot.data.root_link_pos_w[:, 2] - cmd.stance_sole_z())[:, None]

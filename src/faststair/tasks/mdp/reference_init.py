@@ -44,17 +44,13 @@ from mjlab.managers.scene_entity_config import SceneEntityCfg
 from mjlab.utils.lab_api.math import quat_apply, quat_from_euler_xyz, quat_mul, sample_uniform
 
 from faststair.robots.motions import MotionLibrary, load_motions
+from faststair.tasks.names import RESET_BASE
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.frames import quat_of_yaw, yaw_of_quat
 
 if TYPE_CHECKING:
   from mjlab.entity import Entity
   from mjlab.envs import ManagerBasedRlEnv
-
-RESET_BASE = "reset_base"
-"""mjlab's root reset event, whose ``pose_range`` x, y and yaw RSI draws from."""
-TERM_NAME = "reference_init"
-"""The ``cfg.events`` key `reference_init_event`'s docstring suggests."""
 
 
 def _check_probability(probability: float) -> float:
@@ -202,7 +198,7 @@ def reference_init_event(
   Add it to the task last, so that it runs after ``reset_base`` and ``reset_robot_joints``
   (mjlab applies a mode's events in ``cfg.events`` order)::
 
-    cfg.events[TERM_NAME] = reference_init_event(None, 0.5)
+    cfg.events[REFERENCE_INIT_TERM] = reference_init_event(None, 0.5)  # tasks.names
   """
   params = {
     "motions_dir": None if motions_dir is None else Path(motions_dir),

@@ -14,6 +14,7 @@ from mjlab.managers.scene_entity_config import SceneEntityCfg
 from mjlab.tasks.velocity import mdp as vel_mdp
 from mjlab.utils.lab_api.math import quat_apply_inverse, yaw_quat
 
+from faststair.tasks.names import FEET_CONTACT, FOOTHOLD_COMMAND
 from faststair.utils.frames import world_to_yaw_xy, yaw_of_quat
 
 if TYPE_CHECKING:
@@ -25,7 +26,7 @@ _ROBOT = SceneEntityCfg("robot")
 
 
 def foothold_tracking_exp(
-  env: ManagerBasedRlEnv, command_name: str = "foothold", sharpness: float = 10.0
+  env: ManagerBasedRlEnv, command_name: str = FOOTHOLD_COMMAND, sharpness: float = 10.0
 ) -> torch.Tensor:
   """r_foot = exp(-10 ||p_f - p_f^d||) (paper Sec. III-B-2): swing sole vs its reference."""
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
@@ -37,7 +38,7 @@ def base_height_wrt_feet_exp(
   env: ManagerBasedRlEnv,
   target: float,
   std: float,
-  command_name: str = "foothold",
+  command_name: str = FOOTHOLD_COMMAND,
   asset_cfg: SceneEntityCfg = _ROBOT,
 ) -> torch.Tensor:
   """exp(-((z_base - z_stance) - target)^2 / std^2): base height over the stance sole.
@@ -79,8 +80,8 @@ def track_planar_velocity_exp(
 
 def gait_contact_phase_match(
   env: ManagerBasedRlEnv,
-  command_name: str = "foothold",
-  sensor_name: str = "feet_ground_contact",
+  command_name: str = FOOTHOLD_COMMAND,
+  sensor_name: str = FEET_CONTACT,
   double_support: float = 0.15,
 ) -> torch.Tensor:
   """Fraction of the two feet whose ground contact agrees with the gait clock, in [0, 1].
@@ -109,7 +110,7 @@ def gait_contact_phase_match(
 
 
 def feet_stumble(
-  env: ManagerBasedRlEnv, sensor_name: str = "feet_ground_contact", ratio: float = 4.0
+  env: ManagerBasedRlEnv, sensor_name: str = FEET_CONTACT, ratio: float = 4.0
 ) -> torch.Tensor:
   """Feet whose horizontal contact force exceeds `ratio` times the vertical: a toe on a riser."""
   force = env.scene[sensor_name].data.force  # [B, feet, 3]
@@ -250,7 +251,7 @@ def ground_under_soles_w(
 
 def feet_phase_height_exp(
   env: ManagerBasedRlEnv,
-  command_name: str = "foothold",
+  command_name: str = FOOTHOLD_COMMAND,
   apex: float = 0.09,
   sigma: float = 0.008,
 ) -> torch.Tensor:

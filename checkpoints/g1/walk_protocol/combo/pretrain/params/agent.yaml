@@ -1,4 +1,4 @@
-seed: 42
+seed: 663
 num_steps_per_env: 24
 max_iterations: 100000
 obs_groups:
@@ -6,7 +6,7 @@ obs_groups:
   - actor
   critic: !!python/tuple
   - critic
-save_interval: 20
+save_interval: 50
 experiment_name: faststair_g1_pretrain
 run_name: ''
 logger: tensorboard
@@ -66,3 +66,4 @@ algorithm:
   class_name: faststair.rl.ppo:FastStairPPO
   update_precision: fp32
   learning_rate_min: 0.0001
+  symmetry_cfg: null
