@@ -7,7 +7,7 @@ the paper's (penalties negative); the reward functions themselves return positiv
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 from faststair.utils.errors import FastStairInputError
@@ -69,6 +69,16 @@ class StageSpec:
 # expert band and the start of the high one, so the safety-first policy meets running speeds
 # on stairs before the experts specialise, without the mode collapse the paper reports for
 # training one policy on the full [-0.3, 1.6] m/s.
+_BASELINE = StageSpec(
+  name="baseline",
+  table_column=0,
+  lin_vel_x=(-0.3, 1.6),
+  init_from=(),
+  foothold_guidance=False,
+  double_actor=True,
+)
+"""Sec. IV-E's unguided Baseline (below); the AMP baseline is it plus the style reward."""
+
 STAGE_SPECS: dict[Stage, StageSpec] = {
   "pretrain": StageSpec(name="pretrain", table_column=0, lin_vel_x=(-0.3, 1.0), init_from=()),
   "expert-low": StageSpec(
@@ -88,29 +98,14 @@ STAGE_SPECS: dict[Stage, StageSpec] = {
   # only (named `stage1-only` here, apart from stage 1's `pretrain`); both one policy with twice
   # an expert's parameters over the full speed range, with stage 1's weights (the baseline
   # without the foothold term).
-  "baseline": StageSpec(
-    name="baseline",
-    table_column=0,
-    lin_vel_x=(-0.3, 1.6),
-    init_from=(),
-    foothold_guidance=False,
-    double_actor=True,
-  ),
+  "baseline": _BASELINE,
   "stage1-only": StageSpec(
     name="stage1-only", table_column=0, lin_vel_x=(-0.3, 1.6), init_from=(), double_actor=True
   ),
   # Sec. IV-E: "AMP", exploration guided by retargeted human motions instead of the planner:
   # the Baseline's task (no foothold term, no planner target, the same capacity and command)
   # with the AMP style reward of Peng et al. 2021 from the clips.
-  "amp": StageSpec(
-    name="amp",
-    table_column=0,
-    lin_vel_x=(-0.3, 1.6),
-    init_from=(),
-    foothold_guidance=False,
-    double_actor=True,
-    style_from_motions=True,
-  ),
+  "amp": replace(_BASELINE, name="amp", style_from_motions=True),
 }
 
 LIN_VEL_Y = (-0.3, 0.3)
