@@ -12,6 +12,7 @@ import torch
 # Imported here, before any test module: faststair sets MUJOCO_GL (EGL), which mujoco reads once
 # at its import, and a test module may import mujoco first.
 import faststair  # noqa: F401
+from faststair.tasks.stages import PRETRAIN
 
 OLI_DESCRIPTION = (
   Path(__file__).resolve().parents[2] / "shared" / "robots" / "limx_oli" / "HU_D04_description"
@@ -37,12 +38,12 @@ def _zero_policy(out: Path, robot) -> tuple[Path, Path]:
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  cfg = stairs_env_cfg(robot, "pretrain", play=True)
+  cfg = stairs_env_cfg(robot, PRETRAIN, play=True)
   cfg.scene.num_envs = 1
   cfg.scene.terrain.terrain_generator.num_rows = cfg.scene.terrain.terrain_generator.num_cols = 1
   env = ManagerBasedRlEnv(cfg=cfg, device="cpu")
   contract = PolicyContract.from_env(
-    robot, "pretrain", env, stairs_ppo_cfg("pretrain", robot.name, robot.control_dt), {}
+    robot, PRETRAIN, env, stairs_ppo_cfg(PRETRAIN, robot.name, robot.control_dt), {}
   )
   env.close()
   actor = contract.build_actor()
@@ -111,7 +112,7 @@ def _flat_env(robot):
 
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  cfg = stairs_env_cfg(robot, "pretrain", play=True)
+  cfg = stairs_env_cfg(robot, PRETRAIN, play=True)
   cfg.scene.num_envs = 1
   gen = cfg.scene.terrain.terrain_generator
   gen.sub_terrains = {"flat": flat(proportion=1.0)}
@@ -169,7 +170,7 @@ def one_staircase_cfg():
     from faststair.robots import robot_spec
     from faststair.tasks.stairs_env_cfg import single_staircase, stairs_env_cfg
 
-    cfg = stairs_env_cfg(robot or robot_spec("g1"), "pretrain", play=play)
+    cfg = stairs_env_cfg(robot or robot_spec("g1"), PRETRAIN, play=play)
     cfg.scene.num_envs = num_envs
     cfg.seed = seed
     cfg.scene.terrain.terrain_generator.seed = seed

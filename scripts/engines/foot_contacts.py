@@ -30,6 +30,7 @@ import torch
 from faststair.engines import make_env
 from faststair.robots.feet import FOOT_MODELS
 from faststair.robots.registry import g1
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import (
   flat_ground,
   scale_disturbances,
@@ -40,7 +41,7 @@ from faststair.tasks.stairs_env_cfg import (
 
 def _cfg(feet: str, ground: str, n: int):
   robot = g1(feet=feet)
-  cfg = stairs_env_cfg(robot, "pretrain")
+  cfg = stairs_env_cfg(robot, PRETRAIN)
   cfg.scene.num_envs = n
   cfg.seed = 1
   if ground == "flat":

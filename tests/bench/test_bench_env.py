@@ -55,6 +55,19 @@ def test_bench_env_prints_the_ratios_last(tmp_path, capsys):
   ppo = {k: v.get("ppo_samples_per_s") for k, v in saved["tasks"].items()}
   assert ppo["Mjlab-Velocity-Rough-Unitree-G1"] is None and ppo[ours] > 0 and ppo[cpu] > 0
   assert abs(saved["ppo_engine_ratio"] - ppo[cpu] / ppo[ours]) < 1e-9
+  # Where a whole iteration's time goes: the runner's phases on both engines, the env phase
+  # split by the MuJoCo C engine's clocks, the phases summing to the iteration's wall time.
+  split = saved["tasks"][cpu]["ppo_iteration_ms"]
+  top = {"act", "env", "storage", "returns", "update", "checkpoint", "other"}
+  assert set(split) == top | {"env.sync", "env.physics", "env.rays", "env.managers"}
+  assert split["env"] == pytest.approx(sum(v for k, v in split.items() if k.startswith("env.")))
+  assert split["env.physics"] > 0 and split["update"] > 0 and split["other"] >= 0
+  assert split["checkpoint"] > 0  # iteration 0's save, timed apart from the rest
+  # The rollout's and the update's phases are what progress.csv's rate is made of (2 iterations:
+  # the second alone is timed).
+  runner_s = 1e-3 * sum(split[k] for k in ("act", "env", "storage", "returns", "update"))
+  assert 2 * 24 / runner_s == pytest.approx(ppo[cpu], rel=1e-6)
+  assert set(saved["tasks"][ours]["ppo_iteration_ms"]) == top
   assert BenchEnvResult.read(out) == result  # the file holds every field
   assert saved["actions"] == "policy"  # the recipe's fresh policy's draws, the default
 

@@ -6,6 +6,7 @@ import json
 import pytest
 
 from faststair.bench.learning import BenchLearningArgs, bench_learning, separation
+from faststair.tasks.stages import PRETRAIN
 
 
 def test_learned_arm_updates_and_control_stays_frozen(tmp_path, figure):
@@ -68,10 +69,10 @@ def test_stage1_preset_is_train_pretrain_and_wiring_changes_only_what_it_documen
 
   robot = robot_spec("g1")
   env_cfg, agent_cfg = wiring_preset(robot, PRESET_DEFAULTS["stage1"])
-  assert _plain(asdict(env_cfg)) == _plain(asdict(stairs_env_cfg(robot, "pretrain")))
-  assert asdict(agent_cfg) == asdict(stairs_ppo_cfg("pretrain", "g1"))
+  assert _plain(asdict(env_cfg)) == _plain(asdict(stairs_env_cfg(robot, PRETRAIN)))
+  assert asdict(agent_cfg) == asdict(stairs_ppo_cfg(PRETRAIN, "g1"))
   wiring, _ = wiring_preset(robot, PRESET_DEFAULTS["wiring"])
-  full = stairs_env_cfg(robot, "pretrain")
+  full = stairs_env_cfg(robot, PRETRAIN)
   # Table I's weights (and mjlab's reward set) are the stage's.
   assert {n: t.weight for n, t in wiring.rewards.items()} == {
     n: t.weight for n, t in full.rewards.items()

@@ -14,13 +14,14 @@ import torch
 
 from faststair.engines import make_env
 from faststair.robots import robot_spec
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
 NUM_ENVS = 6
 
 
 def _cfg(robot=None):
-  cfg = stairs_env_cfg(robot or robot_spec("g1"), "pretrain")
+  cfg = stairs_env_cfg(robot or robot_spec("g1"), PRETRAIN)
   cfg.scene.num_envs = NUM_ENVS
   cfg.seed = 7
   gen = cfg.scene.terrain.terrain_generator

@@ -14,13 +14,14 @@ from faststair.engines.mujoco_c.physics_model import (
   visual_mesh_geoms,
 )
 from faststair.robots import robot_spec
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
 
 @pytest.fixture(scope="module")
 def g1_scene():
   """mjlab's G1 stair scene, its model as mjlab compiles it, and its solver options."""
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   cfg.scene.num_envs = 1
   gen = cfg.scene.terrain.terrain_generator
   gen.num_rows, gen.num_cols = 2, 4
@@ -105,7 +106,7 @@ def test_a_model_without_visual_meshes_is_kept():
 
 
 def test_the_engine_steps_it_and_keeps_small_mirrors():
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   cfg.scene.num_envs = 2
   gen = cfg.scene.terrain.terrain_generator
   gen.num_rows, gen.num_cols = 2, 4

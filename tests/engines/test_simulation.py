@@ -10,13 +10,14 @@ import torch
 
 from faststair.engines.mujoco_c import MujocoCRlEnv
 from faststair.robots import robot_spec
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
 NUM_ENVS = 4
 
 
 def _cfg():
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")  # domain randomisation on
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)  # domain randomisation on
   cfg.scene.num_envs = NUM_ENVS
   cfg.seed = 5
   gen = cfg.scene.terrain.terrain_generator

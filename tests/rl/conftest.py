@@ -5,6 +5,8 @@ from types import SimpleNamespace
 import pytest
 import torch
 
+from faststair.tasks.stages import PRETRAIN
+
 
 class PointEnv:
   """A VecEnv stand-in for the loop tests: 2-D points pushed by the action, rewarded for
@@ -47,7 +49,7 @@ def point_runner():
   from faststair.rl.runner import FastStairRunner
 
   def make(log_dir=None, hooks=(), hidden=(8,), **algorithm):
-    cfg = stairs_ppo_cfg("pretrain")
+    cfg = stairs_ppo_cfg(PRETRAIN)
     cfg.actor.hidden_dims = cfg.critic.hidden_dims = hidden
     cfg.num_steps_per_env, cfg.save_interval, cfg.logger = 4, 2, "tensorboard"
     cfg.algorithm = replace(cfg.algorithm, **algorithm)

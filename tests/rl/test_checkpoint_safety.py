@@ -81,7 +81,7 @@ def test_damaged_inputs_are_named(zero_policy, tmp_path):
   with pytest.raises(ValueError, match=r"contract.json: a faststair-checkpoint/1 contract that"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
   (stage / "contract.json").write_text('{"format": "faststair-policy/2", "stage": "pretrain"}')
-  with pytest.raises(ValueError, match=r"contract.json lacks 'actor': not a complete policy"):
+  with pytest.raises(ValueError, match=r"contract.json: the field 'actor' is missing"):
     PolicyContract.of_checkpoint(stage / "model_0.pt")
   (stage / "contract.json").write_text('{"format": "faststair-policy/9"}')
   with pytest.raises(ValueError, match=r"unknown checkpoint format 'faststair-policy/9'"):

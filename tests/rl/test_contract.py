@@ -168,14 +168,16 @@ def test_weights_of_another_layout_are_named(contract, zero_policy):
 def test_malformed_fields_are_named(contract, tmp_path):
   good = contract.to_json()
   cases = [
-    (("actor", "hidden_dims"), "512", r"actor.hidden_dims must be a non-empty list"),
-    (("observations", "actor", "dims"), [3, 2.7], r"dims\[1\] must be an integer >= 1"),
-    (("observations", "actor", "terms"), "ab", r"terms must be a non-empty list of strings"),
+    (("actor", "hidden_dims"), "512", r"actor.hidden_dims must be a list of integers >= 1"),
+    (("actor", "hidden_dims"), [], r"actor.hidden_dims must be a non-empty list of integers"),
+    (("observations", "actor", "dims"), [3, 2.7], r"actor.dims must be a list of integers >= 1"),
+    (("observations", "actor", "terms"), "ab", r"terms must be a non-empty list of non-empty"),
     (("robot",), None, r"robot must be a non-empty string, got None"),
     (("control", "decimation"), 4.0, r"control.decimation must be an integer >= 1, got 4.0"),
-    (("critic", "hidden_dims"), [-1], r"critic.hidden_dims\[0\] must be an integer >= 1"),
-    (("actions", "joint_names"), "jj", r"joint_names must be a non-empty list of strings"),
-    (("engine",), "warp", r"engine must be mjlab or mujoco, got 'warp'"),
+    (("critic", "hidden_dims"), [-1], r"critic.hidden_dims must be a list of integers >= 1"),
+    (("actions", "joint_names"), "jj", r"joint_names must be a non-empty list of non-empty"),
+    (("engine",), "warp", r"engine must be one of \['mjlab', 'mujoco'\], got 'warp'"),
+    (("actor", "type"), "rnn", r"actor.type must be one of \['mlp', 'dual-expert'\]"),
   ]
   for keys, value, message in cases:
     d = json.loads(json.dumps(good))
@@ -189,7 +191,7 @@ def test_malformed_fields_are_named(contract, tmp_path):
   d = dict(good)
   del d["distribution"]
   (tmp_path / "contract.json").write_text(json.dumps(d))
-  with pytest.raises(ValueError, match="contract.json lacks 'distribution'"):
+  with pytest.raises(ValueError, match="contract.json: the field 'distribution' is missing"):
     PolicyContract.read(tmp_path / "contract.json")
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from faststair.rl.launch import LaunchPlan, launch_plan, launch_workers, worker_rank
 from faststair.rl.train import TrainPretrainArgs
+from faststair.tasks.stages import PRETRAIN
 
 
 def test_plans(monkeypatch):
@@ -59,7 +60,7 @@ def test_several_gpus_launch_one_torchrunx_worker_each(monkeypatch, tmp_path):
   assert kw["backend"] is None  # rsl_rl initialises NCCL itself
   assert "MUJOCO*" in kw["copy_env_vars"] and "CUDA*" in kw["copy_env_vars"]
   assert os.environ["CUDA_VISIBLE_DEVICES"] == "0,2"
-  assert seen["fn"].__name__ == "_train_worker" and seen["args"][0] == "pretrain"
+  assert seen["fn"].__name__ == "_train_worker" and seen["args"][0] == PRETRAIN
   # The launcher trained and wrote nothing; it holds the stage's lock for the workers.
   assert [p.name for p in tmp_path.iterdir()] == ["pretrain"]
   assert [p.name for p in (tmp_path / "pretrain").iterdir()] == [".lock"]

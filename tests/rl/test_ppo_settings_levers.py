@@ -52,9 +52,10 @@ def test_symmetry_trains_through_rsl_rl_with_the_task_mirror(tmp_path):
   """Two PPO iterations with the augmentation: rsl_rl resolves the task's mirror function
   and its update runs on the doubled mini-batches; the resolved agent config records it."""
   from faststair.rl.train import TrainPretrainArgs, train_stage
+  from faststair.tasks.stages import PRETRAIN
 
   train_stage(
-    "pretrain",
+    PRETRAIN,
     TrainPretrainArgs(
       num_envs=4,
       iterations=2,

@@ -89,7 +89,7 @@ def _row(it: int) -> ProgressRow:
     mean_reward=nan, mean_episode_s=1.0, terrain_level=0.5, foothold_r=0.3, planner_ms=1.0,
     value_loss=1.0, surrogate_loss=0.0, entropy=40.0, learning_rate=1e-3, action_std=1.0,
     gpu_mem_peak_mib=nan, gpu_mem_used_mib=nan, time="2026-12-16T00:00:00Z",
-    episodes_ended=12.0, time_out_ratio=0.25,
+    episodes_ended=12.0, time_out_ratio=0.25, collect_s=2.0, learn_s=0.5,
   )  # fmt: skip
 
 
@@ -109,24 +109,23 @@ def test_progress_rows_continue_and_a_redo_replaces_the_tail(tmp_path):
     read_progress(path)
 
 
-def test_a_progress_file_from_before_the_termination_columns_reads_and_continues(tmp_path):
-  from faststair.rl.progress import LEGACY_COLUMNS
-
+@pytest.mark.parametrize("lacks", [4, 2], ids=["before-terminations", "before-phase-times"])
+def test_a_progress_file_from_before_the_newer_columns_reads_and_continues(tmp_path, lacks):
   path = tmp_path / "progress.csv"
   row = _row(0)
-  legacy = (
-    ",".join(LEGACY_COLUMNS) + "\n" + ",".join(str(getattr(row, c)) for c in LEGACY_COLUMNS) + "\n"
-  )
-  path.write_text(legacy)
+  header = ProgressRow.columns()[:-lacks]
+  path.write_text(",".join(header) + "\n" + ",".join(str(getattr(row, c)) for c in header) + "\n")
   (old,) = read_progress(path)
-  assert old.iteration == 0 and math.isnan(old.episodes_ended) and math.isnan(old.time_out_ratio)
+  assert old.iteration == 0 and old.env_steps == 96
+  assert math.isnan(old.collect_s) and math.isnan(old.learn_s)
+  assert math.isnan(old.time_out_ratio) == (lacks == 4)
   # A resume rewrites it with the full header before appending rows that have the columns.
   restart_at(path, 1)
   append_row(path, _row(1))
   assert path.read_text().splitlines()[0] == ",".join(ProgressRow.columns())
   rows = read_progress(path)
-  assert [r.iteration for r in rows] == [0, 1] and rows[1].time_out_ratio == 0.25
-  assert math.isnan(rows[0].time_out_ratio)
+  assert [r.iteration for r in rows] == [0, 1] and rows[1].collect_s == 2.0
+  assert math.isnan(rows[0].learn_s) and rows[1].time_out_ratio == 0.25
 
 
 def test_a_full_disk_is_named_and_loses_nothing(tmp_path, monkeypatch):
@@ -219,3 +218,48 @@ def test_the_budget_stops_when_one_more_iteration_and_a_save_would_overrun():
   # 1.5 * (4 + 2 + 1) = 10.5 s does not.
   assert hook.should_stop(runner, iteration(4.0))
   assert 100.0 <= hook.elapsed_s < 101.0
+
+
+def test_iteration_phases_add_up_to_each_iterations_wall_time(point_runner):
+  """`IterationPhases`: the runner's phases (rollout: act, env, storage; learning: returns,
+  update), the env phase split by the engine's own clock, and ``other`` for the rest of the
+  wall time between iterations (log, hooks, checkpoints)."""
+  import time
+  from collections import defaultdict
+
+  from faststair.rl.hooks import IterationPhases
+  from faststair.rl.runner import RunnerHook
+
+  seen = []
+
+  class Keep(RunnerHook):
+    def on_iteration(self, runner, iteration):
+      seen.append((time.perf_counter(), iteration))
+
+  class SlowPointEnv(type(point_runner().env)):
+    """Each step takes >= 4 ms, of which the engine's clock counts 3 as physics."""
+
+    def step(self, actions):
+      time.sleep(0.004)
+      self.unwrapped.sim.phase_s["physics"] += 0.003
+      return super().step(actions)
+
+  phases = IterationPhases()
+  runner = point_runner(hooks=[Keep(), phases])
+  runner.env = SlowPointEnv()
+  runner.env.unwrapped.sim = SimpleNamespace(phase_s=defaultdict(float))
+  runner.learn(3)
+  assert len(phases.iterations) == 3
+  for (_, it), split in zip(seen, phases.iterations, strict=True):
+    assert split["act"] + split["env"] + split["storage"] == pytest.approx(it.collect_s)
+    assert split["returns"] + split["update"] == pytest.approx(it.learn_s)
+    assert split["env"] >= 4 * 0.004  # 4 steps per iteration
+    assert split["env.physics"] == pytest.approx(4 * 0.003)
+    assert split["env.managers"] == pytest.approx(split["env"] - 4 * 0.003)
+  assert "other" not in phases.iterations[0]  # nothing before the first is timed
+  assert all(i["checkpoint"] == 0.0 for i in phases.iterations[1:])  # no log dir: no save
+  for (t0, _), (t1, _), split in zip(seen, seen[1:], phases.iterations[1:], strict=False):
+    assert split["other"] >= 0
+    assert sum(v for k, v in split.items() if "." not in k) == pytest.approx(t1 - t0, abs=2e-3)
+  mean = phases.mean_ms()
+  assert mean["env.physics"] == pytest.approx(12.0) and "other" in mean

@@ -16,6 +16,7 @@ from faststair.rl.symmetry import (
   g1_joint_mirror,
   group_mirror,
 )
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import ACTOR_TERMS, CRITIC_EXTRA_TERMS
 
 MAP_SHAPE = (37, 25)
@@ -201,7 +202,7 @@ def test_the_mirrored_state_gives_the_mirrored_observation():
   from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import NOMINAL_EVENTS, single_staircase, stairs_env_cfg
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN, play=True)
   cfg.scene.num_envs, cfg.seed = 2, 0
   single_staircase(cfg, rise=0.15, up=False, tread=0.3, platform_width=0.6)
   for name in [n for n in cfg.events if n not in NOMINAL_EVENTS]:

@@ -9,6 +9,7 @@ import dataclasses
 import pytest
 
 from faststair.robots import robot_spec
+from faststair.tasks.stages import PRETRAIN
 
 PHYSICS_DT = 0.005
 
@@ -62,7 +63,7 @@ def test_the_contract_refuses_a_task_stepping_at_another_rate(oli):
     observation_manager=SimpleNamespace(active_terms={"actor": []}), step_dt=0.02
   )
   with pytest.raises(ValueError, match=r"steps every 0.02 s, robot 'oli' .* every 0.01 s"):
-    PolicyContract.from_env(oli, "pretrain", env, None, {})
+    PolicyContract.from_env(oli, PRETRAIN, env, None, {})
 
 
 def test_olis_export_says_100_hz_and_sim2sim_runs_it_there(oli_zero_policy):

@@ -17,6 +17,7 @@ import pytest
 import torch
 
 from faststair.robots import robot_spec
+from faststair.tasks.stages import PRETRAIN
 from faststair.terrain.scenes import scene_layout
 
 PROPRIO_ATOL = 1e-4
@@ -33,7 +34,7 @@ def _env(engine: str):
   layout = scene_layout("tower")
   cfg = sim2sim_env_cfg(
     robot,
-    "pretrain",
+    PRETRAIN,
     "tower",
     profile=lambda env: torch.tensor([TWIST], device=env.device),
     gait_freq=1.25,

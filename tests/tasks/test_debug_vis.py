@@ -18,6 +18,7 @@ from faststair.planner import height_at
 from faststair.planner.dcm import nominal_step
 from faststair.robots import robot_spec
 from faststair.tasks.mdp import foothold_command as fc
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 from faststair.utils.frames import world_to_yaw_xy, yaw_to_world_xy
 
@@ -39,7 +40,7 @@ def env():
 
   from faststair.tasks.stairs_env_cfg import single_staircase
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain", play=True)
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN, play=True)
   cfg.scene.num_envs = NUM_ENVS
   cfg.seed = cfg.scene.terrain.terrain_generator.seed = 0
   single_staircase(cfg, rise=0.15, up=True, platform_width=1.2)
@@ -148,8 +149,8 @@ def _close(a, b, atol=ATOL) -> bool:
 
 def test_training_config_has_no_debug_vis_and_play_has():
   robot = robot_spec("g1")
-  assert stairs_env_cfg(robot, "pretrain", play=False).commands["foothold"].debug_vis is False
-  assert stairs_env_cfg(robot, "pretrain", play=True).commands["foothold"].debug_vis is True
+  assert stairs_env_cfg(robot, PRETRAIN, play=False).commands["foothold"].debug_vis is False
+  assert stairs_env_cfg(robot, PRETRAIN, play=True).commands["foothold"].debug_vis is True
 
 
 def test_target_sphere_at_the_swing_target(played):

@@ -17,6 +17,7 @@ import torch
 from faststair.engines import make_env
 from faststair.perception.map_obs import relative_map
 from faststair.robots import robot_spec
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 from faststair.terrain.generators import SUB_TERRAINS
 from faststair.utils.frames import yaw_to_world_xy
@@ -292,7 +293,7 @@ def all_terrains_env(request):
   zero actions, no pushes: what a freshly spawned robot meets; on each engine."""
   from mjlab.sensor import ContactMatch, ContactSensorCfg
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   cfg.scene.num_envs = 12
   cfg.seed = 3
   gen = cfg.scene.terrain.terrain_generator

@@ -11,6 +11,7 @@ import torch
 from faststair.robots import motions
 from faststair.tasks.mdp.reference_init import ReferenceStateInit, reference_init_event
 from faststair.tasks.names import REFERENCE_INIT_TERM as TERM_NAME
+from faststair.tasks.stages import PRETRAIN
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.frames import yaw_of_quat
 
@@ -25,7 +26,7 @@ def env():
   from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   cfg.scene.num_envs = 2
   gen = cfg.scene.terrain.terrain_generator
   gen.num_rows, gen.num_cols = 2, 4

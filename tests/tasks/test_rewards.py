@@ -15,7 +15,7 @@ import torch
 from mjlab.envs import mdp as envs_mdp
 
 from faststair.tasks import mdp
-from faststair.tasks.stages import TABLE_I
+from faststair.tasks.stages import PRETRAIN, TABLE_I
 
 B, J = 2, 4
 
@@ -50,7 +50,7 @@ def test_the_task_wires_the_functions_tested_here():
   from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  rewards = stairs_env_cfg(robot_spec("g1"), "pretrain").rewards
+  rewards = stairs_env_cfg(robot_spec("g1"), PRETRAIN).rewards
   wired = {
     "track_linear_velocity": mdp.track_planar_velocity_exp,
     "base_height_wrt_feet": mdp.base_height_wrt_feet_exp,
@@ -245,7 +245,7 @@ def test_gait_contact_is_added_only_with_a_weight():
   )
   from faststair.utils.errors import FastStairInputError
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   assert GAIT_CONTACT_TERM not in add_gait_contact_reward(cfg, 0.0).rewards
   term = add_gait_contact_reward(cfg, 0.5).rewards[GAIT_CONTACT_TERM]
   assert (term.func, term.weight) == (mdp.gait_contact_phase_match, 0.5)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from faststair.robots import robot_spec
-from faststair.tasks.stages import BASELINES, STAGES
+from faststair.tasks.stages import PRETRAIN, STAGE_SPECS
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
 
@@ -16,10 +16,10 @@ def test_the_stair_task_keeps_the_robots_solver_options(play):
   robot = robot_spec("g1")
   options = robot.mujoco_options()
   assert options.timestep == pytest.approx(0.005)
-  for stage in STAGES + BASELINES:
-    assert stairs_env_cfg(robot, stage, play=play).sim.mujoco == options, stage
+  for spec in STAGE_SPECS.values():
+    assert stairs_env_cfg(robot, spec, play=play).sim.mujoco == options, spec.name
 
 
 def test_olis_too(oli_description):
   robot = robot_spec("oli", oli_description)
-  assert stairs_env_cfg(robot, "pretrain").sim.mujoco == robot.mujoco_options()
+  assert stairs_env_cfg(robot, PRETRAIN).sim.mujoco == robot.mujoco_options()

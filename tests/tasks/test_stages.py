@@ -20,7 +20,7 @@ def env_cfgs():
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   robot = robot_spec("g1")
-  return {stage: stairs_env_cfg(robot, stage) for stage in STAGE_SPECS}
+  return {stage: stairs_env_cfg(robot, spec) for stage, spec in STAGE_SPECS.items()}
 
 
 def _depth(stage: str) -> int:

@@ -7,7 +7,7 @@ import torch
 
 from faststair.planner import cell_index
 from faststair.robots import robot_spec
-from faststair.tasks.stages import TABLE_I
+from faststair.tasks.stages import PRETRAIN, TABLE_I
 from faststair.tasks.stairs_env_cfg import (
   ACTOR_TERMS,
   CRITIC_EXTRA_TERMS,
@@ -172,7 +172,7 @@ def test_starts_when_the_world_origin_lies_inside_a_flight():
   from faststair.robots.registry import g1
 
   # mjlab's own soles (7 capsules a foot): the rest pose in the flight has the most contacts.
-  cfg = stairs_env_cfg(g1(feet="capsules"), "pretrain", play=True)
+  cfg = stairs_env_cfg(g1(feet="capsules"), PRETRAIN, play=True)
   cfg.scene.num_envs = 1
   gen = cfg.scene.terrain.terrain_generator
   gen.num_rows = gen.num_cols = 1
@@ -188,8 +188,8 @@ def test_starts_when_the_world_origin_lies_inside_a_flight():
 
 def test_disturbances_scale_in_magnitude_not_in_timing():
   g1 = robot_spec("g1")
-  full = stairs_env_cfg(g1, "pretrain")
-  half = scale_disturbances(stairs_env_cfg(g1, "pretrain"), 0.5)
+  full = stairs_env_cfg(g1, PRETRAIN)
+  half = scale_disturbances(stairs_env_cfg(g1, PRETRAIN), 0.5)
   kick, kick_half = (c.events["push_robot"] for c in (full, half))
   assert kick_half.params["velocity_range"]["x"] == (-0.25, 0.25)  # mjlab's +-0.5 m/s
   assert kick_half.params["velocity_range"]["yaw"] == pytest.approx((-0.39, 0.39))
@@ -197,10 +197,10 @@ def test_disturbances_scale_in_magnitude_not_in_timing():
   impulse = half.events["force_impulse"].params
   assert impulse["force_range"] == (-30.0, 30.0) and impulse["torque_range"] == (-2.5, 2.5)
   assert impulse["cooldown_s"] == full.events["force_impulse"].params["cooldown_s"]
-  none = scale_disturbances(stairs_env_cfg(g1, "pretrain"), 0.0)
+  none = scale_disturbances(stairs_env_cfg(g1, PRETRAIN), 0.0)
   assert not set(DISTURBANCE_EVENTS) & set(none.events)
   assert set(full.events) - set(none.events) == set(DISTURBANCE_EVENTS)
-  same = scale_disturbances(stairs_env_cfg(g1, "pretrain"), 1.0)
+  same = scale_disturbances(stairs_env_cfg(g1, PRETRAIN), 1.0)
   assert same.events["push_robot"].params == kick.params
   with pytest.raises(ValueError, match="got 1.5"):
     scale_disturbances(full, 1.5)

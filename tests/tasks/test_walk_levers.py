@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from faststair.tasks.mdp.curriculums import penalty_scale
+from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.walk_levers import FEET_PHASE_TERM, PENALTY_CURRICULUM_TERM, WalkLevers
 from faststair.utils.errors import FastStairInputError
 
@@ -39,7 +40,7 @@ def test_levers_off_leave_the_task_as_it_is():
   from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  cfg = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   rewards, curriculum = set(cfg.rewards), set(cfg.curriculum)
   WalkLevers().apply(cfg)
   assert set(cfg.rewards) == rewards and set(cfg.curriculum) == curriculum
@@ -53,7 +54,7 @@ def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   levers = WalkLevers(feet_phase_weight=2.0, penalty_curriculum=0.1, rough_with_level=True)
-  cfg = levers.apply(stairs_env_cfg(robot_spec("g1"), "pretrain"))
+  cfg = levers.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
   assert cfg.rewards[FEET_PHASE_TERM].weight == 2.0
   assert cfg.scene.terrain.terrain_generator.sub_terrains["rough"].scale_with_difficulty
   base = {name: term.weight for name, term in cfg.rewards.items() if term is not None}
@@ -95,7 +96,7 @@ def test_baseline_scale_scales_mjlabs_terms_only():
   from faststair.tasks.stages import TABLE_I
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  base = stairs_env_cfg(robot_spec("g1"), "pretrain")
+  base = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   before = {n: t.weight for n, t in base.rewards.items()}
   cfg = WalkLevers(baseline_scale=0.5, feet_phase_weight=1.0).apply(base)
   assert cfg.rewards["track_angular_velocity"].weight == before["track_angular_velocity"] / 2
@@ -122,7 +123,7 @@ def test_reference_init_is_the_last_reset_event(tmp_path):
   from faststair.tasks.walk_levers import REFERENCE_INIT_TERM
 
   cfg = WalkLevers(reference_init=0.25, motions=tmp_path).apply(
-    stairs_env_cfg(robot_spec("g1"), "pretrain")
+    stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   )
   resets = [name for name, term in cfg.events.items() if term.mode == "reset"]
   assert resets[-1] == REFERENCE_INIT_TERM and "reset_base" in resets[:-1]

@@ -139,15 +139,16 @@ def _throughput(
 def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotThroughput:
   """The tasks of one robot, the ratio FastStair / velocity on mjlab and, with the mujoco
   engine, the engine ratio FastStair on mujoco / on mjlab."""
+  from faststair.tasks.stages import PRETRAIN
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   ours = f"FastStair-Pretrain-{robot.name.upper()}"
   runs = [
     (robot.velocity_task_id, lambda: robot.velocity_env_cfg(False), "mjlab"),
-    (ours, lambda: stairs_env_cfg(robot, "pretrain"), "mjlab"),
+    (ours, lambda: stairs_env_cfg(robot, PRETRAIN), "mjlab"),
   ]
   if engine == "mujoco":
-    runs.append((f"{ours} (mujoco)", lambda: stairs_env_cfg(robot, "pretrain"), "mujoco"))
+    runs.append((f"{ours} (mujoco)", lambda: stairs_env_cfg(robot, PRETRAIN), "mujoco"))
   results = {}
   for name, make, on in runs:
     cfg = make()
@@ -156,7 +157,8 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotTh
     r = _throughput(cfg, device, args.steps, args.warmup, on, args.threads, args.actions)
     if args.ppo_iterations and name != robot.velocity_task_id:
       print(f"[bench env] {name}: {args.ppo_iterations} PPO iterations ...", flush=True)
-      r = replace(r, ppo_samples_per_s=_ppo_samples_per_s(robot, args, device, on))
+      rate, split = _ppo_iterations(robot, args, device, on)
+      r = replace(r, ppo_samples_per_s=rate, ppo_iteration_ms=split)
     results[name] = r
     extra = f", planner {r.planner_ms_per_step:.2f} ms" if r.planner_ms_per_step is not None else ""
     if r.memory_gib is not None:
@@ -167,6 +169,11 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotTh
       extra += f"; bare mjbatch physics {r.physics_limit_env_steps_per_s:.0f} env-steps/s"
     if r.ppo_samples_per_s is not None:
       extra += f"; whole PPO iterations {r.ppo_samples_per_s:.0f} env-steps/s"
+    if r.ppo_iteration_ms is not None:
+      total = sum(v for k, v in r.ppo_iteration_ms.items() if "." not in k)
+      extra += f", {total:.0f} ms each: " + ", ".join(
+        f"{k} {v:.0f} ({100 * v / total:.0f} %)" for k, v in r.ppo_iteration_ms.items()
+      )
     print(
       f"[bench env] {name}: {r.env_steps_per_s:.0f} env-steps/s "
       f"({r.ms_per_step:.2f} ms per step{extra})",
@@ -184,19 +191,23 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotTh
   )
 
 
-def _ppo_samples_per_s(robot, args: BenchEnvArgs, device: str, engine: str) -> float:
-  """Env steps per second of wall time over whole PPO iterations of stage 1 (rollout and
-  update, `faststair train pretrain` as it is, with the default recipe), the median of every
-  iteration but the first (which builds the graph of the networks' first update)."""
+def _ppo_iterations(robot, args: BenchEnvArgs, device: str, engine: str):
+  """Whole PPO iterations of stage 1 (rollout and update, `faststair train pretrain` as it is,
+  with the default recipe): env steps per second of wall time, the median of every iteration
+  but the first (which builds the graph of the networks' first update), and the mean
+  iteration by phase (`TaskThroughput.ppo_iteration_ms`, from `IterationPhases`)."""
   import statistics
   import tempfile
 
+  from faststair.rl.hooks import IterationPhases
   from faststair.rl.progress import PROGRESS_FILE, read_progress
   from faststair.rl.train import TrainPretrainArgs, train_stage
+  from faststair.tasks.stages import PRETRAIN
 
+  phases = IterationPhases()
   with tempfile.TemporaryDirectory(prefix="faststair-bench-") as tmp:
     train_stage(
-      "pretrain",
+      PRETRAIN,
       TrainPretrainArgs(
         num_envs=args.num_envs,
         iterations=args.ppo_iterations,
@@ -208,9 +219,10 @@ def _ppo_samples_per_s(robot, args: BenchEnvArgs, device: str, engine: str) -> f
         robot=robot.name,
         robot_description=args.robot_description if robot.name == args.robot else None,
       ),
+      hooks=(phases,),
     )
-    rows = read_progress(Path(tmp) / "pretrain" / PROGRESS_FILE)
-  return statistics.median(r.env_steps_per_s for r in rows[1:])
+    rows = read_progress(Path(tmp) / PRETRAIN.name / PROGRESS_FILE)
+  return statistics.median(r.env_steps_per_s for r in rows[1:]), phases.mean_ms()
 
 
 def bench_env(args: BenchEnvArgs) -> BenchEnvResult:

@@ -133,10 +133,11 @@ def wiring_preset(robot, preset: Preset):
   from mjlab.terrains.config import flat
 
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.tasks.stages import PRETRAIN
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  env_cfg = stairs_env_cfg(robot, "pretrain")
-  agent_cfg = stairs_ppo_cfg("pretrain", robot.name, robot.control_dt)
+  env_cfg = stairs_env_cfg(robot, PRETRAIN)
+  agent_cfg = stairs_ppo_cfg(PRETRAIN, robot.name, robot.control_dt)
   if preset.flat:
     gen = env_cfg.scene.terrain.terrain_generator
     gen.sub_terrains = {"flat": flat(proportion=1.0)}

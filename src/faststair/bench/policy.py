@@ -52,11 +52,10 @@ def _untrained_unified_policy(path: Path, robot_name: str, description: Path | N
   from faststair.rl.contract import contract_for_task
   from faststair.rl.export import export_policy
   from faststair.robots import robot_spec
-  from faststair.tasks.stages import STAGES, stage_spec
+  from faststair.tasks.stages import LORA
 
-  (unified,) = (s for s in STAGES if stage_spec(s).fuses_experts)
-  contract = contract_for_task(robot_spec(robot_name, description), unified)
-  stage_dir = path / unified
+  contract = contract_for_task(robot_spec(robot_name, description), LORA)
+  stage_dir = path / LORA.name
   stage_dir.mkdir()
   torch.save({"actor_state_dict": contract.build_actor().state_dict()}, stage_dir / "model_0.pt")
   contract.write(stage_dir)

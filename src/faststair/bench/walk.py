@@ -224,15 +224,16 @@ def _env_steps(stage_dir: Path) -> dict[int, int]:
   return {row.iteration: row.env_steps for row in read_progress(path)}
 
 
-def walk_env_cfg(robot, stage: str, robots: int, duration: float, seed: int):
-  """The play task of `stage` on flat ground, `robots` robots per protocol speed, each env's
-  forward command fixed by its index (speed k for envs [k R, (k + 1) R))."""
+def walk_env_cfg(robot, spec, robots: int, duration: float, seed: int):
+  """The play task of the stage `spec` (a `StageSpec`) on flat ground, `robots` robots per
+  protocol speed, each env's forward command fixed by its index (speed k for envs
+  [k R, (k + 1) R))."""
   import torch
 
   from faststair.tasks.mdp.twist_command import ScriptedTwistCommandCfg
   from faststair.tasks.stairs_env_cfg import fixed_forward_command, flat_ground, stairs_env_cfg
 
-  cfg = stairs_env_cfg(robot, stage, play=True)
+  cfg = stairs_env_cfg(robot, spec, play=True)
   cfg.scene.num_envs = robots * len(WALK_SPEEDS)
   cfg.seed = seed
   cfg.episode_length_s = duration + 1.0  # no time-out inside the walk
@@ -280,7 +281,7 @@ def score_checkpoint(
 
   actor, contract = load_policy(checkpoint)
   robot = robot_spec(contract.robot, contract.robot_description)
-  cfg = walk_env_cfg(robot, contract.stage, args.robots, args.duration, args.seed)
+  cfg = walk_env_cfg(robot, contract.spec, args.robots, args.duration, args.seed)
   env = make_env(cfg, "cpu", engine=args.engine, threads=args.threads)
   try:
     obs, _ = env.reset()

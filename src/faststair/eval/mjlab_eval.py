@@ -170,7 +170,7 @@ def eval_env_cfg(
     )
   robot = robot_spec(args.robot, args.robot_description or contract.robot_description)
   contract.require(f"the {contract.stage} checkpoint", control_dt=robot.control_dt)
-  cfg = stairs_env_cfg(robot, contract.stage, play=True)
+  cfg = stairs_env_cfg(robot, contract.spec, play=True)
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed
   cfg.episode_length_s = args.duration
@@ -410,7 +410,6 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
   from faststair.rl.checkpoints import load_checkpoint
   from faststair.rl.contract import PolicyContract
   from faststair.rl.launch import resolve_device
-  from faststair.tasks.stages import stage_spec
   from faststair.utils.checks import output_dir, require_range, warn_outside
 
   if args.num_robots < 1:
@@ -456,7 +455,7 @@ def check_eval_args(which: str, args: EvalArgs, policies: dict[str, Path]) -> No
         f"--video-seconds {args.video_seconds} is shorter than {name}'s control step "
         f"({control_dt} s)"
       )
-    band = stage_spec(contract.stage).lin_vel_x
+    band = contract.spec.lin_vel_x
     for v in speeds:
       warn_outside(option, v, band, f"{name}'s ({contract.stage}) trained v_x band")
 

@@ -275,11 +275,11 @@ def _check_points(policies: Mapping[str, SpeedsRun], point: type) -> None:
   speeds = None
   for name, run in policies.items():
     if speeds is not None and list(run.by_speed) != speeds:
-      raise ValueError(f"policies.{name} ran the speeds {list(run.by_speed)}, not {speeds}")
+      raise FieldError(f"policies.{name} ran the speeds {list(run.by_speed)}, not {speeds}")
     speeds = list(run.by_speed)
     for v, p in run.by_speed.items():
       if not isinstance(p, point):
-        raise ValueError(f"{name} at {v:g} m/s has a {type(p).__name__}, not a {point.__name__}")
+        raise FieldError(f"{name} at {v:g} m/s has a {type(p).__name__}, not a {point.__name__}")
 
 
 Experiment = SuccessEval | VelocityEval | FootholdEval
@@ -305,9 +305,9 @@ class EvalResults:
   def __post_init__(self) -> None:
     typed = set(EvalSetup.KEYS) | set(self.experiment.KEYS)
     if clash := sorted(typed & set(self.options)):
-      raise ValueError(f"options {clash} are typed fields, not options")
+      raise FieldError(f"options {clash} are typed fields, not options")
     if not self.experiment.policies:
-      raise ValueError("no policy was evaluated")
+      raise FieldError("no policy was evaluated")
 
   @classmethod
   def of_run(cls, command: str, args: Mapping[str, Any], experiment: Experiment) -> EvalResults:

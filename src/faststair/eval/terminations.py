@@ -196,7 +196,7 @@ def eval_terminations(args: EvalTerminationsArgs) -> TerminationsResult:
   actor.to(device)
   robot = robot_spec(contract.robot, contract.robot_description)
   runs = tuple(
-    _run(args, robot, contract.stage, actor, scale, device, engine)
+    _run(args, robot, contract.spec, actor, scale, device, engine)
     for scale in args.disturbance_scales
   )
   result = TerminationsResult(
@@ -230,14 +230,14 @@ def terrain_names(env) -> list[str]:
   return [f"column {t}" for t in types]
 
 
-def _run(args, robot, stage, actor, scale: float, device: str, engine: str) -> TerminationsRun:
+def _run(args, robot, spec, actor, scale: float, device: str, engine: str) -> TerminationsRun:
   import torch
   from tensordict import TensorDict
 
   from faststair.engines import make_env
   from faststair.tasks.stairs_env_cfg import scale_disturbances, stairs_env_cfg
 
-  cfg = scale_disturbances(stairs_env_cfg(robot, stage), scale)
+  cfg = scale_disturbances(stairs_env_cfg(robot, spec), scale)
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed
   if args.max_initial_level is not None:

@@ -8,7 +8,8 @@ layer below both, because rl sits below bench (tests/test_layers.py). The file::
    "tasks": {task id: {"engine", "env_steps_per_s", "ms_per_step",
                        "phase_ms_per_step" (the MuJoCo C engine), "planner_ms_per_step"
                        (a task with the foothold planner), "memory_gib",
-                       "ppo_samples_per_s" (the stair task, with --ppo-iterations)}},
+                       "ppo_samples_per_s", "ppo_iteration_ms" (the stair task, with
+                       --ppo-iterations)}},
    "ratio", "engine_ratio" (the MuJoCo C engine only),
    "ppo_engine_ratio" (the MuJoCo C engine, with --ppo-iterations),
    "g1": {"tasks", "ratio", "engine_ratio", "faststair_throughput_vs_g1"} (a robot other
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from faststair.utils.fields import Fields, read_json, reading
+from faststair.utils.fields import FieldError, Fields, read_json, reading
 from faststair.utils.io import write_json_atomic
 
 ENGINES = ("mjlab", "mujoco")
@@ -53,6 +54,13 @@ class TaskThroughput:
   """Env steps per second of wall time over whole PPO iterations of stage 1 on this task and
   engine (rollout and update, as `faststair train` runs them; the median of every iteration
   but the first); None where not timed (``--ppo-iterations 0``, or mjlab's velocity task)."""
+  ppo_iteration_ms: Mapping[str, float] | None = None
+  """One whole PPO iteration split into phases [ms], the mean of every iteration but the
+  first: ``act`` (the policy), ``env`` (the env steps; on the MuJoCo C engine split further
+  into ``env.sync``, ``env.physics``, ``env.rays`` and ``env.managers``, the rest of the step),
+  ``storage`` (the transitions and the logger's sums), ``returns``, ``update`` and ``other``
+  (rsl_rl's log, the hooks, the checkpoints: the rest of the iteration's wall time, so the
+  phases add up to it). None where not timed, as `ppo_samples_per_s`."""
   physics_limit_env_steps_per_s: float | None = None
   """The MuJoCo C engine only: env steps per second of a bare mjbatch batch of the task's own
   physics model at the same N and threads, from the envs' states after the timed steps, one
@@ -73,24 +81,23 @@ class TaskThroughput:
       out["memory_gib"] = self.memory_gib
     if self.ppo_samples_per_s is not None:
       out["ppo_samples_per_s"] = self.ppo_samples_per_s
+    if self.ppo_iteration_ms is not None:
+      out["ppo_iteration_ms"] = dict(self.ppo_iteration_ms)
     if self.physics_limit_env_steps_per_s is not None:
       out["physics_limit_env_steps_per_s"] = self.physics_limit_env_steps_per_s
     return out
 
   @classmethod
   def from_json(cls, f: Fields) -> TaskThroughput:
-    phases = None
-    if "phase_ms_per_step" in f:
-      p = f.obj("phase_ms_per_step")
-      phases = {k: p.number(k) for k in p.keys()}
     return cls(
       engine=f.choice("engine", ENGINES),
       env_steps_per_s=f.number("env_steps_per_s"),
       ms_per_step=f.number("ms_per_step"),
-      phase_ms_per_step=phases,
+      phase_ms_per_step=_numbers(f, "phase_ms_per_step"),
       planner_ms_per_step=(f.number("planner_ms_per_step") if "planner_ms_per_step" in f else None),
       memory_gib=f.number("memory_gib") if "memory_gib" in f else None,
       ppo_samples_per_s=f.number("ppo_samples_per_s") if "ppo_samples_per_s" in f else None,
+      ppo_iteration_ms=_numbers(f, "ppo_iteration_ms"),
       physics_limit_env_steps_per_s=_optional(f, "physics_limit_env_steps_per_s"),
     )
 
@@ -134,6 +141,14 @@ ACTION_KINDS = ("zero", "policy")
 
 def _optional(f: Fields, name: str) -> float | None:
   return f.number(name) if name in f else None
+
+
+def _numbers(f: Fields, name: str) -> dict[str, float] | None:
+  """The object `name` of numbers by key, or None where the file has none."""
+  if name not in f:
+    return None
+  obj = f.obj(name)
+  return {k: obj.number(k) for k in obj.keys()}
 
 
 def _tasks(f: Fields) -> dict[str, TaskThroughput]:
@@ -219,11 +234,11 @@ class BenchEnvResult(RobotThroughput):
       fields.append(("g1.engine_ratio", self.g1.engine_ratio))
     for name, value in fields:
       if on_c != (value is not None):
-        raise ValueError(
+        raise FieldError(
           f"{name} is written with the mujoco engine and only then; this run's is {self.engine}"
         )
     if (self.envpool is None) != (self.envpool_ratio is None) or (self.envpool and not on_c):
-      raise ValueError("envpool and envpool_ratio come together, with the mujoco engine")
+      raise FieldError("envpool and envpool_ratio come together, with the mujoco engine")
 
   @property
   def planner_ms_per_step(self) -> float | None:

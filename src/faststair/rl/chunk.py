@@ -22,15 +22,16 @@ from pathlib import Path
 
 import tyro
 
-from faststair.engines import EngineOption, ThreadsOption
 from faststair.rl.bench_result import BenchEnvResult
 from faststair.rl.checkpoints import is_compact, load_checkpoint
 from faststair.rl.contract import PolicyContract, contract_path
 from faststair.rl.ppo_settings import PpoSettings
 from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision, check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, read_progress
+from faststair.rl.run_options import EnvCount, RunOptions, check_init_scale
 from faststair.tasks.stages import (
   Stage,
+  StageSpec,
   check_disturbance_scale,
   check_gait_contact_weight,
   stage_spec,
@@ -115,18 +116,18 @@ class ChunkRecipe:
       ppo=PpoSettings.from_json(f.raw("ppo"), f.name("ppo")) if "ppo" in f else PpoSettings(),
       walk=WalkLevers.from_json(f.raw("walk"), f.name("walk")) if "walk" in f else WalkLevers(),
     )
-    for key in ("init_std", "output_init_gain"):
-      value = getattr(recipe, key)
-      if value is not None and not 0 < value <= 10:
-        raise FieldError(f"{f.name(key)} must be in (0, 10], got {value}")
-    if not 0 <= recipe.disturbance_scale <= 1:
-      raise FieldError(
-        f"{f.name('disturbance_scale')} must be in [0, 1], got {data['disturbance_scale']}"
-      )
-    try:
-      check_gait_contact_weight(recipe.gait_contact_weight, f.name("gait_contact_weight"))
-    except FastStairInputError as e:
-      raise FieldError(str(e)) from None
+    # The run options' own checks, each naming the file's field.
+    checks = (
+      (check_init_scale, "init_std"),
+      (check_init_scale, "output_init_gain"),
+      (check_disturbance_scale, "disturbance_scale"),
+      (check_gait_contact_weight, "gait_contact_weight"),
+    )
+    for check, key in checks:
+      try:
+        check(getattr(recipe, key), f.name(key))
+      except FastStairInputError as e:
+        raise FieldError(str(e)) from None
     return recipe
 
   def summary(self) -> str:
@@ -245,8 +246,9 @@ def read_reports(path: Path) -> list[ChunkReport]:
 
 
 @dataclass(kw_only=True)
-class ChunkRunArgs:
-  """Train one stage for a wall-time budget, from the committed run, and write the return."""
+class ChunkRunArgs(RunOptions, EnvCount):
+  """Train one stage for a wall-time budget, from the committed run, and write the return.
+  Besides these, `faststair train`'s run options (`RunOptions`: engine, seed, recipe levers)."""
 
   stage: tyro.conf.Positional[Stage]
   minutes: float
@@ -256,33 +258,12 @@ class ChunkRunArgs:
   out: Path = Path("chunk_out")
   """Where the return goes (the job's output folder)."""
   work_dir: Path = Path("/tmp/faststair_chunk")
-  robot: str = "g1"
-  num_envs: int = 4096
-  device: str = "auto"
-  engine: EngineOption = "auto"
-  threads: ThreadsOption = None
+  """Where the chunk trains (its run directory is WORK_DIR/run, emptied first)."""
   iterations: int | None = None
   """The stage's total iterations; None: the paper preset's budget."""
   bench: Path | None = None
   """A `faststair bench env` result (JSON) of the same call, robot and envs, folded into the
   report (train_chunk.sh runs the benchmark first, in its own process)."""
-  seed: int = 42
-  init_std: float | None = None
-  """`faststair train --init-std` (a fresh stage only)."""
-  output_init_gain: float = 1.0
-  """`faststair train --output-init-gain` (a fresh stage only)."""
-  update_precision: UpdatePrecision = "fp32"
-  """`faststair train --update-precision`."""
-  disturbance_scale: float = 1.0
-  """`faststair train --disturbance-scale`: the pushes' and impulses' magnitudes, in [0, 1]."""
-  gait_contact_weight: float = 0.0
-  """`faststair train --gait-contact-weight` (0: the recipe, no such term)."""
-  ppo: PpoSettings = PpoSettings()
-  """`faststair train --ppo.*`: PPO settings that differ from the recipe's."""
-  walk: WalkLevers = WalkLevers()
-  """`faststair train --walk.*`: the walking protocol's task levers."""
-  verbose: bool = False
-  """Also print mjlab's and rsl_rl's output while training (`faststair train --verbose`)."""
 
   def run(self) -> ChunkReport:
     return run_chunk(self)
@@ -330,9 +311,9 @@ def newest(stage_dir: Path) -> Path | None:
   return found.path if found else None
 
 
-def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Path]:
+def seed_run_dir(checkpoints: Path, run_dir: Path, spec: StageSpec) -> dict[str, Path]:
   """Copy the committed stages into `run_dir` (what a resume and the inits need); returns the
-  inits `stage` starts from. A stage whose predecessors are not committed is refused.
+  inits the stage `spec` starts from. A stage whose predecessors are not committed is refused.
   Whatever an earlier chunk left in `run_dir` (an earlier job's /tmp on the same host) is
   removed first: the committed run is the only starting point."""
   if run_dir.exists():
@@ -341,7 +322,8 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
         with run_dir_lock(stage_dir):
           shutil.rmtree(stage_dir)
   run_dir.mkdir(parents=True, exist_ok=True)
-  for s in (stage, *stage_spec(stage).init_from):
+  stage = spec.name
+  for s in (stage, *spec.init_from):
     src = checkpoints / s
     ckpt = newest(src) if src.is_dir() else None
     if ckpt is None:
@@ -353,7 +335,7 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
       if (src / name).is_file():
         shutil.copy2(src / name, dst / name)
   inits = {}
-  for s in stage_spec(stage).init_from:
+  for s in spec.init_from:
     ckpt = newest(run_dir / s)
     if ckpt is None:
       raise FastStairInputError(
@@ -364,20 +346,17 @@ def seed_run_dir(checkpoints: Path, run_dir: Path, stage: Stage) -> dict[str, Pa
   return inits
 
 
-def run_chunk(args: ChunkRunArgs) -> ChunkReport:
+def _check_chunk(args: ChunkRunArgs) -> tuple[StageSpec, str]:
+  """The chunk's options, before any file is touched; returns its stage (resolved here, once)
+  and its device."""
   from faststair.engines import check_threads, resolve_engine
   from faststair.rl.launch import resolve_device
-  from faststair.rl.pipeline import PRESETS
-  from faststair.rl.train import TrainArgs, train_stage
 
-  started = process_started_monotonic()
   if not args.minutes > 0:
     raise FastStairInputError(f"--minutes must be > 0, got {args.minutes}")
-  check_disturbance_scale(args.disturbance_scale)
-  check_gait_contact_weight(args.gait_contact_weight)
-  args.ppo.check()
-  args.walk.check_inputs()
-  if stage_spec(args.stage).fuses_experts:
+  args.check()
+  spec = stage_spec(args.stage)
+  if spec.fuses_experts:
     # Its compact form (both frozen experts and both critics, 11.6 MB for the G1) is over the
     # committed-file limit: refused before any training, not at commit.
     raise FastStairInputError(
@@ -387,8 +366,17 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   resolve_engine(args.engine, device)
   check_threads(args.threads)
   check_update_precision(args.update_precision, device)  # train prints its warning
+  return spec, device
+
+
+def run_chunk(args: ChunkRunArgs) -> ChunkReport:
+  from faststair.rl.pipeline import PRESETS
+  from faststair.rl.train import TrainArgs, train_stage
+
+  started = process_started_monotonic()
+  spec, device = _check_chunk(args)
   run_dir = args.work_dir / "run"
-  inits = seed_run_dir(args.checkpoints, run_dir, args.stage)
+  inits = seed_run_dir(args.checkpoints, run_dir, spec)
   resumed = newest(run_dir / args.stage)
   first, steps_before, train_s_before = _counters(resumed)
   budget = args.iterations or PRESETS["paper"].iterations.get(args.stage)
@@ -409,25 +397,13 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   if (time.monotonic() - started) / 60.0 >= train_min:
     raise FastStairInputError(f"start-up used the whole {args.minutes} min: no training")
   train_args = TrainArgs(
+    **{**args.run_options(), "device": device},  # as resolved for the report
     num_envs=args.num_envs,
     iterations=budget,
-    device=device,
-    engine=args.engine,
-    threads=args.threads,
     run_dir=run_dir,
     resume=True,
-    robot=args.robot,
-    seed=args.seed,
-    init_std=args.init_std,
-    output_init_gain=args.output_init_gain,
-    update_precision=args.update_precision,
-    disturbance_scale=args.disturbance_scale,
-    gait_contact_weight=args.gait_contact_weight,
-    ppo=args.ppo,
-    walk=args.walk,
     save_interval=50,
     max_minutes=train_min,
-    verbose=args.verbose,
   )
   stage_dir = run_dir / args.stage
   context = _ReturnContext(
@@ -437,9 +413,7 @@ def run_chunk(args: ChunkRunArgs) -> ChunkReport:
   )  # fmt: skip
   # Every checkpoint refreshes the return, so a command killed at its time limit still brings
   # back the last one (at most save_interval iterations lost), not nothing.
-  final = train_stage(
-    args.stage, train_args, inits, started=started, on_checkpoint=context.write_return
-  )
+  final = train_stage(spec, train_args, inits, started=started, on_checkpoint=context.write_return)
   report = context.write_return(final)
   size = (args.out / report.checkpoint).stat().st_size
   print(
@@ -583,23 +557,7 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
       f"{report.robot}/{report.stage}"
     )
   stage_dir = checkpoints / report.stage
-  committed = newest(stage_dir) if stage_dir.is_dir() else None
-  if committed is not None:
-    committed_robot = PolicyContract.of_checkpoint(committed).robot
-    if committed_robot != report.robot:
-      raise FastStairInputError(
-        f"{stage_dir} holds robot {committed_robot!r}, not {report.robot!r}"
-      )
-    next_it = int(load_checkpoint(committed)["iter"]) + 1
-    if report.first_iteration != next_it:
-      raise FastStairInputError(
-        f"{returned} trained from iteration {report.first_iteration}, but {committed} ends at "
-        f"{next_it - 1}: it does not continue the committed run"
-      )
-  elif report.first_iteration != 0:
-    raise FastStairInputError(
-      f"{stage_dir} is empty, but {returned} continues from iteration {report.first_iteration - 1}"
-    )
+  committed = _continued(stage_dir, report, returned)
   rows = read_progress(returned / PROGRESS_FILE)
   if not rows or rows[-1].iteration != report.last_iteration:
     raise FastStairInputError(
@@ -622,6 +580,30 @@ def commit_chunk(returned: Path, checkpoints: Path) -> Path:
   write_model_card(stage_dir, contract, reports, rows)
   print(f"[faststair chunk] committed {target} ({target.stat().st_size / 1e6:.1f} MB)")
   return target
+
+
+def _continued(stage_dir: Path, report: ChunkReport, returned: Path) -> Path | None:
+  """The committed checkpoint of `stage_dir` that the return `report` continues (None for
+  an empty stage, which only a return from iteration 0 starts); an error when it is another
+  robot's or the return does not start at its next iteration."""
+  committed = newest(stage_dir) if stage_dir.is_dir() else None
+  if committed is None:
+    if report.first_iteration != 0:
+      raise FastStairInputError(
+        f"{stage_dir} is empty, but {returned} continues from iteration "
+        f"{report.first_iteration - 1}"
+      )
+    return None
+  committed_robot = PolicyContract.of_checkpoint(committed).robot
+  if committed_robot != report.robot:
+    raise FastStairInputError(f"{stage_dir} holds robot {committed_robot!r}, not {report.robot!r}")
+  next_it = int(load_checkpoint(committed)["iter"]) + 1
+  if report.first_iteration != next_it:
+    raise FastStairInputError(
+      f"{returned} trained from iteration {report.first_iteration}, but {committed} ends at "
+      f"{next_it - 1}: it does not continue the committed run"
+    )
+  return committed
 
 
 def _relative_init(path: str, checkpoints: Path) -> str:

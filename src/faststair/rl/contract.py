@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -26,8 +27,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from faststair.tasks.names import ACTOR_GROUP, CRITIC_GROUP, JOINT_POS_ACTION
-from faststair.tasks.stages import LORA_ALPHA, LORA_RANK, LORA_SWITCH_VX, Stage, stage_spec
+from faststair.tasks.stages import (
+  LORA_ALPHA,
+  LORA_RANK,
+  LORA_SWITCH_VX,
+  Stage,
+  StageSpec,
+  stage_spec,
+)
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
+from faststair.utils.fields import FieldError, Fields, reading
 
 if TYPE_CHECKING:
   import torch
@@ -44,44 +53,12 @@ FORMAT = "faststair-policy/2"
 LEGACY_FORMAT = "faststair-checkpoint/1"
 
 
-class _Malformed(FastStairInputError):
-  """A field of the wrong type or value (`from_json` names the file)."""
-
-
-def _int(value: Any, what: str, *, minimum: int = 1) -> int:
-  if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-    raise _Malformed(f"{what} must be an integer >= {minimum}, got {value!r}")
-  return value
-
-
-def _ints(value: Any, what: str) -> tuple[int, ...]:
-  if not isinstance(value, list) or not value:
-    raise _Malformed(f"{what} must be a non-empty list of integers, got {value!r}")
-  return tuple(_int(v, f"{what}[{i}]") for i, v in enumerate(value))
-
-
-def _str(value: Any, what: str) -> str:
-  if not isinstance(value, str) or not value:
-    raise _Malformed(f"{what} must be a non-empty string, got {value!r}")
-  return value
-
-
-def _strs(value: Any, what: str) -> tuple[str, ...]:
-  if not isinstance(value, list) or not value:
-    raise _Malformed(f"{what} must be a non-empty list of strings, got {value!r}")
-  return tuple(_str(v, f"{what}[{i}]") for i, v in enumerate(value))
-
-
-def _float(value: Any, what: str) -> float:
-  if isinstance(value, bool) or not isinstance(value, int | float):
-    raise _Malformed(f"{what} must be a number, got {value!r}")
-  return float(value)
-
-
-def _dict(value: Any, what: str) -> dict:
-  if not isinstance(value, dict):
-    raise _Malformed(f"{what} must be a JSON object, got {value!r}")
-  return value
+def _dims(f: Fields, key: str) -> tuple[int, ...]:
+  """A non-empty list of layer or observation widths (integers >= 1)."""
+  dims = f.integers(key, minimum=1)
+  if not dims:
+    raise FieldError(f"{f.name(key)} must be a non-empty list of integers >= 1, got []")
+  return dims
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -98,8 +75,8 @@ class MlpActor:
     return {"type": self.TAG, "hidden_dims": list(self.hidden_dims)}
 
   @classmethod
-  def from_json(cls, d: Mapping) -> MlpActor:
-    return cls(hidden_dims=_ints(d["hidden_dims"], "actor.hidden_dims"))
+  def from_json(cls, f: Fields) -> MlpActor:
+    return cls(hidden_dims=_dims(f, "hidden_dims"))
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -134,13 +111,14 @@ class DualExpertActor:
     }
 
   @classmethod
-  def from_json(cls, d: Mapping) -> DualExpertActor:
+  def from_json(cls, f: Fields) -> DualExpertActor:
+    switch, lora = f.obj("switch"), f.obj("lora")
     return cls(
-      hidden_dims=_ints(d["hidden_dims"], "actor.hidden_dims"),
-      switch_obs_index=_int(d["switch"]["obs_index"], "actor.switch.obs_index", minimum=0),
-      switch_vx=_float(d["switch"]["vx"], "actor.switch.vx"),
-      lora_rank=_int(d["lora"]["rank"], "actor.lora.rank"),
-      lora_alpha=_float(d["lora"]["alpha"], "actor.lora.alpha"),
+      hidden_dims=_dims(f, "hidden_dims"),
+      switch_obs_index=switch.integer("obs_index", minimum=0),
+      switch_vx=switch.number("vx"),
+      lora_rank=lora.integer("rank", minimum=1),
+      lora_alpha=lora.number("alpha"),
     )
 
 
@@ -162,13 +140,13 @@ class ControlRate:
   """Physics steps per policy step, control_dt / physics_dt (a whole number)."""
 
   def __post_init__(self) -> None:
-    if not (self.control_dt > 0 and self.physics_dt > 0):
-      raise ValueError(f"control_dt and physics_dt must be > 0, got {self}")
+    if not (0 < self.control_dt < math.inf and 0 < self.physics_dt < math.inf):
+      raise FieldError(f"control_dt and physics_dt must be finite and > 0, got {self}")
     from faststair.robots.spec import control_decimation
 
     n = control_decimation(self.control_dt, self.physics_dt)  # a whole number, or an error
     if n != self.decimation:
-      raise ValueError(
+      raise FieldError(
         f"decimation {self.decimation} does not match control_dt {self.control_dt} s at "
         f"{self.physics_dt} s physics steps ({n})"
       )
@@ -217,17 +195,23 @@ class PolicyContract:
   needs beyond the fields above."""
 
   def __post_init__(self) -> None:
-    stage_spec(self.stage)  # an unknown stage is named here
+    spec = self.spec  # an unknown stage is named here
     if len(self.actor_obs_terms) != len(self.actor_obs_dims):
-      raise ValueError(
+      raise FieldError(
         f"{len(self.actor_obs_terms)} observation terms but {len(self.actor_obs_dims)} widths"
       )
     if len(self.action_joint_names) != self.action_dim:
-      raise ValueError(
+      raise FieldError(
         f"action_dim {self.action_dim} but {len(self.action_joint_names)} action joints"
       )
-    if stage_spec(self.stage).fuses_experts != isinstance(self.actor, DualExpertActor):
-      raise ValueError(f"stage {self.stage!r} cannot have a {self.actor.TAG} actor")
+    if spec.fuses_experts != isinstance(self.actor, DualExpertActor):
+      raise FieldError(f"stage {self.stage!r} cannot have a {self.actor.TAG} actor")
+
+  @property
+  def spec(self) -> StageSpec:
+    """The stage's spec (resolved from `stage`, which the file records: a renamed stage is
+    migrated to today's name on reading)."""
+    return stage_spec(self.stage)
 
   @property
   def actor_obs_dim(self) -> int:
@@ -274,49 +258,37 @@ class PolicyContract:
       raise FastStairInputError(
         f"{source}: unknown checkpoint format {fmt!r}, expected {FORMAT} (or {LEGACY_FORMAT})"
       )
-    try:
+    with reading(source):
       if fmt == LEGACY_FORMAT:
         d = _from_v1(d)
-      actor = _dict(d["actor"], "actor")
-      actor_cls = _ACTORS.get(actor["type"])
-      if actor_cls is None:
-        raise _Malformed(f"unknown actor type {actor['type']!r}, expected one of {list(_ACTORS)}")
-      obs = _dict(d["observations"], "observations")
-      control = _dict(d["control"], "control")
-      clip = d["clip_actions"]
-      description = d["robot_description"]
-      if d["engine"] not in ("mjlab", "mujoco"):
-        raise _Malformed(f"engine must be mjlab or mujoco, got {d['engine']!r}")
-      if not isinstance(d["obs_normalization"], bool):
-        raise _Malformed(f"obs_normalization must be true or false, got {d['obs_normalization']!r}")
+      f = Fields(d)
+      actor = f.obj("actor")
+      obs, control, actions = f.obj("observations"), f.obj("control"), f.obj("actions")
+      obs_actor, init_from = obs.obj("actor"), f.obj("init_from")
       return cls(
-        stage=_str(d["stage"], "stage"),
-        robot=_str(d["robot"], "robot"),
-        robot_description=None if description is None else _str(description, "robot_description"),
-        actor=actor_cls.from_json(actor),
-        critic_hidden_dims=_ints(_dict(d["critic"], "critic")["hidden_dims"], "critic.hidden_dims"),
-        activation=_str(d["activation"], "activation"),
-        obs_normalization=d["obs_normalization"],
-        distribution=_dict(d["distribution"], "distribution"),
-        actor_obs_terms=_strs(_dict(obs["actor"], "observations.actor")["terms"], "terms"),
-        actor_obs_dims=_ints(obs["actor"]["dims"], "observations.actor.dims"),
-        critic_obs_dim=_int(obs["critic_dim"], "observations.critic_dim"),
-        action_dim=_int(_dict(d["actions"], "actions")["dim"], "actions.dim"),
-        action_joint_names=_strs(d["actions"]["joint_names"], "actions.joint_names"),
+        stage=f.text("stage"),
+        robot=f.text("robot"),
+        robot_description=f.text_or_none("robot_description"),
+        actor=_ACTORS[actor.choice("type", tuple(_ACTORS))].from_json(actor),
+        critic_hidden_dims=_dims(f.obj("critic"), "hidden_dims"),
+        activation=f.text("activation"),
+        obs_normalization=f.flag("obs_normalization"),
+        distribution=dict(f.obj("distribution").d),
+        actor_obs_terms=obs_actor.texts("terms"),
+        actor_obs_dims=_dims(obs_actor, "dims"),
+        critic_obs_dim=obs.integer("critic_dim", minimum=1),
+        action_dim=actions.integer("dim", minimum=1),
+        action_joint_names=actions.texts("joint_names"),
         control=ControlRate(
-          control_dt=_float(control["control_dt"], "control.control_dt"),
-          physics_dt=_float(control["physics_dt"], "control.physics_dt"),
-          decimation=_int(control["decimation"], "control.decimation"),
+          control_dt=control.number("control_dt"),
+          physics_dt=control.number("physics_dt"),
+          decimation=control.integer("decimation", minimum=1),
         ),
-        engine=d["engine"],
-        clip_actions=None if clip is None else _float(clip, "clip_actions"),
-        init_from={str(k): str(v) for k, v in _dict(d["init_from"], "init_from").items()},
-        deployment=_dict(d["deployment"], "deployment"),
+        engine=f.choice("engine", ("mjlab", "mujoco")),
+        clip_actions=f.number_or_none("clip_actions"),
+        init_from={k: init_from.text(k) for k in init_from.keys()},
+        deployment=dict(f.obj("deployment").d),
       )
-    except KeyError as e:
-      raise FastStairInputError(f"{source} lacks {e}: not a complete policy contract") from None
-    except ValueError as e:  # _Malformed, and the dataclasses' checks of the file's values
-      raise FastStairInputError(f"{source}: {e}") from None
 
   def write(self, stage_dir: Path) -> Path:
     """Write ``stage_dir/contract.json`` atomically and remove a legacy ``kind.json`` there
@@ -472,7 +444,7 @@ class PolicyContract:
         f"({DualExpertActor(hidden_dims=self.actor.hidden_dims)}), this contract has "
         f"{self.actor}"
       )
-    cfg = stairs_ppo_cfg(self.stage, self.robot, self.control.control_dt)
+    cfg = stairs_ppo_cfg(self.spec, self.robot, self.control.control_dt)
     for net, hidden in ((cfg.actor, self.actor.hidden_dims), (cfg.critic, self.critic_hidden_dims)):
       net.hidden_dims = tuple(hidden)
       net.activation = self.activation
@@ -484,10 +456,10 @@ class PolicyContract:
   # --- how training makes one --------------------------------------------------------------
   @classmethod
   def from_env(
-    cls, robot: RobotSpec, stage: Stage, env, agent_cfg, inits: Mapping[str, Path]
+    cls, robot: RobotSpec, spec: StageSpec, env, agent_cfg, inits: Mapping[str, Path]
   ) -> PolicyContract:
-    """The contract of `stage`'s checkpoints trained on `env` (a built ``ManagerBasedRlEnv``)
-    with `agent_cfg` (its PPO config), started from `inits`."""
+    """The contract of the checkpoints of stage `spec` trained on `env` (a built
+    ``ManagerBasedRlEnv``) with `agent_cfg` (its PPO config), started from `inits`."""
     from mjlab.rl.exporter_utils import get_base_metadata
 
     from faststair.engines import engine_of
@@ -514,12 +486,10 @@ class PolicyContract:
     )
     hidden = tuple(agent_cfg.actor.hidden_dims)
     actor: ActorSpec = (
-      DualExpertActor(hidden_dims=hidden)
-      if stage_spec(stage).fuses_experts
-      else MlpActor(hidden_dims=hidden)
+      DualExpertActor(hidden_dims=hidden) if spec.fuses_experts else MlpActor(hidden_dims=hidden)
     )
     return cls(
-      stage=stage,
+      stage=spec.name,
       robot=robot.name,
       robot_description=str(robot.description) if robot.description else None,
       actor=actor,
@@ -571,13 +541,16 @@ def _from_v1(d: dict) -> dict:
   from faststair.tasks.stages import canonical_stage
 
   try:
-    dep = dict(_dict(d["deployment"], "deployment"))
+    dep = dict(Fields({"deployment": d["deployment"]}).obj("deployment").d)
     actor = {"type": d["actor_class"], "hidden_dims": d["actor_hidden_dims"]}
     if d["actor_class"] == DualExpertActor.TAG:
       actor.update(switch=d["switch"], lora=d["lora"])
-    control_dt = _float(dep.pop("control_dt"), "deployment.control_dt")
-    physics_dt = _float(dep.pop("physics_dt"), "deployment.physics_dt")
-    decimation = dep.pop("decimation", round(control_dt / physics_dt))
+    control_dt, physics_dt = dep.pop("control_dt"), dep.pop("physics_dt")
+    rate = Fields({"control_dt": control_dt, "physics_dt": physics_dt}, "deployment")
+    control_dt, physics_dt = rate.number("control_dt"), rate.number("physics_dt")
+    if not (0 < control_dt < math.inf and 0 < physics_dt < math.inf):
+      raise FieldError(f"deployment's control_dt and physics_dt must be > 0, got {rate.d}")
+    decimation = dep.pop("decimation") if "decimation" in dep else round(control_dt / physics_dt)
     terms = d.get("actor_obs_terms") or dep.get("observation_names")
     dims = dep.pop("observation_dims")
     return {
@@ -598,8 +571,8 @@ def _from_v1(d: dict) -> dict:
       "init_from": d.get("init_from") or {},
       "deployment": dep,
     }
-  except KeyError as e:
-    raise _Malformed(
+  except KeyError as e:  # the version-1 fields the migration reads (a bug raises elsewhere)
+    raise FieldError(
       f"a {LEGACY_FORMAT} contract that lacks {e}, so it cannot be migrated"
     ) from None
 
@@ -617,21 +590,21 @@ def load_policy(checkpoint: Path, map_location: str = "cpu"):
   return actor.eval(), contract
 
 
-def contract_for_task(robot: RobotSpec, stage: Stage) -> PolicyContract:
-  """The contract `faststair train` would write for `stage` on `robot`, from a one-robot
+def contract_for_task(robot: RobotSpec, spec: StageSpec) -> PolicyContract:
+  """The contract `faststair train` would write for stage `spec` on `robot`, from a one-robot
   build of the task (seconds on a CPU): the real observation and action layout, without a
   training run (`faststair bench policy`, tests)."""
   from faststair.engines import make_env
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  cfg = stairs_env_cfg(robot, stage, play=True)
+  cfg = stairs_env_cfg(robot, spec, play=True)
   cfg.scene.num_envs = 1
   gen = cfg.scene.terrain.terrain_generator
   gen.num_rows = gen.num_cols = 1
   env = make_env(cfg, "cpu")
   try:
-    agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
-    return PolicyContract.from_env(robot, stage, env, agent_cfg, {})
+    agent_cfg = stairs_ppo_cfg(spec, robot.name, robot.control_dt)
+    return PolicyContract.from_env(robot, spec, env, agent_cfg, {})
   finally:
     env.close()

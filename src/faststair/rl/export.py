@@ -28,6 +28,7 @@ from faststair.rl.contract import (
   load_policy,
 )
 from faststair.robots.spec import RobotDescription
+from faststair.tasks.stages import StageSpec, recorded_stage
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 from faststair.utils.fields import FieldError, Fields, reading
 from faststair.utils.io import atomic_path
@@ -177,6 +178,11 @@ class PolicyMetadata:
   extra: Mapping[str, Any] = field(default_factory=dict)
   """Any other entry (a deployment field a newer mjlab adds), kept as the file has it."""
 
+  @property
+  def spec(self) -> StageSpec:
+    """The policy's stage (a renamed one by today's name)."""
+    return recorded_stage(self.stage)
+
   def __post_init__(self) -> None:
     terms = len(self.observation_layout)
     joints = len(self.joint_names)
@@ -200,10 +206,10 @@ class PolicyMetadata:
       per["action_scale"] = (self.action_scale, len(self.action_joint_names), "action joints")
     for name, (values, n, of) in per.items():
       if len(values) != n:
-        raise ValueError(f"{name} has {len(values)} entries for {n} {of}")
+        raise FieldError(f"{name} has {len(values)} entries for {n} {of}")
     unknown = sorted(set(self.action_joint_names) - set(self.joint_names))
     if unknown:
-      raise ValueError(f"action_joint_names {unknown} are not in joint_names")
+      raise FieldError(f"action_joint_names {unknown} are not in joint_names")
 
   @property
   def observation_dims(self) -> tuple[int, ...]:

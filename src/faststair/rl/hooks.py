@@ -1,6 +1,7 @@
 """The `RunnerHook`s `faststair train` runs: its progress rows and line, the wall-time budget
 (``--max-minutes``) and the per-checkpoint callback (a chunk's return). `faststair.rl.train`
-passes them to `FastStairRunner` in this order: progress, budget, checkpoint callback."""
+passes them to `FastStairRunner` in this order: progress, budget, checkpoint callback.
+`IterationPhases` times whole iterations by phase (`faststair bench env --ppo-iterations`)."""
 
 from __future__ import annotations
 
@@ -62,6 +63,8 @@ class ProgressHook(RunnerHook):
       time_out_ratio=(
         iteration.time_outs / iteration.episodes_ended if iteration.episodes_ended else math.nan
       ),
+      collect_s=round(iteration.collect_s, 4),
+      learn_s=round(iteration.learn_s, 4),
     )
     append_row(self.stage_dir / PROGRESS_FILE, row)
     line = progress_line(
@@ -127,3 +130,46 @@ def _nvml_used_mib(handle) -> float:
   import pynvml
 
   return pynvml.nvmlDeviceGetMemoryInfo(handle).used / 2**20
+
+
+class IterationPhases(RunnerHook):
+  """Every iteration's wall time by phase [s]: the runner's (`Iteration.phase_s`), the env
+  phase split by the MuJoCo C engine's own clocks (``sim.phase_s``: sync, physics, rays; the
+  rest of the env steps is ``env.managers``), ``checkpoint`` (the periodic save since the last
+  iteration, `FastStairRunner.last_save_s`) and ``other``: the wall time between this hook's
+  calls that no phase accounts for (rsl_rl's log, the other hooks), so each iteration's phases
+  sum to its wall time. Pass it last. The first iteration has neither (nothing before it is
+  timed) and `mean_ms` leaves it out. It records in the process it runs in: under several
+  GPUs each worker has its own copy, and the caller's stays empty."""
+
+  def __init__(self) -> None:
+    self.iterations: list[dict[str, float]] = []
+    self._last: float | None = None
+    self._saved = False
+
+  def on_iteration(self, runner: FastStairRunner, iteration: Iteration) -> None:
+    now = time.perf_counter()
+    split = dict(iteration.phase_s)
+    engine = getattr(runner.env.unwrapped.sim, "phase_s", None)
+    if engine is not None:
+      for k, v in engine.items():
+        split[f"env.{k}"] = v
+      split["env.managers"] = split["env"] - sum(engine.values())
+      engine.clear()
+    if self._last is not None:
+      split["checkpoint"] = runner.last_save_s if self._saved else 0.0
+      split["other"] = now - self._last - sum(iteration.phase_s.values()) - split["checkpoint"]
+    self.iterations.append(split)
+    self._last, self._saved = now, False
+
+  def on_checkpoint(self, runner: FastStairRunner, path: Path) -> None:
+    self._saved = True  # its duration is `runner.last_save_s` once the save returns
+
+  def mean_ms(self) -> dict[str, float]:
+    """The mean of every iteration but the first, by phase [ms] (a phase an iteration lacks
+    counts 0 there); an error with fewer than two iterations."""
+    later = self.iterations[1:]
+    if not later:
+      raise ValueError(f"IterationPhases: {len(self.iterations)} iteration(s), at least 2 needed")
+    keys = dict.fromkeys(k for i in later for k in i)
+    return {k: 1e3 * sum(i.get(k, 0.0) for i in later) / len(later) for k in keys}

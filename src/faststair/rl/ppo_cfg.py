@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 from mjlab.rl import RslRlModelCfg, RslRlOnPolicyRunnerCfg, RslRlPpoAlgorithmCfg
 
 from faststair.rl.precision import UpdatePrecision
-from faststair.tasks.stages import Stage, stage_spec
+from faststair.tasks.stages import PRETRAIN, StageSpec
 
 EXPERT_HIDDEN = (512, 256, 128)
 """Hidden layers of an expert (and of the stage-1 policy): mjlab's G1 velocity networks."""
@@ -52,18 +52,18 @@ REFERENCE_ROLLOUT_STEPS = 24
 
 
 def stairs_ppo_cfg(
-  stage: Stage = "pretrain", robot: str = "g1", control_dt: float = REFERENCE_CONTROL_DT
+  spec: StageSpec = PRETRAIN, robot: str = "g1", control_dt: float = REFERENCE_CONTROL_DT
 ) -> RslRlOnPolicyRunnerCfg:
-  """Asymmetric actor-critic PPO: the actor reads the deployable group, the critic the
-  privileged one (mjlab's default ``obs_groups``).
-
-  At another control period (Oli's 100 Hz) the rollout length and the discounts keep their
+  """The PPO config of the stage `spec`: asymmetric actor-critic PPO, the actor on the
+  deployable group, the critic on the privileged one (mjlab's default ``obs_groups``). At
+  another control period (Oli's 100 Hz) the rollout length and the discounts keep their
   horizons in seconds: steps per rollout 24 x 0.02 / dt, gamma^(dt / 0.02), lambda likewise
   (0.99 per 20 ms is a ~2 s horizon, at 100 Hz 0.99 per step would halve it). The four
   mini-batches stay four, so at 100 Hz each holds twice the samples: as many gradient steps
-  per iteration, half as many per second of experience.
-  """
-  spec = stage_spec(stage)
+  per iteration, half as many per second of experience."""
+  from faststair.rl.lora import DualExpertCritic, DualExpertModel, class_path
+  from faststair.rl.ppo import FastStairPPO
+
   ratio = control_dt / REFERENCE_CONTROL_DT
   hidden = DOUBLE_HIDDEN if spec.double_actor else EXPERT_HIDDEN
   cfg = RslRlOnPolicyRunnerCfg(
@@ -75,6 +75,7 @@ def stairs_ppo_cfg(
     ),
     critic=RslRlModelCfg(hidden_dims=EXPERT_HIDDEN, activation=ACTIVATION, obs_normalization=True),
     algorithm=FastStairPpoAlgorithmCfg(
+      class_name=class_path(FastStairPPO),
       value_loss_coef=1.0,
       use_clipped_value_loss=True,
       clip_param=0.2,
@@ -89,17 +90,13 @@ def stairs_ppo_cfg(
       desired_kl=0.01,
       max_grad_norm=1.0,
     ),
-    experiment_name=f"faststair_{robot}_{stage}",
+    experiment_name=f"faststair_{robot}_{spec.name}",
     logger="tensorboard",
     upload_model=False,
     save_interval=50,
     num_steps_per_env=round(REFERENCE_ROLLOUT_STEPS / ratio),
     max_iterations=20_000,
   )
-  from faststair.rl.lora import DualExpertCritic, DualExpertModel, class_path
-  from faststair.rl.ppo import FastStairPPO
-
-  cfg.algorithm.class_name = class_path(FastStairPPO)
   if spec.style_from_motions:
     from faststair.rl.amp_ppo import AmpSettings, FastStairAmpPPO
 
@@ -110,7 +107,6 @@ def stairs_ppo_cfg(
   if spec.fuses_experts:
     # The dual-expert models' defaults are the paper's: LoRA alpha 16, rank 8, switch on the
     # first observation column (the commanded v_x) at 0.8 m/s.
-
     cfg.actor.class_name = class_path(DualExpertModel)
     cfg.critic.class_name = class_path(DualExpertCritic)
   return cfg

@@ -51,15 +51,25 @@ class ProgressRow:
   time_out_ratio: float
   """The fraction of those that ended by the time-out, the rest by a termination (a fall):
   0 while every episode ends in a fall; NaN when none ended."""
+  collect_s: float
+  """This iteration's rollout wall time [s]: the policy's actions, the env steps and the
+  storage (rsl_rl's collection time; NaN in rows written before the column existed)."""
+  learn_s: float
+  """Its returns and update wall time [s] (rsl_rl's learning time; NaN likewise)."""
 
   @classmethod
   def columns(cls) -> list[str]:
     return [f.name for f in fields(cls)]
 
 
-LEGACY_COLUMNS = ProgressRow.columns()[:-2]
-"""The header of progress files written before the termination columns: read with NaN there,
-and rewritten with the full header by the next `restart_at`."""
+_COLUMNS = ProgressRow.columns()
+LEGACY_COLUMNS = {
+  tuple(_COLUMNS[:-4]): _COLUMNS[-4:],
+  tuple(_COLUMNS[:-2]): _COLUMNS[-2:],
+}
+"""The headers of progress files written before the termination columns and before the
+collect and learn times, each with the columns it lacks: those are read as NaN, and the file is
+rewritten with the full header by the next `restart_at`."""
 
 
 def append_row(path: Path, row: ProgressRow) -> None:
@@ -81,7 +91,8 @@ def restart_at(path: Path, iteration: int) -> None:
     return
   rows = read_progress(path)
   with path.open(newline="") as f:
-    legacy = next(csv.reader(f), None) == LEGACY_COLUMNS
+    header = next(csv.reader(f), None)
+  legacy = header is not None and tuple(header) in LEGACY_COLUMNS
   if legacy or (rows and rows[-1].iteration >= iteration):
     # (A legacy file gets the full header before rows with the new columns are appended.)
     write_progress(path, [r for r in rows if r.iteration < iteration])
@@ -103,8 +114,8 @@ def read_progress(path: Path) -> list[ProgressRow]:
     raise InputFileNotFound(f"no training progress at {path}")
   with path.open(newline="") as f:
     reader = csv.DictReader(f)
-    legacy = reader.fieldnames == LEGACY_COLUMNS
-    if reader.fieldnames != ProgressRow.columns() and not legacy:
+    missing = LEGACY_COLUMNS.get(tuple(reader.fieldnames or ()), ())
+    if reader.fieldnames != ProgressRow.columns() and not missing:
       raise FastStairInputError(
         f"{path}: columns {reader.fieldnames} are not a FastStair progress file's "
         f"{ProgressRow.columns()}"
@@ -115,8 +126,7 @@ def read_progress(path: Path) -> list[ProgressRow]:
     for line, r in enumerate(reader, start=2):
       try:
         values = {k: conv[types[k]](v) for k, v in r.items()}
-        if legacy:
-          values |= {"episodes_ended": math.nan, "time_out_ratio": math.nan}
+        values |= dict.fromkeys(missing, math.nan)
         rows.append(ProgressRow(**values))
       except (TypeError, ValueError) as e:  # a cut-short or hand-edited row
         raise FastStairInputError(f"{path}, line {line}: a malformed row ({e})") from None

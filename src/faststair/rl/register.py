@@ -35,7 +35,7 @@ def register_all() -> None:
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.rl.runner import FastStairRunner
   from faststair.robots.registry import ROBOTS
-  from faststair.tasks.stages import BASELINES, STAGES
+  from faststair.tasks.stages import STAGE_SPECS
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   known = set(list_tasks())
@@ -49,13 +49,14 @@ def register_all() -> None:
       rl.experiment_name = f"{robot_name}_velocity"
       train, play = robot.velocity_env_cfg(False), robot.velocity_env_cfg(True)
       register_mjlab_task(robot.velocity_task_id, train, play, rl, VelocityOnPolicyRunner)
-    for stage in STAGES + BASELINES:
-      if task_id(stage, robot_name) in known:
+    for spec in STAGE_SPECS.values():
+      if task_id(spec.name, robot_name) in known:
         continue
-      train, play = stairs_env_cfg(robot, stage), stairs_env_cfg(robot, stage, play=True)
-      rl = stairs_ppo_cfg(stage, robot_name, robot.control_dt)
-      register_mjlab_task(task_id(stage, robot_name), train, play, rl, FastStairRunner)
-      register_mjlab_task(task_id(stage, robot_name, play=True), play, play, rl, FastStairRunner)
+      train, play = stairs_env_cfg(robot, spec), stairs_env_cfg(robot, spec, play=True)
+      rl = stairs_ppo_cfg(spec, robot_name, robot.control_dt)
+      register_mjlab_task(task_id(spec.name, robot_name), train, play, rl, FastStairRunner)
+      play_id = task_id(spec.name, robot_name, play=True)
+      register_mjlab_task(play_id, play, play, rl, FastStairRunner)
 
 
 def _faststair_mid_import() -> bool:

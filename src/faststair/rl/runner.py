@@ -12,8 +12,8 @@ import errno
 import os
 import shutil
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import torch
@@ -42,6 +42,9 @@ class Iteration:
   """Wall time of the rollout [s]."""
   learn_s: float
   """Wall time of the returns and the update [s]."""
+  phase_s: Mapping[str, float] = field(default_factory=dict)
+  """The iteration's wall time by phase [s]: ``act``, ``env``, ``storage`` (the rollout's,
+  summed over its steps: collect_s is their sum), ``returns`` and ``update`` (learn_s)."""
   env_steps: int
   """Env steps this iteration collected, over every GPU worker."""
   loss: dict
@@ -114,44 +117,17 @@ class FastStairRunner(MjlabOnPolicyRunner):
     class docstring). rsl_rl's loop has no hook of its own; rsl-rl-lib is pinned to 5.4 in
     pyproject.toml, and tests/rl/test_runner.py compares this loop's rollout with rsl_rl's."""
     env, alg, cfg = self.env, self.alg, self.cfg
-    if init_at_random_ep_len:
-      env.episode_length_buf = torch.randint_like(
-        env.episode_length_buf, high=int(env.max_episode_length)
-      )
-    obs = env.get_observations().to(self.device)
-    alg.train_mode()
-    if self.is_distributed:
-      alg.broadcast_parameters()
-    with quiet_stdout(not self.verbose):
-      self.logger.init_logging_writer()
-    rnd = bool(cfg["algorithm"]["rnd_cfg"])
+    obs = self._begin(init_at_random_ep_len)
     start_it = self.current_learning_iteration
     total_it = start_it + num_learning_iterations
     self.stopped_at = None
     for it in range(start_it, total_it):
-      start = time.time()
-      ended = torch.zeros((), dtype=torch.long, device=self.device)
-      time_outs = torch.zeros((), dtype=torch.long, device=self.device)
-      with torch.inference_mode():
-        for _ in range(cfg["num_steps_per_env"]):
-          actions = alg.act(obs)
-          obs, rewards, dones, extras = env.step(actions.to(env.device))
-          if cfg.get("check_for_nan", True):
-            check_nan(obs, rewards, dones)
-          obs, rewards = obs.to(self.device), rewards.to(self.device)
-          dones = dones.to(self.device)
-          alg.process_env_step(obs, rewards, dones, extras)
-          intrinsic = alg.intrinsic_rewards if rnd else None
-          self.logger.process_env_step(rewards, dones, extras, intrinsic)
-          # Counted on the device, read once per iteration (no host sync per step).
-          ended += (dones > 0).sum()
-          if "time_outs" in extras:
-            time_outs += (extras["time_outs"].to(self.device) > 0).sum()
-        collect_s = time.time() - start
-        start = time.time()
-        alg.compute_returns(obs)
+      obs, ended, time_outs, phase_s = self._rollout(obs)
+      started = time.perf_counter()
       loss = alg.update()
-      learn_s = time.time() - start
+      phase_s["update"] = time.perf_counter() - started
+      collect_s = phase_s["act"] + phase_s["env"] + phase_s["storage"]
+      learn_s = phase_s["returns"] + phase_s["update"]
       self.current_learning_iteration = it
       steps = cfg["num_steps_per_env"] * env.num_envs * self.gpu_world_size
       self.env_steps += steps
@@ -166,7 +142,7 @@ class FastStairRunner(MjlabOnPolicyRunner):
           loss_dict=loss,
           learning_rate=alg.learning_rate,
           action_std=alg.get_policy().output_std,
-          rnd_weight=alg.rnd.weight if rnd else None,
+          rnd_weight=alg.rnd.weight if cfg["algorithm"]["rnd_cfg"] else None,
         )
       done = Iteration(
         it=it,
@@ -174,6 +150,7 @@ class FastStairRunner(MjlabOnPolicyRunner):
         total_it=total_it,
         collect_s=collect_s,
         learn_s=learn_s,
+        phase_s=phase_s,
         env_steps=steps,
         loss=dict(loss),
         learning_rate=float(alg.learning_rate),
@@ -191,6 +168,60 @@ class FastStairRunner(MjlabOnPolicyRunner):
       if self._saved_it != self.current_learning_iteration:
         self.save(self._checkpoint_path(self.current_learning_iteration))
       self.logger.stop_logging_writer()
+
+  def _begin(self, init_at_random_ep_len: bool) -> torch.Tensor:
+    """rsl_rl's set-up before the first iteration; returns the first observation."""
+    env = self.env
+    if init_at_random_ep_len:
+      env.episode_length_buf = torch.randint_like(
+        env.episode_length_buf, high=int(env.max_episode_length)
+      )
+    obs = env.get_observations().to(self.device)
+    self.alg.train_mode()
+    if self.is_distributed:
+      self.alg.broadcast_parameters()
+    with quiet_stdout(not self.verbose):
+      self.logger.init_logging_writer()
+    return obs
+
+  def _rollout(self, obs: torch.Tensor):
+    """One iteration's rollout and returns, rsl_rl's order: per step the policy's action, the
+    env step, then the storage (the NaN check, the transition, the logger's episode sums).
+    Returns the last observation, the episodes ended and timed out (counted on the device, read
+    once per iteration: no host sync per step) and the wall time of each phase [s] (``act``,
+    ``env``, ``storage``, ``returns``; host time, so on a GPU a phase is charged for the
+    kernels it waits on rather than those it launches)."""
+    env, alg, cfg = self.env, self.alg, self.cfg
+    rnd = bool(cfg["algorithm"]["rnd_cfg"])
+    phase_s = dict.fromkeys(("act", "env", "storage", "returns"), 0.0)
+    ended = torch.zeros((), dtype=torch.long, device=self.device)
+    time_outs = torch.zeros((), dtype=torch.long, device=self.device)
+    clock = time.perf_counter
+    with torch.inference_mode():
+      for _ in range(cfg["num_steps_per_env"]):
+        t0 = clock()
+        actions = alg.act(obs)
+        t1 = clock()
+        obs, rewards, dones, extras = env.step(actions.to(env.device))
+        t2 = clock()
+        if cfg.get("check_for_nan", True):
+          check_nan(obs, rewards, dones)
+        obs, rewards = obs.to(self.device), rewards.to(self.device)
+        dones = dones.to(self.device)
+        alg.process_env_step(obs, rewards, dones, extras)
+        intrinsic = alg.intrinsic_rewards if rnd else None
+        self.logger.process_env_step(rewards, dones, extras, intrinsic)
+        ended += (dones > 0).sum()
+        if "time_outs" in extras:
+          time_outs += (extras["time_outs"].to(self.device) > 0).sum()
+        t3 = clock()
+        phase_s["act"] += t1 - t0
+        phase_s["env"] += t2 - t1
+        phase_s["storage"] += t3 - t2
+      t0 = clock()
+      alg.compute_returns(obs)
+      phase_s["returns"] = clock() - t0
+    return obs, ended, time_outs, phase_s
 
   def _checkpoint_path(self, it: int) -> str:
     return os.path.join(self.logger.log_dir, f"model_{it}.pt")

@@ -47,7 +47,7 @@ class TowerOutcome:
 
   def __post_init__(self) -> None:
     if self.reached_top != (self.time_to_top_s is not None):
-      raise ValueError(
+      raise FieldError(
         f"reached_top is {self.reached_top}, but time_to_top_s is {self.time_to_top_s}"
       )
 
@@ -113,9 +113,9 @@ class Sim2SimResult:
   def __post_init__(self) -> None:
     want = StairsOutcome if self.scene == "stairs15" else TowerOutcome
     if not isinstance(self.outcome, want):
-      raise ValueError(f"a {self.scene} result has a {type(self.outcome).__name__}")
+      raise FieldError(f"a {self.scene} result has a {type(self.outcome).__name__}")
     if (self.perception == "camera") != (self.map_quality is not None):
-      raise ValueError(
+      raise FieldError(
         f"map_rmse_m, map_coverage and perception_ms_mean are written with the camera's "
         f"perception and only then; this run's is {self.perception}"
       )

@@ -161,6 +161,22 @@ def twin_name(name: str, sides: tuple[str, str] = (LEFT, RIGHT)) -> str:
   return name
 
 
+def _hinge_ids(model: mujoco.MjModel, names: Sequence[str], prefix: str) -> list[int]:
+  """The joint ids of ``prefix + name`` for each of `names`; a ValueError where one is missing
+  or is no hinge."""
+  import mujoco
+
+  ids = []
+  for n in names:
+    jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + n)
+    if jid < 0:
+      raise ValueError(f"joint_mirror_from_model: the model has no joint {prefix + n!r}")
+    if model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
+      raise ValueError(f"joint_mirror_from_model: joint {n!r} is not a hinge")
+    ids.append(jid)
+  return ids
+
+
 def joint_mirror_from_model(
   model: mujoco.MjModel,
   joint_names: Sequence[str] | None = None,
@@ -189,14 +205,7 @@ def joint_mirror_from_model(
   names = tuple(joint_names)
   if len(set(names)) != len(names):
     raise ValueError(f"joint_mirror_from_model: repeated joint names in {names}")
-  ids = []
-  for n in names:
-    jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + n)
-    if jid < 0:
-      raise ValueError(f"joint_mirror_from_model: the model has no joint {prefix + n!r}")
-    if model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
-      raise ValueError(f"joint_mirror_from_model: joint {n!r} is not a hinge")
-    ids.append(jid)
+  ids = _hinge_ids(model, names, prefix)
   index = {n: i for i, n in enumerate(names)}
   perm = []
   for n in names:

@@ -13,11 +13,12 @@ the dual-expert actor (frozen, adapters at zero) and its critic (see `_init_fuse
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from faststair.engines import EngineOption, ThreadsOption, check_threads, make_env, resolve_engine
+from faststair.engines import check_threads, make_env, resolve_engine
 from faststair.rl.checkpoints import (
   Checkpoint,
   latest_checkpoint,
@@ -32,66 +33,39 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
-from faststair.rl.ppo_settings import PpoSettings
-from faststair.rl.precision import UpdatePrecision, check_update_precision
+from faststair.rl.precision import check_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
-from faststair.robots import RobotDescription, robot_spec
+from faststair.rl.run_options import EnvCount, RunDir, RunOptions
+from faststair.robots import robot_spec
 from faststair.tasks.stages import (
+  AMP,
+  BASELINE,
+  EXPERT_HIGH,
+  EXPERT_LOW,
+  LORA,
+  PRETRAIN,
+  STAGE1_ONLY,
   Stage,
-  check_disturbance_scale,
-  check_gait_contact_weight,
-  stage_spec,
+  StageSpec,
 )
-from faststair.tasks.walk_levers import WalkLevers
 from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.lock import run_dir_lock
 
+if TYPE_CHECKING:
+  from faststair.rl.runner import RunnerHook
+  from faststair.robots.spec import RobotSpec
+
 
 @dataclass(kw_only=True)
-class TrainArgs:
-  """Options shared by every training stage."""
+class TrainArgs(RunOptions, RunDir, EnvCount):
+  """Options shared by every training stage: the run's (`RunOptions`, the envs, the run
+  directory) and these."""
 
-  num_envs: int = 4096
-  """Parallel environments (the paper: 4096)."""
   iterations: int = 3000
   """Total PPO iterations of this stage (24 env steps each); with --resume, the total."""
-  device: str = "auto"
-  """cpu, cuda, cuda:N, or auto (cuda when available)."""
-  engine: EngineOption = "auto"
-  threads: ThreadsOption = None
-  run_dir: Path = Path("runs/faststair")
-  """Run directory; this stage writes RUN_DIR/<stage>/."""
   resume: bool = False
   """Continue from the newest checkpoint in RUN_DIR/<stage>/."""
-  robot: str = "g1"
-  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
-  robot_description: RobotDescription = None
-  seed: int = 42
-  init_std: float | None = None
-  """Initial action std of a fresh actor (None: the recipe's 1.0). A resume keeps the
-  checkpoint's."""
-  output_init_gain: float = 1.0
-  """Scale of a fresh actor's last-layer weights (bias zeroed when not 1): 0.01 starts the
-  policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
-  disturbance_scale: float = 1.0
-  """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). 1 is the recipe's
-  (mjlab's kicks, FastStair's impulses); less is a lever for small sample budgets
-  (docs/learning.md). A run option: a resume may change it, and the resolved env config
-  records it."""
-  gait_contact_weight: float = 0.0
-  """Weight of the gait-contact reward (each foot's ground contact against the gait clock,
-  `gait_contact_phase_match`), in [0, 10]; 0 (the recipe) leaves the term out. Not a Table I
-  term: a lever for a policy that stands instead of stepping (docs/learning.md). A run option:
-  a resume may change it, and the resolved env config records it."""
-  walk: WalkLevers = WalkLevers()
-  """Task levers of the walking protocol (run options, each off by default: the recipe;
-  docs/learning.md)."""
-  update_precision: UpdatePrecision = "fp32"
-  """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
-  weights stay fp32). A run option, not part of the policy: a resume may change it."""
-  ppo: PpoSettings = PpoSettings()
-  """PPO settings that differ from the recipe's (run options: a resume may change them)."""
   save_interval: int = 50
   """Iterations between checkpoints (the final one is always written)."""
   gpu_ids: GpuIds = "auto"
@@ -101,8 +75,6 @@ class TrainArgs:
   max_minutes: float | None = None
   """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
   before the next iteration would overrun it; ``--resume`` continues it in the next job."""
-  verbose: bool = False
-  """Also print mjlab's and rsl_rl's output: manager tables, networks, a block per iteration."""
 
   def check_stage_inputs(self) -> None:
     """The options a stage adds to these, checked before anything is built (none here)."""
@@ -116,7 +88,7 @@ class TrainPretrainArgs(TrainArgs):
   """Stage 1: the safety-first base policy (heavy foothold reward, Table I column 1)."""
 
   def run(self) -> Path:
-    return train_stage("pretrain", self)
+    return train_stage(PRETRAIN, self)
 
 
 @dataclass(kw_only=True)
@@ -127,7 +99,7 @@ class TrainExpertLowArgs(TrainArgs):
   """Stage-1 (pretrain) checkpoint to start from."""
 
   def run(self) -> Path:
-    return train_stage("expert-low", self, {"pretrain": self.init})
+    return train_stage(EXPERT_LOW, self, {"pretrain": self.init})
 
 
 @dataclass(kw_only=True)
@@ -138,7 +110,7 @@ class TrainExpertHighArgs(TrainArgs):
   """Stage-1 (pretrain) checkpoint to start from."""
 
   def run(self) -> Path:
-    return train_stage("expert-high", self, {"pretrain": self.init})
+    return train_stage(EXPERT_HIGH, self, {"pretrain": self.init})
 
 
 @dataclass(kw_only=True)
@@ -151,7 +123,7 @@ class TrainLoraArgs(TrainArgs):
   """High-speed expert checkpoint."""
 
   def run(self) -> Path:
-    return train_stage("lora", self, {"expert-low": self.low, "expert-high": self.high})
+    return train_stage(LORA, self, {"expert-low": self.low, "expert-high": self.high})
 
 
 @dataclass(kw_only=True)
@@ -159,7 +131,7 @@ class TrainBaselineArgs(TrainArgs):
   """Baseline (Sec. IV-E): no foothold guidance, 2x parameters, full speed range."""
 
   def run(self) -> Path:
-    return train_stage("baseline", self)
+    return train_stage(BASELINE, self)
 
 
 @dataclass(kw_only=True)
@@ -167,7 +139,7 @@ class TrainStage1OnlyArgs(TrainArgs):
   """Ablation (Sec. IV-E): stage 1 only, 2x parameters, full speed range."""
 
   def run(self) -> Path:
-    return train_stage("stage1-only", self)
+    return train_stage(STAGE1_ONLY, self)
 
 
 @dataclass(kw_only=True)
@@ -199,7 +171,7 @@ class TrainAmpArgs(TrainArgs):
     ).to_dict()
 
   def run(self) -> Path:
-    return train_stage("amp", self)
+    return train_stage(AMP, self)
 
 
 def _remove_orphans(stage_dir: Path) -> None:
@@ -211,18 +183,23 @@ def _remove_orphans(stage_dir: Path) -> None:
 
 
 def train_stage(
-  stage: Stage,
+  spec: StageSpec,
   args: TrainArgs,
   inits: dict[str, Path] | None = None,
   *,
   started: float | None = None,
   on_checkpoint: Callable[[Path], None] | None = None,
+  hooks: Sequence[RunnerHook] = (),
 ) -> Path:
-  """Train `stage` (initialised from `inits`, stage -> checkpoint); returns the final checkpoint.
+  """Train the stage `spec` (initialised from `inits`, stage name -> checkpoint); returns the
+  final checkpoint. The stage is resolved once, by the caller (``faststair.tasks.stages``'
+  specs, or a name's from `stage_spec`), and handed down typed to the task, PPO and contract.
 
   `started` (``time.monotonic()``) is when the ``--max-minutes`` budget began: this process's
   start, or the launcher's for a torchrunx worker. `on_checkpoint` is called with each
-  checkpoint rank 0 has written (a GPU chunk refreshes its return with it)."""
+  checkpoint rank 0 has written (a GPU chunk refreshes its return with it). `hooks` run after
+  training's own (`faststair.rl.hooks`), in every worker (`faststair bench env` times whole
+  iterations with one)."""
   started = process_started_monotonic() if started is None else started
   _, _, world = worker_rank()
   inits = dict(inits or {})
@@ -236,34 +213,37 @@ def train_stage(
     warning = check_update_precision(args.update_precision, plan.device if plan else "cuda")
     if warning:
       print(f"[faststair] warning: {warning}", flush=True)
-  stage_dir = (args.run_dir / stage).resolve()
-  checked = _check_inputs(stage, args, inits, stage_dir)
+  stage_dir = (args.run_dir / spec.name).resolve()
+  checked = _check_inputs(spec, args, inits, stage_dir)
   # One writer per stage directory, taken by the launching process (held over a torchrunx
   # launch too, whose workers then need none).
   with run_dir_lock(stage_dir) if world == 1 else contextlib.nullcontext():
     if plan is not None and plan.workers > 1:
-      return launch_workers(plan, _train_worker, stage, args, inits, started, on_checkpoint)
-    return _train_stage(stage, args, inits, stage_dir, plan, started, checked, on_checkpoint)
+      return launch_workers(
+        plan, _train_worker, spec, args, inits, started, on_checkpoint, tuple(hooks)
+      )
+    return _train_stage(spec, args, inits, stage_dir, plan, started, checked, on_checkpoint, hooks)
 
 
-def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_dir: Path):
+@dataclass(frozen=True)
+class _Checked:
+  """What `_check_inputs` resolved: the robot and the contracts of the inits (by stage)."""
+
+  robot: RobotSpec
+  init_contracts: dict[str, PolicyContract]
+
+
+def _check_inputs(
+  spec: StageSpec, args: TrainArgs, inits: dict[str, Path], stage_dir: Path
+) -> _Checked:
   """Everything checkable before the stage directory is touched: the options, the run
   directory's path, the robot and each init (contract, rate, loadability, weights vs contract)."""
   from faststair.utils.checks import require_dir_path
 
-  spec = stage_spec(stage)
+  stage = spec.name
   if args.max_minutes is not None and not args.max_minutes > 0:
     raise FastStairInputError(f"--max-minutes must be > 0, got {args.max_minutes}")
-  for option, value in (
-    ("--init-std", args.init_std),
-    ("--output-init-gain", args.output_init_gain),
-  ):
-    if value is not None and not 0 < value <= 10:
-      raise FastStairInputError(f"{option} must be in (0, 10], got {value}")
-  check_disturbance_scale(args.disturbance_scale)
-  check_gait_contact_weight(args.gait_contact_weight)
-  args.walk.check_inputs()
-  args.ppo.check()
+  args.check()
   args.check_stage_inputs()
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
     raise FastStairInputError(
@@ -288,23 +268,29 @@ def _check_inputs(stage: Stage, args: TrainArgs, inits: dict[str, Path], stage_d
     init_contracts[s] = contract
   if spec.fuses_experts:
     _check_experts_match(init_contracts)
-  return spec, robot, init_contracts
+  return _Checked(robot=robot, init_contracts=init_contracts)
 
 
 def _train_stage(
-  stage: Stage,
+  spec: StageSpec,
   args: TrainArgs,
   inits: dict[str, Path],
   stage_dir: Path,
   plan: LaunchPlan | None,
   started: float,
-  checked: tuple,
+  checked: _Checked,
   on_checkpoint: Callable[[Path], None] | None = None,
+  extra_hooks: Sequence[RunnerHook] = (),
 ) -> Path:
-  """One process's training of `stage`: where it resumes, its configs, its env, its runner
-  and hooks, then rsl_rl's loop. Returns the final checkpoint (rank 0) or `stage_dir`."""
+  """One process's training of the stage `spec`: where it resumes, its configs, its env, its
+  runner and hooks, then rsl_rl's loop. Returns the final checkpoint (rank 0) or `stage_dir`."""
+  from mjlab.rl import RslRlVecEnvWrapper
+
+  from faststair.rl.hooks import BudgetHook, CheckpointCallback, ProgressHook
+  from faststair.rl.runner import FastStairRunner
+
+  stage, robot = spec.name, checked.robot
   rank, local_rank, _ = worker_rank()
-  spec, robot, init_contracts = checked
   device = plan.device if plan is not None else f"cuda:{local_rank}"
   engine = resolve_engine(args.engine, device)
   if rank == 0:
@@ -314,13 +300,7 @@ def _train_stage(
   if start_iter >= args.iterations:
     print(f"[faststair] {stage}: {start_iter} of {args.iterations} iterations already done")
     return previous.path
-  env_cfg, agent_cfg = _stage_cfgs(stage, args, robot, resumed, init_contracts, inits, start_iter)
-
-  from mjlab.rl import RslRlVecEnvWrapper
-
-  from faststair.rl.hooks import BudgetHook, CheckpointCallback, ProgressHook
-  from faststair.rl.runner import FastStairRunner
-
+  env_cfg, agent_cfg = _stage_cfgs(spec, args, checked, resumed, inits, start_iter)
   if rank == 0:
     print(
       f"[faststair] {stage}: building {args.num_envs} envs on {device} ({engine} engine) ...",
@@ -328,28 +308,20 @@ def _train_stage(
     )
   env = make_env(env_cfg, device, engine=engine, threads=args.threads, verbose=args.verbose)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
-  _write_run_files(stage, robot, stage_dir, env, env_cfg, agent_cfg, inits, init_contracts)
+  _write_run_files(spec, checked, stage_dir, env, env_cfg, agent_cfg, inits)
   budget = BudgetHook(started, 60.0 * args.max_minutes) if args.max_minutes is not None else None
-  hooks = [ProgressHook(env, stage_dir, stage)]
-  hooks += [budget] if budget is not None else []
+  hooks = [ProgressHook(env, stage_dir, stage), *([budget] if budget is not None else [])]
   hooks += [CheckpointCallback(on_checkpoint)] if on_checkpoint is not None and rank == 0 else []
   runner = FastStairRunner(
-    vec_env, asdict(agent_cfg), str(stage_dir), device, verbose=args.verbose, hooks=hooks
-  )
-  _initialise(runner, stage, args, inits, previous if start_iter else None, device)
-  if args.ppo.learning_rate is not None:
-    # A resume restored its checkpoint's adapted rate: the rate asked for replaces it.
-    runner.alg.set_learning_rate(args.ppo.learning_rate)
+    vec_env, asdict(agent_cfg), str(stage_dir), device, verbose=args.verbose,
+    hooks=[*hooks, *extra_hooks],
+  )  # fmt: skip
+  _initialise(runner, spec, args, inits, previous if start_iter else None, device)
   if rank == 0:
     restart_at(stage_dir / PROGRESS_FILE, start_iter)
   runner.learn(num_learning_iterations=args.iterations - start_iter, init_at_random_ep_len=True)
   if runner.stopped_at is not None and budget is not None:
-    print(
-      f"[faststair] {stage}: --max-minutes {args.max_minutes:g} reached after iteration "
-      f"{runner.stopped_at} ({budget.elapsed_s:.0f} s); wrote model_{runner.stopped_at}.pt, "
-      "continue with --resume",
-      flush=True,
-    )
+    _say_budget_stop(stage, args, runner.stopped_at, budget.elapsed_s)
   env.close()
   if rank != 0:
     return stage_dir  # rank 0 writes the checkpoints (and returns the final one)
@@ -357,6 +329,14 @@ def _train_stage(
   assert final is not None
   print(f"[faststair] {stage}: final checkpoint {final.path}")
   return final.path
+
+
+def _say_budget_stop(stage: str, args: TrainArgs, stopped_at: int, elapsed_s: float) -> None:
+  print(
+    f"[faststair] {stage}: --max-minutes {args.max_minutes:g} reached after iteration "
+    f"{stopped_at} ({elapsed_s:.0f} s); wrote model_{stopped_at}.pt, continue with --resume",
+    flush=True,
+  )
 
 
 def _resume_point(
@@ -386,15 +366,15 @@ def _resume_point(
 
 
 def _stage_cfgs(
-  stage: Stage,
+  spec: StageSpec,
   args: TrainArgs,
-  robot,
+  checked: _Checked,
   resumed: PolicyContract | None,
-  init_contracts: dict[str, PolicyContract],
   inits: dict[str, Path],
   start_iter: int,
 ):
-  """The env and PPO configs of this process's run of `stage` (resolved: both are dumped)."""
+  """The env and PPO configs of this process's run of the stage `spec` (resolved: both are
+  dumped)."""
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.tasks.stairs_env_cfg import (
     add_gait_contact_reward,
@@ -403,7 +383,8 @@ def _stage_cfgs(
   )
 
   rank, _, _ = worker_rank()
-  env_cfg = scale_disturbances(stairs_env_cfg(robot, stage), args.disturbance_scale)
+  robot = checked.robot
+  env_cfg = scale_disturbances(stairs_env_cfg(robot, spec), args.disturbance_scale)
   env_cfg = add_gait_contact_reward(env_cfg, args.gait_contact_weight)
   env_cfg = args.walk.apply(env_cfg)
   env_cfg.scene.num_envs = args.num_envs
@@ -414,10 +395,10 @@ def _stage_cfgs(
     # The networks the checkpoint holds, whatever today's defaults are.
     agent_cfg = resumed.runner_cfg()
   else:
-    agent_cfg = stairs_ppo_cfg(stage, robot.name, robot.control_dt)
-    if stage_spec(stage).fuses_experts:
+    agent_cfg = stairs_ppo_cfg(spec, robot.name, robot.control_dt)
+    if spec.fuses_experts:
       # Each branch is an expert: the experts' own networks.
-      low = init_contracts[stage_spec(stage).init_from[0]]
+      low = checked.init_contracts[spec.init_from[0]]
       agent_cfg.actor.hidden_dims = tuple(low.actor.hidden_dims)
       agent_cfg.critic.hidden_dims = tuple(low.critic_hidden_dims)
   if resumed is None and not inits and args.init_std is not None:
@@ -435,14 +416,13 @@ def _stage_cfgs(
 
 
 def _write_run_files(
-  stage: Stage,
-  robot,
+  spec: StageSpec,
+  checked: _Checked,
   stage_dir: Path,
   env,
   env_cfg,
   agent_cfg,
   inits: dict[str, Path],
-  init_contracts: dict[str, PolicyContract],
 ) -> None:
   """The resolved configs (``params/env.yaml``, ``params/agent.yaml``) and the stage's
   `PolicyContract`, once the env tells the observation layout (rank 0 writes). An init whose
@@ -450,8 +430,8 @@ def _write_run_files(
   from mjlab.utils.os import dump_yaml
 
   rank, _, _ = worker_rank()
-  contract = PolicyContract.from_env(robot, stage, env, agent_cfg, inits)
-  for s, c in init_contracts.items():
+  contract = PolicyContract.from_env(checked.robot, spec, env, agent_cfg, inits)
+  for s, c in checked.init_contracts.items():
     if (c.actor_obs_layout, c.action_dim) != (contract.actor_obs_layout, contract.action_dim):
       raise FastStairInputError(
         f"{inits[s]} has actor observations {c.actor_obs_layout} and {c.action_dim} actions, "
@@ -465,14 +445,14 @@ def _write_run_files(
 
 
 def _initialise(
-  runner, stage: Stage, args: TrainArgs, inits: dict[str, Path], previous, device: str
+  runner, spec: StageSpec, args: TrainArgs, inits: dict[str, Path], previous, device: str
 ) -> None:
   """The runner's starting weights: the checkpoint it resumes (`previous`), else the fused
   experts (stage 3), else the stage it starts from (stage 2), else a fresh actor (its output
-  layer shrunk by ``--output-init-gain``)."""
+  layer shrunk by ``--output-init-gain``); then ``--ppo.learning-rate``, where given."""
   from faststair.rl.ppo_cfg import shrink_actor_output
 
-  spec = stage_spec(stage)
+  stage = spec.name
   if previous is not None:
     print(f"[faststair] resuming {stage} from {previous.path}")
     runner.load(str(previous.path), state=previous.loaded().state)
@@ -485,12 +465,17 @@ def _initialise(
     runner.load(str(path), load_cfg={"actor": True, "critic": True}, map_location=device)
   elif args.output_init_gain != 1.0:
     shrink_actor_output(runner.alg.actor, args.output_init_gain)
+  if args.ppo.learning_rate is not None:
+    # A resume restored its checkpoint's adapted rate: the rate asked for replaces it.
+    runner.alg.set_learning_rate(args.ppo.learning_rate)
 
 
-def _train_worker(stage: Stage, args: TrainArgs, inits, started: float, on_checkpoint) -> Path:
+def _train_worker(
+  spec: StageSpec, args: TrainArgs, inits, started: float, on_checkpoint, hooks
+) -> Path:
   """One torchrunx worker: the same stage on ``cuda:LOCAL_RANK``, the budget counted from the
   launcher's start."""
-  return train_stage(stage, args, inits, started=started, on_checkpoint=on_checkpoint)
+  return train_stage(spec, args, inits, started=started, on_checkpoint=on_checkpoint, hooks=hooks)
 
 
 def _recorded_description(args: TrainArgs, stage_dir: Path, inits: dict[str, Path]) -> str | None:

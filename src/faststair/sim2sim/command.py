@@ -68,12 +68,11 @@ def _warn_untrained(args: Sim2SimArgs, meta: PolicyMetadata) -> None:
   """One line for a legal command outside what the policy was trained on (its stage's
   forward-speed band, the task's gait-frequency range)."""
   from faststair.tasks.mdp.foothold_command import FootholdCommandCfg
-  from faststair.tasks.stages import canonical_stage, stage_spec
   from faststair.utils.checks import warn_outside
 
-  stage = canonical_stage(meta.stage)  # an older export's name too
-  band = stage_spec(stage).lin_vel_x
-  warn_outside("--max-speed", args.max_speed, band, f"the {stage} policy's trained v_x band")
+  spec = meta.spec  # an older export's renamed stage by today's name
+  band = spec.lin_vel_x
+  warn_outside("--max-speed", args.max_speed, band, f"the {spec.name} policy's trained v_x band")
   freq = FootholdCommandCfg.__dataclass_fields__["gait_freq_range"].default
   warn_outside("--gait-freq", args.gait_freq, freq, "the trained gait frequencies")
 

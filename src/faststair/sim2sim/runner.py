@@ -45,6 +45,7 @@ if TYPE_CHECKING:
 
   from faststair.robots.spec import RobotSpec
   from faststair.tasks.mdp.twist_command import TwistProfile
+  from faststair.tasks.stages import StageSpec
 
 CommandProfile = Callable[["Sim2Sim"], np.ndarray]
 """The run's command: the simulator (its time and robot state) -> twist (v_x, v_y, w_z)."""
@@ -121,19 +122,18 @@ def sim2sim_engine(engine: str, perception: str) -> str:
 
 def sim2sim_env_cfg(
   robot: RobotSpec,
-  stage: str,
+  spec: StageSpec,
   scene: str,
   *,
   profile: TwistProfile,
   gait_freq: float,
   camera: bool = False,
 ) -> ManagerBasedRlEnvCfg:
-  """`stage`'s play task for `robot` on `scene`, one robot (`sim_to_sim_scene`), its map from
-  the head camera with `camera` (`use_camera_perception`)."""
-  from faststair.tasks.stages import canonical_stage
+  """The play task of the stage `spec` for `robot` on `scene`, one robot
+  (`sim_to_sim_scene`), its map from the head camera with `camera` (`use_camera_perception`)."""
   from faststair.tasks.stairs_env_cfg import sim_to_sim_scene, stairs_env_cfg, use_camera_perception
 
-  cfg = stairs_env_cfg(robot, canonical_stage(stage), play=True)
+  cfg = stairs_env_cfg(robot, spec, play=True)
   cfg.scene.num_envs = 1
   cfg.seed = 0
   sim_to_sim_scene(cfg, scene, profile=profile, gait_freq=gait_freq)
@@ -211,7 +211,7 @@ class Sim2Sim:
     control = self.meta.control
     cfg = sim2sim_env_cfg(
       self.robot,
-      self.meta.stage,
+      self.meta.spec,
       self.scene,
       profile=self._twist,
       gait_freq=self.gait_freq,

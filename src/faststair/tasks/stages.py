@@ -69,7 +69,29 @@ class StageSpec:
 # expert band and the start of the high one, so the safety-first policy meets running speeds
 # on stairs before the experts specialise, without the mode collapse the paper reports for
 # training one policy on the full [-0.3, 1.6] m/s.
-_BASELINE = StageSpec(
+PRETRAIN = StageSpec(name="pretrain", table_column=0, lin_vel_x=(-0.3, 1.0), init_from=())
+"""Stage 1: the safety-first base policy."""
+EXPERT_LOW = StageSpec(
+  name="expert-low", table_column=1, lin_vel_x=(-0.3, 0.8), init_from=("pretrain",)
+)
+"""Stage 2's low-speed expert."""
+EXPERT_HIGH = StageSpec(
+  name="expert-high", table_column=1, lin_vel_x=(0.8, 1.6), init_from=("pretrain",)
+)
+"""Stage 2's high-speed expert."""
+LORA = StageSpec(
+  name="lora",
+  table_column=2,
+  lin_vel_x=(-0.3, 1.6),
+  init_from=("expert-low", "expert-high"),
+  fuses_experts=True,
+)
+"""Stage 3: both experts fused by LoRA behind the rule switch."""
+# Sec. IV-E: "Baseline", end-to-end RL without foothold guidance, and "Pre-trained", stage 1
+# only (named `stage1-only` here, apart from stage 1's `pretrain`); both one policy with twice
+# an expert's parameters over the full speed range, with stage 1's weights (the baseline
+# without the foothold term).
+BASELINE = StageSpec(
   name="baseline",
   table_column=0,
   lin_vel_x=(-0.3, 1.6),
@@ -77,36 +99,21 @@ _BASELINE = StageSpec(
   foothold_guidance=False,
   double_actor=True,
 )
-"""Sec. IV-E's unguided Baseline (below); the AMP baseline is it plus the style reward."""
+"""Sec. IV-E's unguided Baseline; the AMP baseline is it plus the style reward."""
+STAGE1_ONLY = StageSpec(
+  name="stage1-only", table_column=0, lin_vel_x=(-0.3, 1.6), init_from=(), double_actor=True
+)
+"""Sec. IV-E's "Pre-trained" policy: stage 1's task only, over the full speed range."""
+# Sec. IV-E: "AMP", exploration guided by retargeted human motions instead of the planner:
+# the Baseline's task (no foothold term, no planner target, the same capacity and command)
+# with the AMP style reward of Peng et al. 2021 from the clips.
+AMP = replace(BASELINE, name="amp", style_from_motions=True)
+"""Sec. IV-E's AMP baseline."""
 
 STAGE_SPECS: dict[Stage, StageSpec] = {
-  "pretrain": StageSpec(name="pretrain", table_column=0, lin_vel_x=(-0.3, 1.0), init_from=()),
-  "expert-low": StageSpec(
-    name="expert-low", table_column=1, lin_vel_x=(-0.3, 0.8), init_from=("pretrain",)
-  ),
-  "expert-high": StageSpec(
-    name="expert-high", table_column=1, lin_vel_x=(0.8, 1.6), init_from=("pretrain",)
-  ),
-  "lora": StageSpec(
-    name="lora",
-    table_column=2,
-    lin_vel_x=(-0.3, 1.6),
-    init_from=("expert-low", "expert-high"),
-    fuses_experts=True,
-  ),
-  # Sec. IV-E: "Baseline", end-to-end RL without foothold guidance, and "Pre-trained", stage 1
-  # only (named `stage1-only` here, apart from stage 1's `pretrain`); both one policy with twice
-  # an expert's parameters over the full speed range, with stage 1's weights (the baseline
-  # without the foothold term).
-  "baseline": _BASELINE,
-  "stage1-only": StageSpec(
-    name="stage1-only", table_column=0, lin_vel_x=(-0.3, 1.6), init_from=(), double_actor=True
-  ),
-  # Sec. IV-E: "AMP", exploration guided by retargeted human motions instead of the planner:
-  # the Baseline's task (no foothold term, no planner target, the same capacity and command)
-  # with the AMP style reward of Peng et al. 2021 from the clips.
-  "amp": replace(_BASELINE, name="amp", style_from_motions=True),
+  s.name: s for s in (PRETRAIN, EXPERT_LOW, EXPERT_HIGH, LORA, BASELINE, STAGE1_ONLY, AMP)
 }
+"""Every stage's spec by name (`stage_spec` resolves a name given by a user or a file)."""
 
 LIN_VEL_Y = (-0.3, 0.3)
 """Lateral command band for every stage [m/s] (paper Sec. IV-B)."""
@@ -128,6 +135,12 @@ stage 1 ``pretrain`` differed by one letter)."""
 def canonical_stage(stage: str) -> str:
   """`stage`, or today's name of a renamed one (`LEGACY_STAGES`)."""
   return LEGACY_STAGES.get(stage, stage)
+
+
+def recorded_stage(stage: str) -> StageSpec:
+  """The spec of a stage name a file records (a contract, an export's metadata): a renamed
+  stage by today's name (a user's option gets `stage_spec`, which names the new name)."""
+  return stage_spec(canonical_stage(stage))
 
 
 def stage_spec(stage: str) -> StageSpec:

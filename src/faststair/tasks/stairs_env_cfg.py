@@ -1,4 +1,4 @@
-"""The FastStair stair-running task: one factory, `stairs_env_cfg(robot, stage, play)`.
+"""The FastStair stair-running task: one factory, `stairs_env_cfg(robot, spec, play)`.
 
 It starts from the robot's own mjlab velocity task (for the G1, mjlab's tuned
 ``Mjlab-Velocity-Rough-Unitree-G1``: its reward set is the baseline) and adds what the paper
@@ -51,11 +51,11 @@ from faststair.tasks.stages import (
   ANG_VEL_Z,
   COMMAND_RESAMPLE_S,
   LIN_VEL_Y,
+  PRETRAIN,
   TABLE_I,
-  Stage,
+  StageSpec,
   check_disturbance_scale,
   check_gait_contact_weight,
-  stage_spec,
 )
 from faststair.terrain.generators import (
   TREAD_RANGE,
@@ -94,11 +94,11 @@ STAIRS_MIN_NCONMAX = 96
 
 
 def stairs_env_cfg(
-  robot: RobotSpec, stage: Stage = "pretrain", play: bool = False
+  robot: RobotSpec, spec: StageSpec = PRETRAIN, play: bool = False
 ) -> ManagerBasedRlEnvCfg:
-  """The stair task for `robot` at training `stage` (`play`: no noise, pushes or curriculum;
-  the foothold command's debug visuals on)."""
-  spec = stage_spec(stage)
+  """The stair task for `robot` at the training stage `spec` (a `faststair.tasks.stages`
+  spec such as ``PRETRAIN``, or a name's, `stage_spec`; `play`: no noise, pushes or curriculum; the
+  foothold command's debug visuals on)."""
   cfg = robot.velocity_env_cfg(play)
   planner = robot.planner
   # MuJoCo Warp refuses to start when the model's rest pose (every robot at the world origin,

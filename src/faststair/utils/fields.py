@@ -145,11 +145,13 @@ def _is_number(v: Any) -> bool:
 
 @contextlib.contextmanager
 def reading(source: Path | str) -> Iterator[None]:
-  """Errors in reading `source`'s content (a `FieldError`, a type's own check) as one
-  `FastStairInputError` that names `source`."""
+  """The input errors in reading `source`'s content (a `FieldError`, a type's own check of
+  the values, any other `FastStairInputError`) as one `FastStairInputError` that names
+  `source`. Anything else is a bug in the reader and keeps its traceback (a plain
+  `ValueError`, `KeyError` or `TypeError` passes through unchanged)."""
   try:
     yield
-  except ValueError as e:
+  except FastStairInputError as e:
     raise FastStairInputError(f"{source}: {e}") from None
 
 

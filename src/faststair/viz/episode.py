@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from faststair.robots.spec import RobotDescription
 from faststair.tasks.names import ACTOR_GROUP, FEET_CONTACT, FOOTHOLD_COMMAND
+from faststair.tasks.stages import PRETRAIN
 from faststair.utils.errors import FastStairInputError, InputFileNotFound
 
 if TYPE_CHECKING:
@@ -63,7 +64,7 @@ def episode_env_cfg(args: PlotEpisodeArgs, contract: PolicyContract | None = Non
   robot = robot_spec(args.robot, args.robot_description or recorded)
   if contract is not None:
     contract.require(args.checkpoint, robot=robot.name, control_dt=robot.control_dt)
-  cfg = stairs_env_cfg(robot, contract.stage if contract is not None else "pretrain", play=True)
+  cfg = stairs_env_cfg(robot, contract.spec if contract is not None else PRETRAIN, play=True)
   cfg.scene.num_envs = 1
   cfg.seed = args.seed
   lo, hi = STEP_HEIGHT_RANGE

@@ -119,7 +119,6 @@ def play_env_cfg(args: PlayArgs, contract: PolicyContract) -> ManagerBasedRlEnvC
   """The play task of the checkpoint's stage on `args.num_envs` robots, each in the pit of an
   inverted-pyramid staircase of `args.rise` (one staircase per robot, up to `MAX_PATCHES`)."""
   from faststair.robots import robot_spec
-  from faststair.tasks.stages import stage_spec
   from faststair.tasks.stairs_env_cfg import (
     fixed_forward_command,
     single_staircase,
@@ -129,7 +128,7 @@ def play_env_cfg(args: PlayArgs, contract: PolicyContract) -> ManagerBasedRlEnvC
 
   robot = robot_spec(contract.robot, args.robot_description or contract.robot_description)
   contract.require(args.checkpoint, robot=robot.name, control_dt=robot.control_dt)
-  cfg = stairs_env_cfg(robot, contract.stage, play=True)
+  cfg = stairs_env_cfg(robot, contract.spec, play=True)
   cfg.scene.num_envs = args.num_envs
   cfg.seed = args.seed
   cfg.scene.terrain.terrain_generator.seed = args.seed
@@ -137,7 +136,7 @@ def play_env_cfg(args: PlayArgs, contract: PolicyContract) -> ManagerBasedRlEnvC
     cfg, rise=args.rise, up=True, platform_width=2.0, num_cols=min(args.num_envs, MAX_PATCHES)
   )
   if args.speed is not None:
-    band = stage_spec(contract.stage).lin_vel_x
+    band = contract.spec.lin_vel_x
     warn_outside("--speed", args.speed, band, f"the {contract.stage} policy's trained v_x band")
     fixed_forward_command(cfg, args.speed)
   # The viewer's reward bars: every term (mjlab shows 20 and warns about the rest).

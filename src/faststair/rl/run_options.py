@@ -1,0 +1,99 @@
+"""The options of a training run, declared once for every command that trains: `faststair
+train <stage>` (`faststair.rl.train.TrainArgs`), `faststair chunk run` (`ChunkRunArgs`) and
+`faststair pipeline` (`PipelineArgs`). Each command's arguments subclass the parts it takes;
+`RunOptions.check` is the one place their values are checked, and `RunOptions.run_options`
+hands them on to the `TrainArgs` a chunk or the pipeline trains with."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from faststair.engines import EngineOption, ThreadsOption
+from faststair.rl.ppo_settings import PpoSettings
+from faststair.rl.precision import UpdatePrecision
+from faststair.robots.spec import RobotDescription
+from faststair.tasks.stages import check_disturbance_scale, check_gait_contact_weight
+from faststair.tasks.walk_levers import WalkLevers
+from faststair.utils.errors import FastStairInputError
+
+MAX_INIT_SCALE = 10.0
+"""Largest `--init-std` and `--output-init-gain` taken (the recipe's are 1)."""
+
+
+def check_init_scale(value: float | None, option: str) -> float | None:
+  """`value` of `--init-std` or `--output-init-gain` (`option`) if it is None or lies in
+  (0, MAX_INIT_SCALE]; else a `FastStairInputError` naming `option` and the value."""
+  if value is not None and not 0 < value <= MAX_INIT_SCALE:
+    raise FastStairInputError(f"{option} must be in (0, {MAX_INIT_SCALE:g}], got {value}")
+  return value
+
+
+@dataclass(kw_only=True)
+class RunOptions:
+  """Where a stage trains and the recipe's run options: every training command takes them."""
+
+  device: str = "auto"
+  """cpu, cuda, cuda:N, or auto (cuda when available)."""
+  engine: EngineOption = "auto"
+  threads: ThreadsOption = None
+  robot: str = "g1"
+  """Robot: g1 (mjlab's Unitree G1) or oli (LimX Oli, from --robot-description)."""
+  robot_description: RobotDescription = None
+  seed: int = 42
+  init_std: float | None = None
+  """Initial action std of a fresh actor (None: the recipe's 1.0). A resume keeps the
+  checkpoint's."""
+  output_init_gain: float = 1.0
+  """Scale of a fresh actor's last-layer weights (bias zeroed when not 1): 0.01 starts the
+  policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
+  disturbance_scale: float = 1.0
+  """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). 1 is the recipe's
+  (mjlab's kicks, FastStair's impulses); less is a lever for small sample budgets
+  (docs/learning.md). A run option: a resume may change it, and the resolved env config
+  records it."""
+  gait_contact_weight: float = 0.0
+  """Weight of the gait-contact reward (each foot's ground contact against the gait clock,
+  `gait_contact_phase_match`), in [0, 10]; 0 (the recipe) leaves the term out. Not a Table I
+  term: a lever for a policy that stands instead of stepping (docs/learning.md). A run option:
+  a resume may change it, and the resolved env config records it."""
+  walk: WalkLevers = WalkLevers()
+  """Task levers of the walking protocol (run options, each off by default: the recipe;
+  docs/learning.md)."""
+  update_precision: UpdatePrecision = "fp32"
+  """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
+  weights stay fp32). A run option, not part of the policy: a resume may change it."""
+  ppo: PpoSettings = PpoSettings()
+  """PPO settings that differ from the recipe's (run options: a resume may change them)."""
+  verbose: bool = False
+  """Also print mjlab's and rsl_rl's output: manager tables, networks, a block per iteration."""
+
+  def check(self) -> None:
+    """Each option's value, one line naming the first bad one (before anything is built)."""
+    check_init_scale(self.init_std, "--init-std")
+    check_init_scale(self.output_init_gain, "--output-init-gain")
+    check_disturbance_scale(self.disturbance_scale)
+    check_gait_contact_weight(self.gait_contact_weight)
+    self.walk.check_inputs()
+    self.ppo.check()
+
+  def run_options(self) -> dict[str, Any]:
+    """These options by name, for the `TrainArgs` a command builds from them."""
+    return {f.name: getattr(self, f.name) for f in fields(RunOptions)}
+
+
+@dataclass(kw_only=True)
+class EnvCount:
+  """The number of environments (`faststair pipeline` takes its preset's instead)."""
+
+  num_envs: int = 4096
+  """Parallel environments (the paper: 4096)."""
+
+
+@dataclass(kw_only=True)
+class RunDir:
+  """The run directory (`faststair chunk run` trains in its --work-dir instead)."""
+
+  run_dir: Path = Path("runs/faststair")
+  """Run directory; each stage writes RUN_DIR/<stage>/."""
