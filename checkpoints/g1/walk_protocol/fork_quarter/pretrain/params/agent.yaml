@@ -1,4 +1,4 @@
-seed: 993
+seed: 1543
 num_steps_per_env: 24
 max_iterations: 100000
 obs_groups:
