@@ -148,3 +148,57 @@ def test_bad_motions_dir_is_named_before_any_env(tmp_path):
 
   with pytest.raises(FastStairInputError, match="--motions .* is not a directory"):
     TrainAmpArgs(num_envs=8, iterations=1, device="cpu", motions=tmp_path / "nope").run()
+
+
+def test_the_clips_reach_every_command_that_trains_amp(tmp_path):
+  """`chunk run amp --motions` and `pipeline --with-baselines --motions` hand the clips to the
+  stage's `TrainAmpArgs`; a bad directory, or clips for a stage that takes none, is refused
+  before any file is touched."""
+  from faststair.rl.chunk import ChunkRecipe, ChunkRunArgs
+  from faststair.rl.pipeline import PipelineArgs
+  from faststair.rl.train import TrainAmpArgs, TrainArgs, stage_train_args
+  from faststair.tasks.stages import AMP, PRETRAIN
+
+  chunk = {
+    "minutes": 1, "checkpoints": tmp_path / "empty", "out": tmp_path / "out",
+    "work_dir": tmp_path / "work",
+  }  # fmt: skip
+  with pytest.raises(FastStairInputError, match="--motions .*nope is not a directory"):
+    ChunkRunArgs(stage="amp", motions=tmp_path / "nope", **chunk).run()
+  with pytest.raises(FastStairInputError, match="the pretrain stage takes no clips"):
+    ChunkRunArgs(stage="pretrain", motions=tmp_path, **chunk).run()
+  with pytest.raises(FastStairInputError, match="read with --with-baselines only"):
+    PipelineArgs(run_dir=tmp_path / "run", device="cpu", motions=tmp_path).run()
+  with pytest.raises(FastStairInputError, match="--motions .*nope is not a directory"):
+    PipelineArgs(run_dir=tmp_path / "run", with_baselines=True, motions=tmp_path / "nope").run()
+  assert sorted(p.name for p in tmp_path.iterdir()) == []  # nothing written
+  args = stage_train_args(AMP, tmp_path, num_envs=8, iterations=2)
+  assert type(args) is TrainAmpArgs and args.motions == tmp_path and args.num_envs == 8
+  assert type(stage_train_args(PRETRAIN, tmp_path, num_envs=8)) is TrainArgs  # AMP's alone
+  recipe = ChunkRecipe.of(ChunkRunArgs(stage="amp", motions=tmp_path, **chunk), fresh_actor=True)
+  assert (
+    ChunkRecipe.from_json(recipe.to_json()) == recipe and f"clips {tmp_path}" in recipe.summary()
+  )
+  plain = ChunkRecipe.of(ChunkRunArgs(stage="amp", **chunk), fresh_actor=True)
+  assert "motions" not in plain.to_json()  # as reports written before the option read
+
+
+def test_a_pipelines_clips_reach_its_amp_stage_alone(tmp_path, monkeypatch):
+  import faststair.rl.export
+  import faststair.rl.train
+  from faststair.rl.pipeline import PipelineArgs
+
+  trained = {}
+
+  def train_stage(spec, args, inits):
+    trained[spec.name] = (type(args).__name__, getattr(args, "motions", None))
+    return tmp_path / f"{spec.name}.pt"
+
+  monkeypatch.setattr(faststair.rl.train, "train_stage", train_stage)
+  monkeypatch.setattr(faststair.rl.export, "export_policy", lambda final, out: out)
+  PipelineArgs(run_dir=tmp_path / "run", device="cpu", with_baselines=True, motions=tmp_path).run()
+  assert trained["amp"] == ("TrainAmpArgs", tmp_path)
+  assert {s: t for s, t in trained.items() if s != "amp"} == {
+    s: ("TrainArgs", None)
+    for s in ("pretrain", "expert-low", "expert-high", "lora", "baseline", "stage1-only")
+  }

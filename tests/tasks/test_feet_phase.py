@@ -12,9 +12,10 @@ from faststair.tasks.mdp.rewards import (
   feet_phase_exp,
   feet_phase_height_exp,
   feet_phase_target_height,
+  feet_phase_travel_exp,
   ground_under_soles_w,
 )
-from faststair.utils.frames import yaw_of_quat
+from faststair.utils.frames import world_to_yaw_xy, yaw_of_quat
 
 APEX, SIGMA = 0.09, 0.008
 FOOT = (0.20, 0.07)
@@ -180,3 +181,25 @@ def test_a_standing_robot_scores_the_swing_target_alone(stairs_env, phase):
   assert torch.all((low <= got) & (got <= high)), (got, low, high)
   if phase % 0.5 == 0.25:  # mid-swing: well short of 1
     assert torch.all(got < 0.55)
+
+
+@pytest.mark.parametrize(
+  ("command_x", "travel_std"), [(0.0, 0.5), (0.6, 0.5), (0.6, 0.25), (0.3, 0.5)]
+)
+def test_the_travel_gate_by_hand(stairs_env, command_x, travel_std):
+  twist = stairs_env.command_manager.get_term("twist")
+  saved = twist.vel_command_b.clone()
+  try:
+    twist.vel_command_b[:] = torch.tensor([command_x, 0.0, 0.0])
+    got = feet_phase_travel_exp(stairs_env, travel_std=travel_std)
+    plain = feet_phase_height_exp(stairs_env)
+  finally:
+    twist.vel_command_b[:] = saved
+  # By hand: the base's planar velocity in its yaw frame against the command (x, 0).
+  data = stairs_env.scene["robot"].data
+  v = world_to_yaw_xy(data.root_link_lin_vel_w[:, :2], yaw_of_quat(data.root_link_quat_w))
+  error = (command_x - v[:, 0]) ** 2 + v[:, 1] ** 2
+  torch.testing.assert_close(got, plain * torch.exp(-error / travel_std**2), atol=1e-6, rtol=1e-5)
+  if command_x == 0.6:  # the robots barely move (< 0.3 m/s): most of the term is withheld
+    assert torch.all(v.norm(dim=1) < 0.3), v
+    assert torch.all(got < plain * math.exp(-(0.3**2) / travel_std**2))

@@ -22,6 +22,12 @@ from faststair.utils.errors import FastStairInputError
     (WalkLevers(reference_init=0.5, motions="/nonexistent"), "--walk.motions /nonexistent is not"),
     (WalkLevers(baseline_scale=0.0), "--walk.baseline-scale must be in \\(0, 2\\], got 0.0"),
     (WalkLevers(baseline_scale=float("nan")), "--walk.baseline-scale must be in"),
+    (
+      WalkLevers(feet_phase_weight=1.0, phase_travel_std=0.0),
+      "--walk.phase-travel-std must be in \\(0, 2\\] m/s, got 0.0",
+    ),
+    (WalkLevers(feet_phase_weight=1.0, phase_travel_std=2.5), "got 2.5"),
+    (WalkLevers(phase_travel_std=0.5), "gates the feet-phase term, which is off"),
   ],
 )
 def test_bad_levers_are_refused_by_name(levers, message):
@@ -107,6 +113,20 @@ def test_baseline_scale_scales_mjlabs_terms_only():
   assert cfg.rewards[FEET_PHASE_TERM].weight == 1.0
   assert WalkLevers.from_json(WalkLevers(baseline_scale=0.5).to_json()).baseline_scale == 0.5
   assert WalkLevers(baseline_scale=0.5).summary() == "baseline_scale=0.5"
+
+
+def test_the_travel_gate_replaces_the_feet_phase_kernel():
+  from faststair.robots import robot_spec
+  from faststair.tasks import mdp
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  levers = WalkLevers(feet_phase_weight=1.0, phase_travel_std=0.25)
+  cfg = levers.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
+  term = cfg.rewards[FEET_PHASE_TERM]
+  assert term.func is mdp.feet_phase_travel_exp and term.params == {"travel_std": 0.25}
+  assert term.weight == 1.0
+  assert WalkLevers.from_json(levers.to_json()) == levers
+  assert levers.summary() == "feet_phase_weight=1, phase_travel_std=0.25"
 
 
 def test_levers_round_trip_through_json(tmp_path):

@@ -14,7 +14,7 @@ from mjlab.managers.scene_entity_config import SceneEntityCfg
 from mjlab.tasks.velocity import mdp as vel_mdp
 from mjlab.utils.lab_api.math import quat_apply_inverse, yaw_quat
 
-from faststair.tasks.names import FEET_CONTACT, FOOTHOLD_COMMAND
+from faststair.tasks.names import FEET_CONTACT, FOOTHOLD_COMMAND, TWIST_COMMAND
 from faststair.utils.frames import world_to_yaw_xy, yaw_of_quat
 
 if TYPE_CHECKING:
@@ -294,3 +294,23 @@ def feet_phase_height_exp(
   progress = 2.0 * torch.remainder(phase, 0.5)  # of the current swing, in [0, 1)
   target = feet_phase_target_height(progress, phase < 0.5, apex)
   return feet_phase_exp(feet_w[..., 2] - ground, target, sigma)
+
+
+def feet_phase_travel_exp(
+  env: ManagerBasedRlEnv,
+  travel_std: float,
+  command_name: str = FOOTHOLD_COMMAND,
+  twist_name: str = TWIST_COMMAND,
+) -> torch.Tensor:
+  """`feet_phase_height_exp` x exp(-||v_cmd,xy - v_xy||^2 / travel_std^2), in (0, 1].
+
+  The feet-phase term paid only as far as the robot travels as commanded: the product of the
+  swing-height kernel and `track_planar_velocity_exp`'s kernel at `travel_std`. Stepping in
+  place in time with the clock collects the plain term in full whatever the command (the
+  walking protocol's third round: 53-58 % single support, no travel); gated, a robot stepping
+  in place under a 0.6 m/s command earns exp(-0.36 / travel_std^2) of it (0.24 at 0.5 m/s),
+  so the clock's stepping pays once the steps carry the base, and the gate's slope pays the
+  lean that starts them. Under a zero command the gate is 1 for a robot that stays put.
+  """
+  phase = feet_phase_height_exp(env, command_name)
+  return phase * track_planar_velocity_exp(env, std=travel_std, command_name=twist_name)
