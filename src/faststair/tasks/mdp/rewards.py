@@ -308,7 +308,7 @@ def feet_phase_travel_exp(
   swing-height kernel and `track_planar_velocity_exp`'s kernel at `travel_std`. Stepping in
   place in time with the clock collects the plain term in full whatever the command (the
   walking protocol's third round: 53-58 % single support, no travel); gated, a robot stepping
-  in place under a 0.6 m/s command earns exp(-0.36 / travel_std^2) of it (0.24 at 0.5 m/s),
+  in place under a 0.6 m/s command earns exp(-0.36 / travel_std^2) of it (0.24 at std 0.5),
   so the clock's stepping pays once the steps carry the base, and the gate's slope pays the
   lean that starts them. Under a zero command the gate is 1 for a robot that stays put.
   """
