@@ -260,6 +260,26 @@ def test_replay_buffer_samples_only_stored_rows():
   assert set(ids.tolist()) == {1.0, 2.0, 3.0}
 
 
+def test_replay_buffer_drops_the_rows_not_kept_in_their_slots():
+  """The rollout's mask (pairs across a reset are not kept) is applied without reading it on
+  the host: a row not kept takes its slot as an empty one and is never sampled."""
+  buf = ReplayBuffer(4, 2)
+  buf.insert(_rows(1, 2, 3), keep=torch.tensor([True, False, True]))
+  assert len(buf) == 2 and _stored(buf) == [1, 3]
+  ids = buf.sample(400, generator=torch.Generator().manual_seed(2))[:, 0]
+  assert set(ids.tolist()) == {1.0, 3.0}
+  buf.insert(_rows(4, 5), keep=torch.tensor([True, True]))  # the oldest slot (1's) goes
+  assert _stored(buf) == [3, 4, 5]
+  buf.insert(_rows(6, 7), keep=torch.tensor([False, False]))  # overwrites 2's (empty) and 3's
+  assert _stored(buf) == [4, 5]
+  with pytest.raises(ValueError, match=r"keep \[2\] bool"):
+    buf.insert(_rows(8, 9), keep=torch.tensor([1, 0]))
+  empty = ReplayBuffer(4, 2)
+  empty.insert(_rows(1), keep=torch.tensor([False]))
+  with pytest.raises(ValueError, match="empty"):
+    empty.sample(1)
+
+
 # -- learning -------------------------------------------------------------------------------
 
 

@@ -21,6 +21,7 @@ from faststair.rl.contract import (
 )
 from faststair.rl.export import ExpertSwitch, PolicyMetadata
 from faststair.rl.lora import DualExpertModel, class_path
+from faststair.utils.errors import FastStairInputError
 
 
 @pytest.fixture(scope="module")
@@ -100,6 +101,11 @@ def test_a_version_1_contract_is_migrated_to_the_same_contract(contract, tmp_pat
   }
   (tmp_path / "contract.json").write_text(json.dumps(v1))
   assert PolicyContract.read(tmp_path / "contract.json") == unified
+  v1["stage"] = ["lora"]  # not a name: named, not a TypeError from the legacy-name lookup
+  (tmp_path / "contract.json").write_text(json.dumps(v1))
+  with pytest.raises(FastStairInputError, match=r"stage must be a non-empty string, got \[.lora"):
+    PolicyContract.read(tmp_path / "contract.json")
+  v1["stage"] = "lora"
   v1["deployment"].pop("control_dt")
   (tmp_path / "contract.json").write_text(json.dumps(v1))
   with pytest.raises(ValueError, match="faststair-checkpoint/1 contract that lacks 'control_dt'"):

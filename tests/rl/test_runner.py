@@ -104,6 +104,11 @@ def test_progress_rows_continue_and_a_redo_replaces_the_tail(tmp_path):
   rows = read_progress(path)
   assert [r.iteration for r in rows] == [0, 1, 2]
   assert math.isnan(rows[0].mean_reward) and rows[2].env_steps == 288
+  # A row with more cells than the header (a hand edit, two rows run together) is named.
+  lines = path.read_text().splitlines()
+  path.write_text("\n".join([*lines[:2], lines[2] + ",7,8", *lines[3:]]) + "\n")
+  with pytest.raises(ValueError, match=r"progress.csv, line 3: a malformed row \(2 cells beyond"):
+    read_progress(path)
   path.write_text("it,reward\n0,1\n")
   with pytest.raises(ValueError, match="not a FastStair progress file"):
     read_progress(path)

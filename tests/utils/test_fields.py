@@ -18,6 +18,17 @@ def test_reading_names_the_source_and_the_field():
       Fields({}).raw("c")
 
 
+def test_reading_keeps_the_kind_of_input_error():
+  """A missing file named inside a reader stays a `FileNotFoundError` (``except
+  FileNotFoundError`` still sees it), with the source in front."""
+  from faststair.utils.errors import InputFileNotFound
+
+  with pytest.raises(FileNotFoundError, match=r"^run/x.json: checkpoint not found: a.pt$") as e:
+    with reading("run/x.json"):
+      raise InputFileNotFound("checkpoint not found: a.pt")
+  assert type(e.value) is InputFileNotFound
+
+
 @pytest.mark.parametrize("bug", [ValueError("a reader's bug"), KeyError("k"), TypeError("t")])
 def test_a_bug_inside_a_reader_keeps_its_exception(bug):
   def reader():

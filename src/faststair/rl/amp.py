@@ -283,12 +283,15 @@ def mixed_reward(task_r: torch.Tensor, style_r: torch.Tensor, style_share: float
 
 class ReplayBuffer:
   """The policy's recent pairs ``[capacity, W]`` (W = 2 D): a ring that overwrites its
-  oldest rows first (FIFO) and samples the stored rows uniformly, with replacement.
+  oldest rows first (FIFO) and samples the kept rows uniformly, with replacement.
 
   The discriminator trains on pairs from past policies too (Peng et al. 2021), so one
   rollout's pairs do not make it forget what earlier policies did. `insert` may run under
   torch.inference_mode (a rollout): it writes in place into storage made outside it, and
-  `sample` returns ordinary tensors."""
+  `sample` returns ordinary tensors. It never reads a tensor's value on the host, so a
+  rollout on a GPU does not wait on it each step: a batch's rows that are not to be kept (the
+  pairs across a reset) take their slots as empty rows, and only `sample` and `len` (once per
+  update) look at which slots hold a pair."""
 
   def __init__(self, capacity: int, width: int, device: str | torch.device = "cpu") -> None:
     if capacity < 1 or width < 1:
@@ -296,41 +299,48 @@ class ReplayBuffer:
     self.capacity, self.width = capacity, width
     self.device = torch.device(device)
     self._data = torch.zeros(capacity, width, device=self.device)
+    self._kept = torch.zeros(capacity, dtype=torch.bool, device=self.device)
+    """Slots that hold a pair ``[capacity]`` (False: never written, or written empty)."""
     self._next = 0
     """Row the next insert writes first."""
-    self._size = 0
 
   def __len__(self) -> int:
-    return self._size
+    """The pairs stored (a host read of `_kept`)."""
+    return int(self._kept.sum())
 
   @property
   def rows(self) -> torch.Tensor:
-    """The stored rows ``[len, W]`` (a view, in slot order, not insertion order)."""
-    return self._data[: self._size]
+    """The stored pairs ``[len, W]`` (a copy, in slot order, not insertion order)."""
+    return self._data[self._kept]
 
-  def insert(self, pairs: torch.Tensor) -> None:
-    """Append pairs ``[N, W]``; past the capacity the oldest rows go first (of a batch
-    longer than the buffer only its last `capacity` rows stay)."""
+  def insert(self, pairs: torch.Tensor, keep: torch.Tensor | None = None) -> None:
+    """Append pairs ``[N, W]``, of which `keep` ``[N]`` (bool; None: all) are stored; past the
+    capacity the oldest slots go first (of a batch longer than the buffer only its last
+    `capacity` rows stay). A row not kept still takes its slot, as an empty one."""
     if pairs.ndim != 2 or pairs.shape[1] != self.width:
       raise ValueError(f"expected pairs [N, {self.width}], got {tuple(pairs.shape)}")
     n = pairs.shape[0]
+    if keep is None:
+      keep = torch.ones(n, dtype=torch.bool, device=self.device)
+    elif keep.shape != (n,) or keep.dtype != torch.bool:
+      raise ValueError(f"expected keep [{n}] bool, got {tuple(keep.shape)} {keep.dtype}")
     if n == 0:
       return
     if n > self.capacity:
       self._next = (self._next + n - self.capacity) % self.capacity
-      pairs, n = pairs[-self.capacity :], self.capacity
+      pairs, keep, n = pairs[-self.capacity :], keep[-self.capacity :], self.capacity
     slots = (self._next + torch.arange(n, device=self.device)) % self.capacity
     self._data[slots] = pairs.to(self._data)
+    self._kept[slots] = keep.to(self._kept)
     self._next = (self._next + n) % self.capacity
-    self._size = min(self._size + n, self.capacity)
 
   def sample(self, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
-    """n stored rows ``[n, W]``, drawn uniformly with replacement."""
-    if self._size == 0:
-      raise ValueError("the replay buffer is empty: insert policy pairs before sampling")
+    """n stored pairs ``[n, W]``, drawn uniformly with replacement."""
     if n < 1:
       raise ValueError(f"n must be >= 1, got {n}")
-    idx = torch.randint(self._size, (n,), generator=generator, device=self.device)
+    if len(self) == 0:
+      raise ValueError("the replay buffer is empty: insert policy pairs before sampling")
+    idx = torch.multinomial(self._kept.float(), n, replacement=True, generator=generator)
     return self._data[idx]
 
 

@@ -172,7 +172,7 @@ class FastStairAmpPPO(FastStairPPO):
     d = torch.nan_to_num(self.discriminator(pairs), nan=-1.0)  # NaN: no style (mjlab: 0 reward)
     style = style_reward(d, cfg.style_reward_scale) * self._step_dt
     style = torch.where(live, style, torch.zeros_like(style))
-    self._replay.insert(pairs[live])
+    self._replay.insert(pairs, keep=live)  # a mask, not pairs[live]: no host sync per step
     self._style_sum = self._style_sum + style.sum()
     self._style_steps = self._style_steps + live.sum()
     rewards = mixed_reward(rewards.reshape(-1), style.to(rewards), cfg.style_share)

@@ -555,7 +555,7 @@ def _from_v1(d: dict) -> dict:
     dims = dep.pop("observation_dims")
     return {
       "format": FORMAT,
-      "stage": canonical_stage(d["stage"]),
+      "stage": canonical_stage(Fields(d).text("stage")),
       "robot": d["robot"],
       "robot_description": d.get("robot_description"),
       "actor": actor,

@@ -124,6 +124,11 @@ def read_progress(path: Path) -> list[ProgressRow]:
     conv = {"int": int, "float": float, "str": str}
     rows = []
     for line, r in enumerate(reader, start=2):
+      if None in r:  # DictReader keeps a row's cells beyond the header under the key None
+        raise FastStairInputError(
+          f"{path}, line {line}: a malformed row ({len(r[None])} cells beyond the header's "
+          f"{len(reader.fieldnames)})"
+        )
       try:
         values = {k: conv[types[k]](v) for k, v in r.items()}
         values |= dict.fromkeys(missing, math.nan)

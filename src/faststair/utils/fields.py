@@ -147,12 +147,14 @@ def _is_number(v: Any) -> bool:
 def reading(source: Path | str) -> Iterator[None]:
   """The input errors in reading `source`'s content (a `FieldError`, a type's own check of
   the values, any other `FastStairInputError`) as one `FastStairInputError` that names
-  `source`. Anything else is a bug in the reader and keeps its traceback (a plain
+  `source`, of the same type (a missing file inside stays an `InputFileNotFound`, so a
+  ``FileNotFoundError``). Anything else is a bug in the reader and keeps its traceback (a plain
   `ValueError`, `KeyError` or `TypeError` passes through unchanged)."""
   try:
     yield
   except FastStairInputError as e:
-    raise FastStairInputError(f"{source}: {e}") from None
+    # Every input error takes one message argument (faststair.utils.errors).
+    raise type(e)(f"{source}: {e}") from None
 
 
 def read_json(path: Path, what: str) -> Any:
