@@ -204,6 +204,7 @@ def test_pairs_and_shapes_are_checked():
     {"style_share": 1.2},
     {"learning_rate": 0.0},
     {"replay_buffer_size": 0},
+    {"replay_buffer_size": 2**24 + 1},  # past torch.multinomial's categories
   ],
 )
 def test_cfg_rejects_bad_values(kwargs):

@@ -90,8 +90,10 @@ class AmpDiscriminatorCfg:
     _check_share(self.style_share)
     if not (math.isfinite(self.learning_rate) and self.learning_rate > 0.0):
       raise ValueError(f"learning_rate must be > 0, got {self.learning_rate}")
-    if self.replay_buffer_size < 1:
-      raise ValueError(f"replay_buffer_size must be >= 1, got {self.replay_buffer_size}")
+    if not 1 <= self.replay_buffer_size <= MAX_REPLAY:
+      raise ValueError(
+        f"replay_buffer_size must be in [1, {MAX_REPLAY}], got {self.replay_buffer_size}"
+      )
 
 
 def _check_share(share: float) -> None:
@@ -281,6 +283,11 @@ def mixed_reward(task_r: torch.Tensor, style_r: torch.Tensor, style_share: float
   return (1.0 - style_share) * task_r + style_share * style_r
 
 
+MAX_REPLAY = 2**24
+"""Largest replay buffer: `ReplayBuffer.sample` draws with ``torch.multinomial``, which takes at
+most 2^24 categories (slots)."""
+
+
 class ReplayBuffer:
   """The policy's recent pairs ``[capacity, W]`` (W = 2 D): a ring that overwrites its
   oldest rows first (FIFO) and samples the kept rows uniformly, with replacement.
@@ -290,12 +297,14 @@ class ReplayBuffer:
   torch.inference_mode (a rollout): it writes in place into storage made outside it, and
   `sample` returns ordinary tensors. It never reads a tensor's value on the host, so a
   rollout on a GPU does not wait on it each step: a batch's rows that are not to be kept (the
-  pairs across a reset) take their slots as empty rows, and only `sample` and `len` (once per
+  pairs across a reset) take their slots as empty rows, and only `sample` and `len` (in the
   update) look at which slots hold a pair."""
 
   def __init__(self, capacity: int, width: int, device: str | torch.device = "cpu") -> None:
-    if capacity < 1 or width < 1:
-      raise ValueError(f"capacity and width must be >= 1, got {capacity} and {width}")
+    if not (1 <= capacity <= MAX_REPLAY and width >= 1):
+      raise ValueError(
+        f"capacity must be in [1, {MAX_REPLAY}] and width >= 1, got {capacity} and {width}"
+      )
     self.capacity, self.width = capacity, width
     self.device = torch.device(device)
     self._data = torch.zeros(capacity, width, device=self.device)

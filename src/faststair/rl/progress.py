@@ -123,7 +123,8 @@ def read_progress(path: Path) -> list[ProgressRow]:
     types = {f.name: f.type for f in fields(ProgressRow)}
     conv = {"int": int, "float": float, "str": str}
     rows = []
-    for line, r in enumerate(reader, start=2):
+    for r in reader:
+      line = reader.line_num  # the file's line (DictReader skips blank ones)
       if None in r:  # DictReader keeps a row's cells beyond the header under the key None
         raise FastStairInputError(
           f"{path}, line {line}: a malformed row ({len(r[None])} cells beyond the header's "
