@@ -13,7 +13,12 @@ per speed, under fixed forward commands of 0.3, 0.6 and 0.9 m/s for `--duration`
   is the **walk score**;
 - falls: the fraction of robots whose episode terminated (the task's fall tests);
 - single support: the fraction of control steps, before a fall, with exactly one sole in
-  contact (a robot that stands scores 0, a walking gait about 0.5-0.8).
+  contact (a robot that stands scores 0, a walking gait about 0.5-0.8);
+- and, to tell why a score is low: the base's forward speed in its own frame (a robot that
+  steps short moves slowly even on its heading), the heading drift (|yaw change| since the
+  start, at the fall or the end: a robot that turns away progresses less than it moves) and
+  the touchdowns per second (both soles; the gait clock asks for 2 f = 2-3 steps/s, a shuffle
+  or a chattering contact makes more).
 
 An arm **walks** at the first checkpoint with a walk score >= 0.8 and <= 10 % falls; the JSON
 reports that checkpoint's env steps, or that the arm did not walk within its run.
@@ -21,6 +26,7 @@ reports that checkpoint's env steps, or that the arm did not walk within its run
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -44,6 +50,17 @@ class SpeedScore:
   distance_ratio: float
   falls: float
   single_support: float
+  forward_speed: float = math.nan
+  """Mean forward velocity of the base in its own frame over the steps lived [m/s]
+  (NaN: a result from before it was measured, as the three below)."""
+  heading_drift: float = math.nan
+  """Mean |yaw change| from the start to the fall or the end [rad]."""
+  touchdowns_per_s: float = math.nan
+  """Mean sole touchdowns (both soles) per second lived."""
+
+
+_DIAGNOSTICS = ("forward_speed", "heading_drift", "touchdowns_per_s")
+"""`SpeedScore`'s fields that results written before them lack."""
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -62,6 +79,19 @@ class CheckpointScore:
   @property
   def walks(self) -> bool:
     return self.walk_score >= WALK_SCORE_GOAL and self.falls <= WALK_FALLS_MAX
+
+  def diagnostics(self) -> str:
+    """The per-speed diagnostics as one phrase: ``at 0.3/0.6/0.9 m/s: forward
+    0.09/0.21/0.36 m/s, heading drift 0.53/0.49/1.20 rad, touchdowns 4.8/3.9/3.4 per s``."""
+
+    def row(key: str, fmt: str) -> str:
+      return "/".join(format(getattr(s, key), fmt) for s in self.speeds)
+
+    return (
+      f"at {row('speed', '.1f')} m/s: forward {row('forward_speed', '.2f')} m/s, heading "
+      f"drift {row('heading_drift', '.2f')} rad, touchdowns {row('touchdowns_per_s', '.1f')} "
+      "per s"
+    )
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -118,6 +148,7 @@ class WalkResult:
             distance_ratio=s.number("distance_ratio"),
             falls=s.number("falls"),
             single_support=s.number("single_support"),
+            **{k: s.number(k) for k in _DIAGNOSTICS if k in s},
           )
           for s in (speeds.obj(k) for k in speeds.keys())
         ),
@@ -256,15 +287,38 @@ def walk_env_cfg(robot, spec, robots: int, duration: float, seed: int):
   return cfg
 
 
-def speed_score(speed, duration, distance, fell, single, lived) -> SpeedScore:
+def speed_score(
+  speed,
+  duration,
+  distance,
+  fell,
+  single,
+  lived,
+  *,
+  dt=None,
+  forward=None,
+  drift=None,
+  touchdowns=None,
+) -> SpeedScore:
   """One speed's scores from its robots' ``[R]`` tensors: forward distance [m] before a fall,
-  fell (bool), single-support steps and steps lived before a fall."""
+  fell (bool), single-support steps and steps lived before a fall; and, for the diagnostics
+  (None: NaN), the sum over the steps lived of the base's forward velocity in its yaw frame
+  [m/s], the |yaw change| at the fall or the end [rad] and the touchdowns, at control step
+  `dt` [s]."""
   ratio = (distance / (speed * duration)).clamp(0.0, 1.0)
+  steps = lived.clamp_min(1)
+
+  def mean(x):
+    return math.nan if x is None else float(x.mean())
+
   return SpeedScore(
     speed=speed,
     distance_ratio=float(ratio.mean()),
     falls=float(fell.float().mean()),
-    single_support=float((single / lived.clamp_min(1)).mean()),
+    single_support=float((single / steps).mean()),
+    forward_speed=mean(None if forward is None else forward / steps),
+    heading_drift=mean(drift),
+    touchdowns_per_s=mean(None if touchdowns is None or dt is None else touchdowns / (steps * dt)),
   )
 
 
@@ -295,6 +349,13 @@ def score_checkpoint(
     distance = torch.zeros(n)
     single = torch.zeros(n)
     lived = torch.zeros(n)
+    forward = torch.zeros(n)
+    drift = torch.zeros(n)
+    touchdowns = torch.zeros(n)
+    yaw0 = base.heading_w.clone()
+    was_down = contact.data.found > 0  # [n, 2]: each sole's contact after the previous step
+    # A sole's first contact is not a step: the reset spawns the robot 1-5 cm above the ground.
+    landed = was_down.clone()
     steps = int(round(args.duration / dt))
     with torch.inference_mode():
       for _ in range(steps):
@@ -307,19 +368,34 @@ def score_checkpoint(
         # (after the step its base is already the reset's).
         progress = ((base.root_link_pos_w[:, :2] - start_xy) * heading).sum(dim=1)
         distance = torch.where(alive, progress, distance)
-        down = (contact.data.found > 0).sum(dim=1)
-        single += (alive & (down == 1)).float()
+        turned = torch.remainder(base.heading_w - yaw0 + math.pi, 2 * math.pi) - math.pi
+        drift = torch.where(alive, turned.abs(), drift)
+        forward += torch.where(alive, base.root_link_lin_vel_b[:, 0], 0.0)
+        is_down = contact.data.found > 0  # [n, 2]
+        step = is_down & ~was_down & landed
+        touchdowns += torch.where(alive, step.sum(dim=1), 0).float()
+        landed |= is_down
+        was_down = is_down.clone()
+        single += (alive & (is_down.sum(dim=1) == 1)).float()
         lived += alive.float()
   finally:
     env.close()
+
+  def at(x, k):
+    return x[k * args.robots : (k + 1) * args.robots]
+
   per_speed = [
     speed_score(
       speed,
       args.duration,
-      distance[k * args.robots : (k + 1) * args.robots],
-      fell[k * args.robots : (k + 1) * args.robots],
-      single[k * args.robots : (k + 1) * args.robots],
-      lived[k * args.robots : (k + 1) * args.robots],
+      at(distance, k),
+      at(fell, k),
+      at(single, k),
+      at(lived, k),
+      dt=dt,
+      forward=at(forward, k),
+      drift=at(drift, k),
+      touchdowns=at(touchdowns, k),
     )
     for k, speed in enumerate(WALK_SPEEDS)
   ]
@@ -355,7 +431,7 @@ def bench_walk(args: BenchWalkArgs) -> WalkResult:
       print(
         f"[faststair] walk {name} it {iteration} ({score.env_steps:,} env steps): score "
         f"{score.walk_score:.2f}, falls {score.falls:.0%}, single support "
-        f"{score.single_support:.0%}",
+        f"{score.single_support:.0%}; {score.diagnostics()}",
         flush=True,
       )
       scores.append(score)
