@@ -302,7 +302,7 @@ def speed_score(
 ) -> SpeedScore:
   """One speed's scores from its robots' ``[R]`` tensors: forward distance [m] before a fall,
   fell (bool), single-support steps and steps lived before a fall; and, for the diagnostics
-  (None: NaN), the sum over the steps lived of the base's forward velocity in its yaw frame
+  (None: NaN), the sum over the steps lived of the base's forward velocity in its own frame
   [m/s], the |yaw change| at the fall or the end [rad] and the touchdowns, at control step
   `dt` [s]."""
   ratio = (distance / (speed * duration)).clamp(0.0, 1.0)
