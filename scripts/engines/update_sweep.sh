@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Whole training iterations of `faststair train pretrain --engine mujoco` against the update's
-# settings (epochs, minibatches, rollout length) and torch's intra-op threads, one run on an
-# idle machine (docs/engines.md, "The update").
+# settings (epochs, minibatches, fp32 or bf16 arithmetic) and torch's intra-op threads, one run
+# on an idle machine (docs/engines.md, "The update").
 #
 #   scripts/engines/update_sweep.sh [ENVS]
 #
@@ -35,4 +35,6 @@ arm "default (5 x 4), 2 op" 2
 arm "intra-op 1" 1
 arm "epochs 3" 2 --ppo.epochs 3
 arm "minibatches 2" 2 --ppo.mini-batches 2
+arm "bf16, 2 op" 2 --update-precision bf16
+arm "bf16, intra-op 1" 1 --update-precision bf16
 arm "default again" 2

@@ -113,4 +113,31 @@ def test_the_precision_is_checked_before_any_env_with_its_name():
     check_update_precision("fp16", "cpu")
   warning = check_update_precision("bf16", "cpu")
   # A warning exactly where the CPU has no native bfloat16 (it still runs, emulated).
-  assert (warning is None) == torch.ops.mkldnn._is_mkldnn_bf16_supported()
+  flags = torch.cpu.get_capabilities()
+  native = any(flags.get(k) for k in ("avx512_bf16", "amx_bf16", "bf16", "sve_bf16"))
+  assert (warning is None) == (native and torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
+@pytest.mark.parametrize(
+  ("flags", "onednn", "native"),
+  [
+    ({"avx2": True, "avx512_f": False, "avx512_bf16": False, "amx_bf16": False}, False, False),
+    ({"avx512_f": True, "avx512_bf16": False, "amx_bf16": False}, True, False),  # emulated
+    ({"avx512_f": True, "avx512_bf16": True, "amx_bf16": False}, True, True),
+    ({"avx512_f": True, "avx512_bf16": False, "amx_bf16": True}, True, True),
+    ({"asimd": True, "bf16": True, "sve_bf16": True}, True, True),  # an Arm CPU with BF16
+    ({"avx512_f": True, "avx512_bf16": True}, False, False),  # oneDNN cannot use it
+  ],
+)
+def test_native_bf16_needs_the_bf16_instructions_not_avx512_alone(
+  monkeypatch, flags, onednn, native
+):
+  from faststair.rl.precision import check_update_precision, cpu_has_native_bf16
+
+  monkeypatch.setattr(torch.cpu, "get_capabilities", lambda: flags)
+  monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda: onednn)
+  assert cpu_has_native_bf16() is native
+  warning = check_update_precision("bf16", "cpu")
+  assert (warning is None) is native
+  if not native:
+    assert "this CPU has no bfloat16 instructions" in warning

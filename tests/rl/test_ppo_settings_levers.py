@@ -1,4 +1,5 @@
-"""The walking protocol's PPO levers: the learning-rate floor and the symmetry extension."""
+"""The walking protocol's PPO levers: the learning-rate floor, the entropy bonus and the symmetry
+extension."""
 
 from __future__ import annotations
 
@@ -41,6 +42,29 @@ def test_the_adaptive_schedule_stops_at_the_floor():
   fixed.learning_rate = 5e-6
   assert fixed.learning_rate == 5e-6
   del torch
+
+
+@pytest.mark.parametrize("coef", [-0.01, 1.5, float("nan")])
+def test_a_bad_entropy_coefficient_is_named(coef):
+  message = f"--ppo.entropy-coef must be in \\[0, 1\\], got {coef}"
+  with pytest.raises(FastStairInputError, match=message):
+    PpoSettings(entropy_coef=coef).check()
+
+
+def test_the_entropy_coefficient_reaches_rsl_rl_and_round_trips():
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.tasks.stages import PRETRAIN
+
+  cfg = stairs_ppo_cfg(PRETRAIN)
+  assert cfg.algorithm.entropy_coef == 0.01  # the recipe's, untouched by an unset option
+  PpoSettings().apply(cfg)
+  assert cfg.algorithm.entropy_coef == 0.01
+  settings = PpoSettings(entropy_coef=0.002)
+  settings.apply(cfg)
+  assert cfg.algorithm.entropy_coef == 0.002
+  assert PpoSettings.from_json(settings.to_json()) == settings
+  assert PpoSettings.from_json({}) == PpoSettings()  # written before the option: the recipe's
+  assert settings.summary() == "entropy_coef=0.002"
 
 
 def test_bad_symmetry_is_refused():

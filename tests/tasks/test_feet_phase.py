@@ -156,6 +156,44 @@ def test_standing_feet_are_on_the_ground_of_their_own_step(stairs_env):
   assert torch.all(ground > 0.1), ground
 
 
+@pytest.mark.parametrize("radius", [0.02, 0.106, 0.3])
+def test_the_ray_window_holds_every_ray_near_a_point(stairs_env, radius):
+  cmd = stairs_env.command_manager.get_term("foothold")
+  scan = stairs_env.scene[cmd.cfg.sensor_name].data
+  gen = torch.Generator().manual_seed(0)
+  # Points over the whole map and past its edges (the map spans 1.8 m x 1.2 m about the base).
+  base = stairs_env.scene["robot"].data.root_link_pos_w
+  spread = torch.tensor([2.4, 1.8, 0.0])
+  points = base[:, None] + (torch.rand(2, 64, 3, generator=gen) - 0.5) * spread
+  near = (scan.hit_pos_w[:, None, :, :2] - points[:, :, None, :2]).norm(dim=-1) <= radius
+  assert near.any(), "no ray near any point: the check checked nothing"
+
+  def covered(window: torch.Tensor) -> torch.Tensor:  # [B, P]: every near ray in the window
+    inside = torch.zeros_like(near)
+    inside.scatter_(2, window, True)
+    return (inside | ~near).all(-1)
+
+  window = cmd.rays_near(points, radius)  # [B, P, K]
+  k = {0.02: 0, 0.106: 2, 0.3: 6}[radius]  # floor(r / 5 cm + 1/2), by hand
+  assert window.shape == (2, 64, (2 * k + 1) ** 2)
+  assert torch.all(covered(window)), "a ray near a point is outside its window"
+  if k > 0:  # and the window is the smallest that does: one ring less misses a near ray
+    smaller = cmd.rays_near(points, (k - 0.5) * cmd.planner_cfg.resolution - 1e-3)
+    assert smaller.shape[-1] == (2 * k - 1) ** 2
+    assert not torch.all(covered(smaller))
+
+
+def test_the_term_is_the_one_of_every_ray(stairs_env):
+  """The term tests only the rays near the soles: the same as over all of them."""
+  cmd = stairs_env.command_manager.get_term("foothold")
+  h, _ = _sole_heights(stairs_env)  # over every ray of the scan
+  phase = torch.remainder(cmd.phase + cmd.freq * stairs_env.step_dt, 1.0)
+  progress = 2.0 * torch.remainder(phase, 0.5)
+  target = feet_phase_target_height(progress, phase < 0.5, APEX)
+  want = feet_phase_exp(h, target, SIGMA)
+  torch.testing.assert_close(feet_phase_height_exp(stairs_env), want, atol=0, rtol=0)
+
+
 @pytest.mark.parametrize("phase", [0.0, 0.125, 0.25, 0.5, 0.75, 0.875])
 def test_a_standing_robot_scores_the_swing_target_alone(stairs_env, phase):
   cmd = stairs_env.command_manager.get_term("foothold")

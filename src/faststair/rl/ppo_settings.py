@@ -49,6 +49,9 @@ class PpoSettings:
   learning_rate_min: float | None = None
   """The adaptive schedule's lowest step size, in [1e-5, 1e-2] (the recipe: rsl_rl's 1e-5); a
   floor such as 1e-4 keeps a policy from freezing at the schedule's low end."""
+  entropy_coef: float | None = None
+  """Weight of the entropy bonus in PPO's loss, in [0, 1] (the recipe: 0.01 from scratch, 0.005
+  fine-tuning): the pull that holds the action std up where the advantages do not set it."""
   symmetry: Symmetry | None = None
   """rsl_rl's left-right symmetry with the task's mirror (`faststair.rl.symmetry`):
   augmentation (every mini-batch also holds its mirrored samples: twice the update's work) or
@@ -100,6 +103,8 @@ class PpoSettings:
         )
     if self.desired_kl is not None and not 0 < self.desired_kl <= 1.0:
       raise FastStairInputError(f"--ppo.desired-kl must be in (0, 1], got {self.desired_kl}")
+    if self.entropy_coef is not None and not 0.0 <= self.entropy_coef <= 1.0:  # NaN fails too
+      raise FastStairInputError(f"--ppo.entropy-coef must be in [0, 1], got {self.entropy_coef}")
 
   def apply(
     self, cfg: RslRlOnPolicyRunnerCfg, num_envs: int | None = None
@@ -117,6 +122,7 @@ class PpoSettings:
       ("desired_kl", self.desired_kl),
       ("schedule", self.schedule),
       ("learning_rate_min", self.learning_rate_min),
+      ("entropy_coef", self.entropy_coef),
     ):
       if value is not None:
         setattr(alg, name, value)
@@ -170,6 +176,7 @@ class PpoSettings:
       desired_kl=opt("desired_kl", f.number),
       schedule=opt("schedule", lambda k: f.choice(k, SCHEDULES)),
       learning_rate_min=opt("learning_rate_min", f.number),
+      entropy_coef=opt("entropy_coef", f.number),
       symmetry=opt("symmetry", lambda k: f.choice(k, SYMMETRY_MODES)),
     )
     try:

@@ -6,17 +6,18 @@ from __future__ import annotations
 from typing import Literal
 
 UpdatePrecision = Literal["fp32", "bf16"]
-"""fp32, or bf16: the update's matrix products in bfloat16 under autocast (AMX on CPUs that
-have it, tensor cores on GPUs); losses, ratio, KL, gradients applied and weights in fp32."""
+"""fp32, or bf16: the update's matrix products in bfloat16 under autocast (AVX-512 BF16 or AMX
+on CPUs that have them, tensor cores on GPUs); losses, ratio, KL, gradients applied and weights
+in fp32."""
 UPDATE_PRECISIONS: tuple[UpdatePrecision, ...] = ("fp32", "bf16")
 
 
 def check_update_precision(precision: str, device: str) -> str | None:
   """Refuse a precision `device` cannot run (a `FastStairInputError` naming both), before any
   env is built; returns a warning line where it runs without native bf16 arithmetic: a GPU
-  before compute capability 8 (Ampere), or a CPU for which oneDNN reports no bf16 support
-  (this test is oneDNN's, not a check of AMX or AVX-512 BF16 as such). There the update is
-  correct and likely slower than fp32."""
+  before compute capability 8 (Ampere), or a CPU without bf16 instructions
+  (`cpu_has_native_bf16`). There the update is correct and likely slower than fp32 (8.5x
+  slower on an AVX2-only EPYC, docs/engines.md; where bf16 is native, 2.6-2.8x faster)."""
   from faststair.utils.errors import FastStairInputError
 
   if precision not in UPDATE_PRECISIONS:
@@ -39,9 +40,25 @@ def check_update_precision(precision: str, device: str) -> str | None:
         "bfloat16; the update runs emulated, likely slower than fp32"
       )
     return None
-  if not torch.ops.mkldnn._is_mkldnn_bf16_supported():
+  if not cpu_has_native_bf16():
     return (
-      "--update-precision bf16: oneDNN reports no bfloat16 support on this CPU; the update "
-      "runs emulated, likely slower than fp32"
+      "--update-precision bf16: this CPU has no bfloat16 instructions (AVX-512 BF16, AMX, Arm "
+      "BF16); the update runs emulated, likely slower than fp32"
     )
   return None
+
+
+NATIVE_BF16_FLAGS = ("avx512_bf16", "amx_bf16", "bf16", "sve_bf16")
+"""CPU features (torch's capability report) that multiply bfloat16 natively: x86's AVX-512 BF16
+and AMX BF16, Arm's BF16 and SVE BF16 (e.g. Graviton 3)."""
+
+
+def cpu_has_native_bf16() -> bool:
+  """This CPU multiplies bfloat16 natively (one of `NATIVE_BF16_FLAGS`), and oneDNN, which
+  runs the update's bf16 products, can use it. oneDNN alone also says yes on AVX-512 without
+  BF16, where it emulates the products."""
+  import torch
+
+  flags = torch.cpu.get_capabilities()
+  native = any(flags.get(name) for name in NATIVE_BF16_FLAGS)
+  return native and torch.ops.mkldnn._is_mkldnn_bf16_supported()

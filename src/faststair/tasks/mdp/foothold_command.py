@@ -401,6 +401,34 @@ class FootholdCommand(CommandTerm):
     # mjlab's grid pattern orders rays y-major (meshgrid "xy"): [W, H] -> [H, W].
     return z.view(-1, w, h).transpose(1, 2).contiguous()
 
+  def rays_near(self, points_w: torch.Tensor, radius: float) -> torch.Tensor:
+    """Indices into the map scan's rays of a window of cells around each world point
+    ``[B, P, >=2]``, ``[B, P, K]``: every ray that hit within `radius` [m] of a point (in the
+    plane) is among them, so a term that needs only the ground near a few points (the soles)
+    need not test all H x W rays.
+
+    The window is (2k + 1)^2 cells around the point's nearest cell (i, j), clamped into the
+    map (a window overhanging an edge repeats edge cells, which a max or a min ignores). A ray
+    within `radius` of the point has its cell (i*, j*) with |i* - i| <= radius / res + 1/2
+    (the point's index is rounded), an integer, so k = floor(radius / res + 1/2) covers it
+    (plus 1e-3 of a cell for float error in the frame; the G1's sole, radius 0.106 m on the
+    5 cm map: k = 2, 25 cells). The map frame is the last plan's, which is the last cast's
+    (the rays were cast from that pose), so this reads the plan as `heights_w` does: after the
+    step's cast, or between the physics and the next cast if the plan was made from the last
+    one (a reward's case), and it raises if no plan was made from the last cast.
+    """
+    self.ensure_planned()
+    cfg = self.planner_cfg
+    h, w = cfg.map_shape
+    xy = world_to_yaw_xy(points_w[..., :2] - self._base_w[:, None, :2], self._yaw[:, None])
+    i, j = cell_index(cfg, xy, clamp=False)  # [B, P]
+    k = math.floor(radius / cfg.resolution + 0.5 + 1e-3)
+    offsets = torch.arange(-k, k + 1, device=xy.device)
+    di, dj = (g.reshape(-1) for g in torch.meshgrid(offsets, offsets, indexing="ij"))
+    cells_i = (i[..., None] + di).clamp(0, h - 1)  # [B, P, K]
+    cells_j = (j[..., None] + dj).clamp(0, w - 1)
+    return cells_j * h + cells_i  # the ray of cell (i, j): y-major, as in `sensor_heights`
+
   # Debug visuals.
 
   def _debug_vis_impl(self, visualizer: DebugVisualizer) -> None:

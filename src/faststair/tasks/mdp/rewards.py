@@ -6,6 +6,7 @@ the previous step), kernel in the name, sign in the weight (see `faststair.tasks
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import torch
@@ -229,7 +230,9 @@ def ground_under_soles_w(
   """Highest terrain under each sole, world z ``[B, 2]`` (NaN where no point is under it).
 
   The ground points are ray hits, world ``[B, N, 3]`` with `hit` ``[B, N]`` marking the rays
-  that hit; a sole is the `foot_size` (length, width) rectangle centred on its site
+  that hit, shared by both soles, or one set per sole, ``[B, 2, N, 3]`` and ``[B, 2, N]`` (the
+  rays near each, `FootholdCommand.rays_near`); a sole is the `foot_size` (length, width)
+  rectangle centred on its site
   `feet_w` ``[B, 2, 3]`` and turned by its heading `feet_yaw` ``[B, 2]``. A point p is under it
   when |R(yaw)^T (p - f)_xy| <= size / 2 componentwise. The maximum, not the nearest or the
   lowest point: a rigid sole rests on the highest terrain beneath it, so a foot standing on a
@@ -239,12 +242,14 @@ def ground_under_soles_w(
   inside that step): a sole on a lower tread whose footprint, on the map's 5 cm grid, takes in
   a ray just past the riser ahead stands on its own tread, not 17 cm under the next one.
   """
-  rel = hits_w[:, None, :, :2] - feet_w[:, :, None, :2]  # [B, 2, N, 2]
+  if hits_w.dim() == 3:  # one set for both soles
+    hits_w, hit = hits_w[:, None], hit[:, None]  # [B, 1, N, 3], [B, 1, N]
+  rel = hits_w[..., :2] - feet_w[:, :, None, :2]  # [B, 2, N, 2]
   rel = world_to_yaw_xy(rel, feet_yaw[..., None])  # in each sole's frame
   half_l, half_w = foot_size[0] / 2, foot_size[1] / 2
-  inside = (rel[..., 0].abs() <= half_l) & (rel[..., 1].abs() <= half_w) & hit[:, None]
-  inside &= hits_w[:, None, :, 2] <= feet_w[:, :, None, 2] + reach
-  z = torch.where(inside, hits_w[:, None, :, 2], -torch.inf)  # [B, 2, N]
+  inside = (rel[..., 0].abs() <= half_l) & (rel[..., 1].abs() <= half_w) & hit
+  inside &= hits_w[..., 2] <= feet_w[:, :, None, 2] + reach
+  z = torch.where(inside, hits_w[..., 2], -torch.inf)  # [B, 2, N]
   top = z.amax(dim=-1)
   return torch.where(torch.isfinite(top), top, torch.nan)
 
@@ -269,7 +274,8 @@ def feet_phase_height_exp(
 
   Each sole's height is its site z minus the highest point of the noise-free map scan (the
   planner's `heights_w`, here as the sensor's hit points, which carry their world xy) under the
-  sole's footprint (`ground_under_soles_w`, the planner's `foot_size`). Measured from the
+  sole's footprint (`ground_under_soles_w`, the planner's `foot_size`; only the rays of a
+  window around each sole are tested, `FootholdCommand.rays_near`). Measured from the
   terrain under each foot rather than from the stance sole: at lift-off on a flight the swing
   foot is a step below (climbing down: above) the stance foot, and over the stance sole it would
   be charged a riser at the very moment its target is 0. The scan is the one of the pose the
@@ -286,10 +292,15 @@ def feet_phase_height_exp(
   cmd: FootholdCommand = env.command_manager.get_term(command_name)
   feet_w = cmd.feet_w()  # [B, 2, 3] (left, right)
   feet_yaw = yaw_of_quat(cmd.robot.data.site_quat_w[:, cmd.site_ids])  # [B, 2]
+  foot_size = cmd.planner_cfg.foot_size
+  # Only the rays near a sole can be under it: each sole against its own window (25 of the
+  # map's 925 rays for the G1's sole), the same maximum as over every ray.
+  rays = cmd.rays_near(feet_w, radius=math.hypot(*foot_size) / 2)  # [B, 2, K]
   scan = cmd.sensor.data
-  ground = ground_under_soles_w(
-    feet_w, feet_yaw, scan.hit_pos_w, scan.distances >= 0, cmd.planner_cfg.foot_size
-  )
+  flat = rays.flatten(1)  # [B, 2K]
+  hits_w = scan.hit_pos_w.gather(1, flat[..., None].expand(-1, -1, 3)).view(*rays.shape, 3)
+  hit = (scan.distances.gather(1, flat) >= 0).view(rays.shape)  # [B, 2, K]
+  ground = ground_under_soles_w(feet_w, feet_yaw, hits_w, hit, foot_size)
   phase = torch.remainder(cmd.phase + cmd.freq * env.step_dt, 1.0)  # at the feet's instant
   progress = 2.0 * torch.remainder(phase, 0.5)  # of the current swing, in [0, 1)
   target = feet_phase_target_height(progress, phase < 0.5, apex)
