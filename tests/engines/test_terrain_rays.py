@@ -130,7 +130,8 @@ def test_height_field_triangles_by_hand(scene):
     [5.75, -0.5],  # cell (0, 1), u .75 v .5: 0.3 (0 + .75 (.5 - 0) + .5 (0 - .5)) = 0.0375
   ]
   z, _ = _heights(caster, points)
-  np.testing.assert_allclose(z, [0.075, 0.075, 0.3, 0.15, 0.0375], atol=1e-12)
+  # float32 casts (as MuJoCo Warp's): within a few float32 ulps of the exact values.
+  np.testing.assert_allclose(z, [0.075, 0.075, 0.3, 0.15, 0.0375], atol=1e-7)
 
 
 def test_agrees_with_mj_ray_from_above(scene):

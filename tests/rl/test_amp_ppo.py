@@ -175,11 +175,13 @@ def test_the_clips_reach_every_command_that_trains_amp(tmp_path):
   args = stage_train_args(AMP, tmp_path, num_envs=8, iterations=2)
   assert type(args) is TrainAmpArgs and args.motions == tmp_path and args.num_envs == 8
   assert type(stage_train_args(PRETRAIN, tmp_path, num_envs=8)) is TrainArgs  # AMP's alone
-  recipe = ChunkRecipe.of(ChunkRunArgs(stage="amp", motions=tmp_path, **chunk), fresh_actor=True)
+  recipe = ChunkRecipe.of(
+    ChunkRunArgs(stage="amp", motions=tmp_path, **chunk), fresh_actor=True, precision="fp32"
+  )
   assert (
     ChunkRecipe.from_json(recipe.to_json()) == recipe and f"clips {tmp_path}" in recipe.summary()
   )
-  plain = ChunkRecipe.of(ChunkRunArgs(stage="amp", **chunk), fresh_actor=True)
+  plain = ChunkRecipe.of(ChunkRunArgs(stage="amp", **chunk), fresh_actor=True, precision="fp32")
   assert "motions" not in plain.to_json()  # as reports written before the option read
 
 

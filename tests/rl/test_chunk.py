@@ -16,6 +16,7 @@ import yaml
 from faststair.rl.chunk import ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
 from faststair.rl.ppo_settings import PpoSettings
+from faststair.rl.precision import resolve_update_precision
 from faststair.rl.progress import read_progress
 from faststair.rl.train import TrainPretrainArgs
 from faststair.tasks.stairs_env_cfg import GAIT_CONTACT_TERM
@@ -86,10 +87,10 @@ def flow(tmp_path_factory):
   card1 = (stage / "MODEL_CARD.md").read_text()
   (stage / "contract.json").rename(stage / "kind.json")
   # The script passes what follows MINUTES to `chunk run`: the second chunk at half the pushes,
-  # with the gait-contact reward and two PPO settings changed.
+  # with the gait-contact reward and two PPO settings changed, its update's precision auto.
   log2 = _chunk(tmp, "out2", iterations=4, bench_steps=0, options=[
       "--disturbance-scale", "0.5", "--gait-contact-weight", "0.5",
-      "--ppo.mini-batches", "2", "--ppo.learning-rate", "2e-4",
+      "--ppo.mini-batches", "2", "--ppo.learning-rate", "2e-4", "--update-precision", "auto",
     ],
   )  # fmt: skip
   commit_chunk(tmp / "out2", tmp / "checkpoints" / "g1")
@@ -127,9 +128,12 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert (report.first_iteration, report.last_iteration) == (2, 3)
   assert report.resumed_from == "model_1.pt" and report.env_steps == 4 * 24 * 4
   # A resumed chunk keeps the checkpoint's actor (its init options did nothing), and trained
-  # with the scale it was given: the resolved env config it dumped has the halved kicks.
+  # with the scale it was given: the resolved env config it dumped has the halved kicks. auto
+  # is recorded as the precision it took on this CPU, in the report and the agent config.
+  took = resolve_update_precision("auto", "cpu")
+  assert f"--update-precision auto: {took} on cpu" in log2
   assert report.recipe == ChunkRecipe(
-    init_std=None, output_init_gain=None, update_precision="fp32", disturbance_scale=0.5,
+    init_std=None, output_init_gain=None, update_precision=took, disturbance_scale=0.5,
     gait_contact_weight=0.5, ppo=PpoSettings(mini_batches=2, learning_rate=2e-4),
   )  # fmt: skip
   params = tmp / "work" / "run" / "pretrain" / "params"
@@ -137,6 +141,7 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert env_yaml["rewards"][GAIT_CONTACT_TERM]["weight"] == 0.5
   agent = _read_resolved(params / "agent.yaml")["algorithm"]
   assert (agent["num_mini_batches"], agent["learning_rate"]) == (2, 2e-4)
+  assert agent["update_precision"] == took
   # The rate asked for replaced the one the checkpoint recorded; the first resumed update
   # (moments only) leaves it as it is.
   (first,) = (r for r in read_progress(tmp / "out2" / "progress.csv") if r.iteration == 2)

@@ -109,7 +109,9 @@ def test_the_precision_is_checked_before_any_env_with_its_name():
   from faststair.rl.precision import check_update_precision
 
   assert check_update_precision("fp32", "cpu") is None
-  with pytest.raises(ValueError, match="--update-precision must be one of fp32, bf16; got 'fp16'"):
+  with pytest.raises(
+    ValueError, match="--update-precision must be one of fp32, bf16, auto; got 'fp16'"
+  ):
     check_update_precision("fp16", "cpu")
   warning = check_update_precision("bf16", "cpu")
   # A warning exactly where the CPU has no native bfloat16 (it still runs, emulated).
@@ -141,3 +143,34 @@ def test_native_bf16_needs_the_bf16_instructions_not_avx512_alone(
   assert (warning is None) is native
   if not native:
     assert "this CPU has no bfloat16 instructions" in warning
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_auto_takes_bf16_exactly_where_the_cpu_has_it(monkeypatch, native):
+  from faststair.rl.precision import check_update_precision, resolve_update_precision
+
+  flags = {"avx512_f": True, "avx512_bf16": native, "amx_bf16": False}
+  monkeypatch.setattr(torch.cpu, "get_capabilities", lambda: flags)
+  monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda: True)
+  assert resolve_update_precision("auto", "cpu") == ("bf16" if native else "fp32")
+  assert check_update_precision("auto", "cpu") is None  # auto never runs emulated: no warning
+  # Asked for by name, each is what it says, wherever it runs.
+  assert resolve_update_precision("fp32", "cpu") == "fp32"
+  assert resolve_update_precision("bf16", "cpu") == "bf16"
+  with pytest.raises(ValueError, match="got 'bf32'"):
+    resolve_update_precision("bf32", "cpu")
+
+
+@pytest.mark.parametrize(
+  ("capability", "took"), [((7, 5), "fp32"), ((8, 0), "bf16"), ((9, 0), "bf16")]
+)
+def test_auto_on_a_gpu_takes_bf16_from_ampere_on(monkeypatch, capability, took):
+  from faststair.rl.precision import resolve_update_precision
+
+  monkeypatch.setattr(torch.cuda, "get_device_capability", lambda device=None: capability)
+  assert resolve_update_precision("auto", "cuda:0") == took
+
+
+def test_the_algorithm_refuses_an_unresolved_auto(point_runner):
+  with pytest.raises(ValueError, match="auto is resolved before the algorithm is built"):
+    point_runner(update_precision="auto")

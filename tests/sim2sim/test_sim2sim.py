@@ -45,7 +45,9 @@ def test_map_scan_sees_the_scene_as_mj_ray_does(scene):
   dist = scan.caster.cast_down(pnt, 10.0)[0].numpy()
   ours = z0 - dist
   theirs = np.array([_mj_ray_height(model, data, x, y, z0) for x, y in xy])
-  np.testing.assert_allclose(ours, theirs, atol=1e-9)
+  # The caster casts in float32, as MuJoCo Warp's rays do: within a few float32 ulps of
+  # MuJoCo C's float64 ones (one ulp at 8 m is 9.5e-7 m).
+  np.testing.assert_allclose(ours, theirs, atol=4e-6)
   levels = np.unique(np.round(theirs / layout.rise))
   assert len(levels) == layout.steps + 1 + (scene == "tower")  # the ground, every step (column)
   # The map scan from a pose on the tower's tenth step: the planner's 37 x 25 grid as mj_ray
@@ -61,7 +63,7 @@ def test_map_scan_sees_the_scene_as_mj_ray_does(scene):
     assert len(np.unique(np.round(heights / layout.rise))) >= 5
     ray_xy = base[:2] + yaw_to_world_xy(scan.grid, yaw)
     expected = [_mj_ray_height(model, data, x, y, base[2] + 1.0) for x, y in ray_xy.reshape(-1, 2)]
-    np.testing.assert_allclose(heights.ravel(), expected, atol=1e-9)
+    np.testing.assert_allclose(heights.ravel(), expected, atol=4e-6)
 
 
 def test_tower_has_33_steps_of_17_cm():

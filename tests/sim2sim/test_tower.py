@@ -72,7 +72,7 @@ def test_tower_treads_are_the_layouts_sectors():
 
   h = top - scan.caster.cast_down(torch.from_numpy(pnt), 10.0)[0].numpy()
   expected = [layout.height_at(x, y) for x, y, _ in pnt]
-  np.testing.assert_allclose(h, expected, atol=1e-6)
+  np.testing.assert_allclose(h, expected, atol=4e-6)  # float32 casts, as MuJoCo Warp's
   # The ground and every step's height were hit.
   assert set(np.round(h / layout.rise).astype(int)) == set(range(layout.steps + 1))
 

@@ -100,6 +100,21 @@ def test_planar_velocity_tracking_lets_a_robot_climb_at_speed(state, scripted_en
   torch.testing.assert_close(r, torch.full((B,), math.exp(-1.0)))
 
 
+def test_yaw_rate_tracking_ignores_the_rocking_mjlabs_term_counts(state, scripted_env):
+  from mjlab.tasks.velocity import mdp as vel_mdp
+
+  # Commanded 0.5 rad/s; robot 0 turns at 0.3 rad/s while rocking 1 rad/s in roll and pitch,
+  # robot 1 turns as commanded, steady. std^2 = 0.5 (mjlab's).
+  state["twist"] = torch.tensor([[0.6, 0.0, 0.5]] * B)
+  state["root_link_ang_vel_b"] = torch.tensor([[1.0, -1.0, 0.3], [0.0, 0.0, 0.5]])
+  env = scripted_env(**state)
+  r = mdp.track_yaw_rate_exp(env, std=math.sqrt(0.5), command_name="twist")
+  torch.testing.assert_close(r, torch.tensor([math.exp(-0.04 / 0.5), 1.0]))  # 0.923, 1
+  # mjlab's kernel charges the rocking too: exp(-(0.04 + 1 + 1) / 0.5) = 0.017 for robot 0.
+  theirs = vel_mdp.track_angular_velocity(env, std=math.sqrt(0.5), command_name="twist")
+  torch.testing.assert_close(theirs, torch.tensor([math.exp(-2.04 / 0.5), 1.0]))
+
+
 def test_base_height_over_the_stance_sole(state, scripted_env):
   # Stance is the right sole (z = 0) while the left swings: height 0.75, target 0.70, std 0.1.
   r = mdp.base_height_wrt_feet_exp(scripted_env(**state), target=0.70, std=0.1)

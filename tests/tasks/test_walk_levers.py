@@ -129,6 +129,23 @@ def test_the_travel_gate_replaces_the_feet_phase_kernel():
   assert levers.summary() == "feet_phase_weight=1, phase_travel_std=0.25"
 
 
+def test_yaw_rate_tracking_swaps_only_the_angular_kernel():
+  from faststair.robots import robot_spec
+  from faststair.tasks import mdp
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  base = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
+  before = base.rewards["track_angular_velocity"]
+  weight, params = before.weight, dict(before.params)
+  levers = WalkLevers(yaw_rate_tracking=True)
+  cfg = levers.apply(base)
+  term = cfg.rewards["track_angular_velocity"]
+  assert term.func is mdp.track_yaw_rate_exp
+  assert term.weight == weight == 2.0 and term.params == params  # mjlab's weight and std
+  assert WalkLevers.from_json(levers.to_json()) == levers
+  assert levers.summary() == "yaw_rate_tracking=True"
+
+
 def test_levers_round_trip_through_json(tmp_path):
   levers = WalkLevers(feet_phase_weight=1.5, penalty_curriculum=0.1)
   assert WalkLevers.from_json(levers.to_json()) == levers

@@ -27,7 +27,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
-from faststair.rl.precision import UpdatePrecision, check_update_precision
+from faststair.rl.precision import (
+  Precision,
+  UpdatePrecision,
+  check_update_precision,
+  resolve_update_precision,
+)
 from faststair.robots.spec import RobotDescription
 from faststair.tasks.names import FOOTHOLD_REWARD, TRACK_LINEAR_VELOCITY_REWARD, TWIST_COMMAND
 from faststair.utils.errors import FastStairInputError, InputNotADirectory
@@ -65,7 +70,9 @@ class BenchLearningArgs:
   output_init_gain: float | None = None
   """Override the preset's scale of the actor's initial last-layer weights."""
   update_precision: UpdatePrecision = "fp32"
-  """`faststair train --update-precision`: the learned runs' PPO update in fp32 or bf16."""
+  """`faststair train --update-precision`: the learned runs' PPO update in fp32, bf16,
+  or auto (bf16 where the device has native bfloat16); the result records the one that
+  took effect."""
   control: bool = True
   """Also run the frozen-policy control of every seed."""
   out: Path = Path("bench_learning")
@@ -169,7 +176,15 @@ def wiring_preset(robot, preset: Preset):
   return env_cfg, agent_cfg
 
 
-def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool, device: str):
+def _run(
+  robot,
+  preset: Preset,
+  args: BenchLearningArgs,
+  seed: int,
+  learn: bool,
+  device: str,
+  precision: Precision,
+):
   """One run: ``{"rows": per-iteration rows, "actor_change": ||theta_end - theta_0||, ...}``
   (`_actor_state`: exactly 0 for the frozen control)."""
   import torch
@@ -182,7 +197,7 @@ def _run(robot, preset: Preset, args: BenchLearningArgs, seed: int, learn: bool,
   env_cfg.scene.num_envs = args.num_envs
   env_cfg.seed = agent_cfg.seed = seed
   agent_cfg.logger = "tensorboard"
-  agent_cfg.algorithm.update_precision = args.update_precision
+  agent_cfg.algorithm.update_precision = precision
   env = make_env(env_cfg, device, engine=args.engine, threads=args.threads)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   torch.manual_seed(seed)
@@ -341,6 +356,7 @@ def bench_learning(args: BenchLearningArgs) -> dict:
   warning = check_update_precision(args.update_precision, device)
   if warning:
     print(f"[bench learning] warning: {warning}", flush=True)
+  precision = resolve_update_precision(args.update_precision, device)
   args.out.mkdir(parents=True, exist_ok=True)
   robot = robot_spec(args.robot, args.robot_description)
   preset = PRESET_DEFAULTS[args.preset]
@@ -359,7 +375,7 @@ def bench_learning(args: BenchLearningArgs) -> dict:
   for seed in args.seeds:
     arms = {"learned": True, "control": False} if args.control else {"learned": True}
     for arm, learn in arms.items():
-      out = _run(robot, preset, args, seed, learn, device)
+      out = _run(robot, preset, args, seed, learn, device, precision)
       runs.setdefault(str(seed), {})[arm] = out["rows"]
       actor_change.setdefault(str(seed), {})[arm] = out["actor_change"]
       actor_init.setdefault(str(seed), {})[arm] = out["actor_init_norm"]
@@ -369,7 +385,7 @@ def bench_learning(args: BenchLearningArgs) -> dict:
     "robot": robot.name,
     "device": device,
     "engine": engine,
-    "update_precision": args.update_precision,
+    "update_precision": precision,
     "num_envs": args.num_envs,
     "iterations": args.iterations,
     "env_steps_per_run": args.iterations * runs[str(args.seeds[0])]["learned"][0]["env_steps"],

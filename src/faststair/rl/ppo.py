@@ -11,7 +11,7 @@ import torch
 from rsl_rl.algorithms import PPO
 
 from faststair.rl.ppo_settings import ADAPTIVE_LR_BOUNDS
-from faststair.rl.precision import UPDATE_PRECISIONS, UpdatePrecision
+from faststair.rl.precision import PRECISIONS, Precision
 
 
 class FastStairPPO(PPO):
@@ -38,13 +38,14 @@ class FastStairPPO(PPO):
   def __init__(
     self,
     *args,
-    update_precision: UpdatePrecision = "fp32",
+    update_precision: Precision = "fp32",
     learning_rate_min: float = ADAPTIVE_LR_BOUNDS[0],
     **kwargs,
   ) -> None:
-    if update_precision not in UPDATE_PRECISIONS:
+    if update_precision not in PRECISIONS:
       raise ValueError(
-        f"update_precision must be one of {UPDATE_PRECISIONS}, got {update_precision!r}"
+        f"update_precision must be one of {PRECISIONS} (auto is resolved before the "
+        f"algorithm is built), got {update_precision!r}"
       )
     self.learning_rate_min = float(learning_rate_min)
     super().__init__(*args, **kwargs)

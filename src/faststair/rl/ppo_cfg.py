@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass
 
 from mjlab.rl import RslRlModelCfg, RslRlOnPolicyRunnerCfg, RslRlPpoAlgorithmCfg
 
-from faststair.rl.precision import UpdatePrecision
+from faststair.rl.precision import Precision
 from faststair.tasks.stages import PRETRAIN, StageSpec
 
 EXPERT_HIDDEN = (512, 256, 128)
@@ -27,9 +27,10 @@ ACTIVATION = "elu"
 class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
   """mjlab's PPO settings plus the one `FastStairPPO` adds."""
 
-  update_precision: UpdatePrecision = "fp32"
+  update_precision: Precision = "fp32"
   """fp32, or bf16: the update's matrix products in bfloat16 under autocast, the losses, the
-  ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements)."""
+  ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements); the run's
+  ``--update-precision`` as resolved on its device (auto is never written here)."""
   learning_rate_min: float = 1e-5
   """The adaptive schedule's lowest step size (rsl_rl's own floor: 1e-5)."""
   symmetry_cfg: dict | None = None

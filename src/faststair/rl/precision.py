@@ -5,46 +5,69 @@ from __future__ import annotations
 
 from typing import Literal
 
-UpdatePrecision = Literal["fp32", "bf16"]
-"""fp32, or bf16: the update's matrix products in bfloat16 under autocast (AVX-512 BF16 or AMX
-on CPUs that have them, tensor cores on GPUs); losses, ratio, KL, gradients applied and weights
-in fp32."""
-UPDATE_PRECISIONS: tuple[UpdatePrecision, ...] = ("fp32", "bf16")
+Precision = Literal["fp32", "bf16"]
+"""What an update runs in: fp32, or bf16 (the update's matrix products in bfloat16 under
+autocast; losses, ratio, KL, gradients applied and weights in fp32)."""
+PRECISIONS: tuple[Precision, ...] = ("fp32", "bf16")
+UpdatePrecision = Literal["fp32", "bf16", "auto"]
+"""The option: a `Precision`, or auto: bf16 where the device multiplies bfloat16 natively
+(AVX-512 BF16, AMX or Arm BF16 on a CPU, compute capability >= 8 on a GPU), fp32 elsewhere.
+auto is resolved once, on the device a run trains on (`resolve_update_precision`); what a run
+records is the precision that took effect."""
+UPDATE_PRECISIONS: tuple[UpdatePrecision, ...] = (*PRECISIONS, "auto")
 
 
 def check_update_precision(precision: str, device: str) -> str | None:
   """Refuse a precision `device` cannot run (a `FastStairInputError` naming both), before any
-  env is built; returns a warning line where it runs without native bf16 arithmetic: a GPU
+  env is built; returns a warning line where bf16 runs without native bf16 arithmetic: a GPU
   before compute capability 8 (Ampere), or a CPU without bf16 instructions
   (`cpu_has_native_bf16`). There the update is correct and likely slower than fp32 (8.5x
-  slower on an AVX2-only EPYC, docs/engines.md; where bf16 is native, 2.6-2.8x faster)."""
+  slower on an AVX2-only EPYC, docs/engines.md; where bf16 is native, 2.3-2.8x faster). auto
+  gets no warning: it takes bf16 only where it is native."""
   from faststair.utils.errors import FastStairInputError
 
   if precision not in UPDATE_PRECISIONS:
     raise FastStairInputError(
       f"--update-precision must be one of {', '.join(UPDATE_PRECISIONS)}; got {precision!r}"
     )
-  if precision == "fp32":
+  if precision != "bf16":
     return None
+  if str(device).startswith("cuda"):
+    import torch
+
+    with torch.cuda.device(torch.device(device)):
+      if not torch.cuda.is_bf16_supported(including_emulation=True):
+        raise FastStairInputError(f"--update-precision bf16: {device} does not support bfloat16")
+  gap = _no_native_bf16(device)
+  return (
+    None
+    if gap is None
+    else f"--update-precision bf16: {gap}; the update runs emulated, likely slower than fp32"
+  )
+
+
+def resolve_update_precision(precision: UpdatePrecision, device: str) -> Precision:
+  """The precision an update on `device` runs in: `precision` itself, or for auto bf16 where
+  `device` multiplies bfloat16 natively and fp32 elsewhere. Checked as
+  `check_update_precision` checks it."""
+  check_update_precision(precision, device)
+  if precision != "auto":
+    return precision
+  return "bf16" if _no_native_bf16(device) is None else "fp32"
+
+
+def _no_native_bf16(device: str) -> str | None:
+  """Why `device` has no native bfloat16 arithmetic, or None where it has."""
   import torch
 
   if str(device).startswith("cuda"):
     cuda = torch.device(device)
-    with torch.cuda.device(cuda):
-      if not torch.cuda.is_bf16_supported(including_emulation=True):
-        raise FastStairInputError(f"--update-precision bf16: {device} does not support bfloat16")
     major, minor = torch.cuda.get_device_capability(cuda)
     if major < 8:
-      return (
-        f"--update-precision bf16: {device} (compute capability {major}.{minor}) has no native "
-        "bfloat16; the update runs emulated, likely slower than fp32"
-      )
+      return f"{device} (compute capability {major}.{minor}) has no native bfloat16"
     return None
   if not cpu_has_native_bf16():
-    return (
-      "--update-precision bf16: this CPU has no bfloat16 instructions (AVX-512 BF16, AMX, Arm "
-      "BF16); the update runs emulated, likely slower than fp32"
-    )
+    return "this CPU has no bfloat16 instructions (AVX-512 BF16, AMX, Arm BF16)"
   return None
 
 

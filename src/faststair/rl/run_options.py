@@ -63,8 +63,11 @@ class RunOptions:
   """Task levers of the walking protocol (run options, each off by default: the recipe;
   docs/learning.md)."""
   update_precision: UpdatePrecision = "fp32"
-  """Arithmetic of the PPO update's matrix products: fp32, or bf16 (autocast; losses, KL and
-  weights stay fp32). A run option, not part of the policy: a resume may change it."""
+  """Arithmetic of the PPO update's matrix products: fp32, bf16 (autocast; losses, KL
+  and weights stay fp32), or auto: bf16 where the device has native bfloat16 (AVX-512
+  BF16, AMX or Arm BF16; a GPU of compute capability >= 8), else fp32. The run's
+  params/agent.yaml records the one that took effect. A run option, not part of the
+  policy: a resume may change it."""
   ppo: PpoSettings = PpoSettings()
   """PPO settings that differ from the recipe's (run options: a resume may change them)."""
   verbose: bool = False

@@ -33,7 +33,7 @@ from faststair.rl.launch import (
   launch_workers,
   worker_rank,
 )
-from faststair.rl.precision import check_update_precision
+from faststair.rl.precision import Precision, check_update_precision, resolve_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
 from faststair.rl.run_options import EnvCount, MotionClips, RunDir, RunOptions
 from faststair.robots import robot_spec
@@ -300,8 +300,11 @@ def _train_stage(
   if start_iter >= args.iterations:
     print(f"[faststair] {stage}: {start_iter} of {args.iterations} iterations already done")
     return previous.path
-  env_cfg, agent_cfg = _stage_cfgs(spec, args, checked, resumed, inits, start_iter)
+  precision = resolve_update_precision(args.update_precision, device)
+  env_cfg, agent_cfg = _stage_cfgs(spec, args, checked, resumed, inits, start_iter, precision)
   if rank == 0:
+    if args.update_precision == "auto":
+      print(f"[faststair] {stage}: --update-precision auto: {precision} on {device}", flush=True)
     print(
       f"[faststair] {stage}: building {args.num_envs} envs on {device} ({engine} engine) ...",
       flush=True,
@@ -372,9 +375,10 @@ def _stage_cfgs(
   resumed: PolicyContract | None,
   inits: dict[str, Path],
   start_iter: int,
+  precision: Precision,
 ):
   """The env and PPO configs of this process's run of the stage `spec` (resolved: both are
-  dumped)."""
+  dumped), its update in `precision` (``--update-precision`` resolved on its device)."""
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.tasks.stairs_env_cfg import (
     add_gait_contact_reward,
@@ -406,7 +410,7 @@ def _stage_cfgs(
       **agent_cfg.actor.distribution_cfg,
       "init_std": args.init_std,
     }
-  agent_cfg.algorithm.update_precision = args.update_precision
+  agent_cfg.algorithm.update_precision = precision
   args.ppo.apply(agent_cfg, args.num_envs)
   args.apply_stage_options(agent_cfg)
   agent_cfg.seed = env_cfg.seed

@@ -41,7 +41,11 @@ _HFIELD = int(mujoco.mjtGeom.mjGEOM_HFIELD)
 _CYLINDER = int(mujoco.mjtGeom.mjGEOM_CYLINDER)
 SOLID_BLOCK = 1 << 22
 """Most point-solid pairs tested at once (the largest intermediate, the offsets ``[pairs, 2]``
-in float64, is 64 MiB)."""
+in float32, is 32 MiB)."""
+DTYPE = torch.float32
+"""The casts' arithmetic and tables: float32, as MuJoCo Warp's ray kernels and mjlab's ray
+buffers (hits within a float32 ulp of a float64 cast, 7.6 um at 100 m from the origin)."""
+_NP_DTYPE = np.float32
 
 
 class StaticTerrainCaster:
@@ -107,7 +111,7 @@ class StaticTerrainCaster:
     half_xy = np.where(cyl[:, None], size[:, [0, 0]], size[:, :2])
 
     def t(a: np.ndarray) -> torch.Tensor:
-      return torch.from_numpy(np.ascontiguousarray(a, dtype=np.float64))
+      return torch.from_numpy(np.ascontiguousarray(a, dtype=_NP_DTYPE))
 
     self._solid_ids = torch.from_numpy(ids_np.astype(np.int32))
     self._solid_c, self._solid_axis, self._solid_half = t(pos[:, :2]), t(axis), t(half_xy)
@@ -145,15 +149,17 @@ class StaticTerrainCaster:
     ids = np.array([g for g, _ in boxes], dtype=int)
     half = np.stack([h for _, h in boxes]) if boxes else np.zeros((0, 3))  # world half extents
     pos = data.geom_xpos[ids]
-    lo, hi = pos - half, pos + half
+    # The faces in float32 before the edges are collected: a table cell is then exactly the
+    # set of float32 points one box covers (two edges one float32 ulp apart are one edge).
+    lo, hi = (pos - half).astype(_NP_DTYPE), (pos + half).astype(_NP_DTYPE)
     hf_pos, hf_half = self.hf_pos.numpy(), self.hf_half.numpy()
     hf_lo, hf_hi = hf_pos[:, :2] - hf_half, hf_pos[:, :2] + hf_half
     xs = np.unique(np.r_[lo[:, 0], hi[:, 0], hf_lo[:, 0], hf_hi[:, 0]])
     ys = np.unique(np.r_[lo[:, 1], hi[:, 1], hf_lo[:, 1], hf_hi[:, 1]])
     if len(xs) < 2 or len(ys) < 2:  # no axis-aligned box or height field: one empty cell
-      xs = ys = np.zeros(2)
-    top = np.full((len(xs) - 1, len(ys) - 1), -np.inf)
-    bottom = np.full(top.shape, -np.inf)
+      xs = ys = np.zeros(2, dtype=_NP_DTYPE)
+    top = np.full((len(xs) - 1, len(ys) - 1), -np.inf, dtype=_NP_DTYPE)
+    bottom = np.full(top.shape, -np.inf, dtype=_NP_DTYPE)
     top_geom = np.full(top.shape, -1, dtype=np.int32)
     for k in np.argsort(hi[:, 2]):  # ascending tops: the highest box covering a cell wins
       i0, i1 = np.searchsorted(xs, [lo[k, 0], hi[k, 0]])
@@ -173,7 +179,7 @@ class StaticTerrainCaster:
     self._flat_tables = tuple(t.reshape(-1) for t in (self.top, self.bottom, self.top_geom))
     self._flat_hf_index = self.hf_index.reshape(-1)
     # Base-plane z by geom id + 1 (index 0: no geom), -inf for every geom but a height field.
-    base = torch.full((model.ngeom + 1,), -torch.inf, dtype=torch.float64)
+    base = torch.full((model.ngeom + 1,), -torch.inf, dtype=DTYPE)
     base[self.hfield_geoms.long() + 1] = self.hf_pos[:, 2]
     self._field_base_z = base
 
@@ -181,8 +187,8 @@ class StaticTerrainCaster:
     """Height fields as one stack ``[F, nrow, ncol]`` (elevation times e_z) with their centres
     and half sizes; they must share one grid shape (mjlab's rough tiles do)."""
     self.hfield_geoms = torch.tensor(ids, dtype=torch.int32)
-    self.hf_pos = torch.zeros(0, 3, dtype=torch.float64)
-    self.hf_half = torch.zeros(0, 2, dtype=torch.float64)
+    self.hf_pos = torch.zeros(0, 3, dtype=DTYPE)
+    self.hf_half = torch.zeros(0, 2, dtype=DTYPE)
     if not ids:
       return
     hids = [int(model.geom_dataid[g]) for g in ids]
@@ -195,9 +201,9 @@ class StaticTerrainCaster:
       * model.hfield_size[h, 2]
       for h in hids
     ]
-    self.hf_grid = torch.from_numpy(np.stack(grids).astype(np.float64))  # [F, row=y, col=x]
-    self.hf_pos = torch.from_numpy(data.geom_xpos[ids].copy())  # [F, 3]
-    self.hf_half = torch.from_numpy(model.hfield_size[hids, :2].copy())  # [F, 2]
+    self.hf_grid = torch.from_numpy(np.stack(grids).astype(_NP_DTYPE))  # [F, row=y, col=x]
+    self.hf_pos = torch.from_numpy(data.geom_xpos[ids].astype(_NP_DTYPE))  # [F, 3]
+    self.hf_half = torch.from_numpy(model.hfield_size[hids, :2].astype(_NP_DTYPE))  # [F, 2]
 
   def heights(
     self, xy_w: torch.Tensor
@@ -206,11 +212,11 @@ class StaticTerrainCaster:
     no geom is under the point; the bottom z of the box that surface belongs to, -inf on a
     height field; its geom id ``[...]``, -1 where none; its unit normal ``[..., 3]``)."""
     shape = xy_w.shape[:-1]
-    xy = xy_w.reshape(-1, 2).to(torch.float64)
-    z = torch.full((len(xy),), -torch.inf, dtype=torch.float64)
-    floor = torch.full((len(xy),), -torch.inf, dtype=torch.float64)
+    xy = xy_w.reshape(-1, 2).to(DTYPE)
+    z = torch.full((len(xy),), -torch.inf, dtype=DTYPE)
+    floor = torch.full((len(xy),), -torch.inf, dtype=DTYPE)
     geom = torch.full((len(xy),), -1, dtype=torch.int32)
-    normal = torch.zeros(len(xy), 3, dtype=torch.float64)
+    normal = torch.zeros(len(xy), 3, dtype=DTYPE)
     normal[:, 2] = 1.0
     i = torch.searchsorted(self.xs, xy[:, 0].contiguous(), right=True) - 1
     j = torch.searchsorted(self.ys, xy[:, 1].contiguous(), right=True) - 1
@@ -279,7 +285,7 @@ class StaticTerrainCaster:
     `TerrainHeightSensor` reads as zero clearance); one under a height field's surface hits its
     base plane (normal +z), as MuJoCo Warp's rays do."""
     top, bottom, geom, normal = self.heights(pnt_w[..., :2])
-    z0 = pnt_w[..., 2].to(torch.float64)
+    z0 = pnt_w[..., 2].to(DTYPE)
     inside = z0 < top
     in_box, in_field = inside & torch.isfinite(bottom), inside & ~torch.isfinite(bottom)
     # Under a height field's surface: its base plane, the geom's z.

@@ -21,6 +21,7 @@ from faststair.tasks.mdp.rewards import (
   joint_power_l1,
   torque_rate_l2,
   track_planar_velocity_exp,
+  track_yaw_rate_exp,
 )
 
 __all__ = [
@@ -43,4 +44,5 @@ __all__ = [
   "penalty_curriculum",
   "torque_rate_l2",
   "track_planar_velocity_exp",
+  "track_yaw_rate_exp",
 ]

@@ -79,6 +79,24 @@ def track_planar_velocity_exp(
   return torch.exp(-error / std**2)
 
 
+def track_yaw_rate_exp(
+  env: ManagerBasedRlEnv, std: float, command_name: str, asset_cfg: SceneEntityCfg = _ROBOT
+) -> torch.Tensor:
+  """exp(-(w_z,cmd - w_z)^2 / std^2) ``[num_envs]``, w_z the base's yaw rate (base frame).
+
+  mjlab's `track_angular_velocity` puts the base's roll and pitch rates into the same error
+  (its commanded w_x, w_y are zero), so a stepping gait that rocks the base earns little from
+  it whatever its yaw, and its slope in w_z shrinks by the same factor: the walking
+  protocol's stepping fork collected 2.5-5 % of the term's weight, with a mean yaw-rate error
+  of 0.8-1.2 rad/s, and drifted 1-2.6 rad off its heading in 10 s. This is legged_gym's and
+  holosoma's `tracking_ang_vel` kernel, the yaw rate alone; the roll and pitch rates stay
+  charged by mjlab's `body_ang_vel` penalty.
+  """
+  data = env.scene[asset_cfg.name].data
+  command = env.command_manager.get_command(command_name)[:, 2]
+  return torch.exp(-torch.square(command - data.root_link_ang_vel_b[:, 2]) / std**2)
+
+
 def gait_contact_phase_match(
   env: ManagerBasedRlEnv,
   command_name: str = FOOTHOLD_COMMAND,
