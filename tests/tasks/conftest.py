@@ -32,8 +32,8 @@ def _scripted_env(**state):
   robot data (root_link_pos_w, root_link_quat_w, root_link_lin_vel_w, root_link_ang_vel_b,
   qfrc_actuator, actuator_force, joint_vel, joint_acc, projected_gravity_b, qvel), actions
   (action, prev_action, prev_prev_action), twist [B, 3], feet_w [B, 2, 3], swing_left [B],
-  desired_w [B, 3], phase [B] (the gait clock's), foot_forces [B, 2, 3], foot_found [B, 2] (contacts per foot),
-  step_dt."""
+  desired_w [B, 3], phase [B] (the gait clock's), foot_forces [B, 2, 3], foot_found [B, 2]
+  (contacts per foot), step_dt."""
   from types import SimpleNamespace as NS
 
   from mjlab.managers.scene_entity_config import SceneEntityCfg
