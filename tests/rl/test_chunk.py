@@ -162,7 +162,7 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert "| 0-1 |" in card and "| 2-3 |" in card
   assert "new actor: init std 1, output gain 1; update fp32; disturbances x1 |" in card
   assert (
-    "actor from the checkpoint; update fp32; disturbances x0.5; gait contact 0.5; "
+    f"actor from the checkpoint; update {took}; disturbances x0.5; gait contact 0.5; "
     "PPO mini_batches=2, learning_rate=0.0002 |"
   ) in card
   # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
