@@ -46,17 +46,19 @@ def test_the_diagnostics_by_hand():
     lived=torch.tensor([500.0, 100.0]),
     dt=0.02,
     forward=torch.tensor([250.0, 10.0]),
-    drift=torch.tensor([0.2, 1.0]),
+    turn=torch.tensor([0.2, -1.0]),
     touchdowns=torch.tensor([25.0, 10.0]),
   )
   assert s.forward_speed == pytest.approx((0.5 + 0.1) / 2)
-  assert s.heading_drift == pytest.approx(0.6)
+  assert s.heading_drift == pytest.approx(0.6)  # |0.2| and |-1.0|
+  assert s.heading_turn == pytest.approx(-0.4)  # one turned left, one further right
   assert s.touchdowns_per_s == pytest.approx((2.5 + 5.0) / 2)
   score = CheckpointScore(
     iteration=1, env_steps=1, walk_score=0.5, falls=0.5, single_support=0.5, speeds=(s, s)
   )
   assert score.diagnostics() == (
-    "at 0.6/0.6 m/s: forward 0.30/0.30 m/s, heading drift 0.60/0.60 rad, touchdowns 3.8/3.8 per s"
+    "at 0.6/0.6 m/s: forward 0.30/0.30 m/s, heading drift 0.60/0.60 rad (signed -0.40/-0.40), "
+    "touchdowns 3.8/3.8 per s"
   )
 
 
@@ -109,6 +111,7 @@ def test_the_result_file_reads_back(tmp_path):
       single_support=0.4,
       forward_speed=0.28,
       heading_drift=0.1,
+      heading_turn=-0.1,
       touchdowns_per_s=2.5,
     ),
   )
@@ -128,7 +131,7 @@ def test_the_result_file_reads_back(tmp_path):
   assert back == result and back.arms[0].first_walk_env_steps == 491520
   # A result written before the diagnostics reads, with NaN for them.
   old = result.to_json()
-  for key in ("forward_speed", "heading_drift", "touchdowns_per_s"):
+  for key in ("forward_speed", "heading_drift", "heading_turn", "touchdowns_per_s"):
     del old["arms"][0]["checkpoints"][0]["speeds"][0][key]
   path.write_text(json.dumps(old))
   (before,) = WalkResult.read(path).arms[0].checkpoints[0].speeds
@@ -152,5 +155,6 @@ def test_the_default_pose_policy_tips_without_a_step(zero_policy):
   assert len(score.speeds) == 3 and score.falls == 0.0
   for s in score.speeds:
     assert s.single_support == 0.0 and s.touchdowns_per_s == 0.0 and s.heading_drift < 0.2
+    assert abs(s.heading_turn) <= s.heading_drift
     progress = s.distance_ratio * s.speed * 1.0  # [m] (uncapped here: < 0.9 m)
     assert 0.05 < progress < 0.6 and 0.5 * progress < s.forward_speed * 1.0 < 2.0 * progress

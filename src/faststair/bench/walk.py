@@ -16,7 +16,8 @@ per speed, under fixed forward commands of 0.3, 0.6 and 0.9 m/s for `--duration`
   contact (a robot that stands scores 0, a walking gait about 0.5-0.8);
 - and, to tell why a score is low: the base's forward speed in its own frame (a robot that
   steps short moves slowly even on its heading), the heading drift (|yaw change| since the
-  start, at the fall or the end: a robot that turns away progresses less than it moves) and
+  start, at the fall or the end: a robot that turns away progresses less than it moves; its
+  signed mean tells a turn all robots share from each one's own wander) and
   the touchdowns per second (both soles; the gait clock asks for 2 f = 2-3 steps/s, a shuffle
   or a chattering contact makes more).
 
@@ -55,11 +56,15 @@ class SpeedScore:
   (NaN: a result from before it was measured, as the three below)."""
   heading_drift: float = math.nan
   """Mean |yaw change| from the start to the fall or the end [rad]."""
+  heading_turn: float = math.nan
+  """Mean signed yaw change over the same span [rad], + counter-clockwise (to the left): near
+  +-`heading_drift` when the robots all turn one way (a lopsided gait), near 0 when each
+  wanders its own way."""
   touchdowns_per_s: float = math.nan
   """Mean sole touchdowns (both soles) per second lived."""
 
 
-_DIAGNOSTICS = ("forward_speed", "heading_drift", "touchdowns_per_s")
+_DIAGNOSTICS = ("forward_speed", "heading_drift", "heading_turn", "touchdowns_per_s")
 """`SpeedScore`'s fields that results written before them lack."""
 
 
@@ -82,15 +87,16 @@ class CheckpointScore:
 
   def diagnostics(self) -> str:
     """The per-speed diagnostics as one phrase: ``at 0.3/0.6/0.9 m/s: forward
-    0.09/0.21/0.36 m/s, heading drift 0.53/0.49/1.20 rad, touchdowns 4.8/3.9/3.4 per s``."""
+    0.09/0.21/0.36 m/s, heading drift 0.53/0.49/1.20 rad (signed +0.10/-0.42/+1.18),
+    touchdowns 4.8/3.9/3.4 per s``."""
 
     def row(key: str, fmt: str) -> str:
       return "/".join(format(getattr(s, key), fmt) for s in self.speeds)
 
     return (
       f"at {row('speed', '.1f')} m/s: forward {row('forward_speed', '.2f')} m/s, heading "
-      f"drift {row('heading_drift', '.2f')} rad, touchdowns {row('touchdowns_per_s', '.1f')} "
-      "per s"
+      f"drift {row('heading_drift', '.2f')} rad (signed {row('heading_turn', '+.2f')}), "
+      f"touchdowns {row('touchdowns_per_s', '.1f')} per s"
     )
 
 
@@ -297,14 +303,14 @@ def speed_score(
   *,
   dt=None,
   forward=None,
-  drift=None,
+  turn=None,
   touchdowns=None,
 ) -> SpeedScore:
   """One speed's scores from its robots' ``[R]`` tensors: forward distance [m] before a fall,
   fell (bool), single-support steps and steps lived before a fall; and, for the diagnostics
   (None: NaN), the sum over the steps lived of the base's forward velocity in its own frame
-  [m/s], the |yaw change| at the fall or the end [rad] and the touchdowns, at control step
-  `dt` [s]."""
+  [m/s], the signed yaw change at the fall or the end [rad] (wrapped to [-pi, pi)) and the
+  touchdowns, at control step `dt` [s]."""
   ratio = (distance / (speed * duration)).clamp(0.0, 1.0)
   steps = lived.clamp_min(1)
 
@@ -317,7 +323,8 @@ def speed_score(
     falls=float(fell.float().mean()),
     single_support=float((single / steps).mean()),
     forward_speed=mean(None if forward is None else forward / steps),
-    heading_drift=mean(drift),
+    heading_drift=mean(None if turn is None else turn.abs()),
+    heading_turn=mean(turn),
     touchdowns_per_s=mean(None if touchdowns is None or dt is None else touchdowns / (steps * dt)),
   )
 
@@ -350,7 +357,7 @@ def score_checkpoint(
     single = torch.zeros(n)
     lived = torch.zeros(n)
     forward = torch.zeros(n)
-    drift = torch.zeros(n)
+    turn = torch.zeros(n)
     touchdowns = torch.zeros(n)
     yaw0 = base.heading_w.clone()
     was_down = contact.data.found > 0  # [n, 2]: each sole's contact after the previous step
@@ -369,7 +376,7 @@ def score_checkpoint(
         progress = ((base.root_link_pos_w[:, :2] - start_xy) * heading).sum(dim=1)
         distance = torch.where(alive, progress, distance)
         turned = torch.remainder(base.heading_w - yaw0 + math.pi, 2 * math.pi) - math.pi
-        drift = torch.where(alive, turned.abs(), drift)
+        turn = torch.where(alive, turned, turn)
         forward += torch.where(alive, base.root_link_lin_vel_b[:, 0], 0.0)
         is_down = contact.data.found > 0  # [n, 2]
         step = is_down & ~was_down & landed
@@ -394,7 +401,7 @@ def score_checkpoint(
       at(lived, k),
       dt=dt,
       forward=at(forward, k),
-      drift=at(drift, k),
+      turn=at(turn, k),
       touchdowns=at(touchdowns, k),
     )
     for k, speed in enumerate(WALK_SPEEDS)
