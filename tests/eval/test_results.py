@@ -193,3 +193,29 @@ def test_a_malformed_field_names_the_file_and_the_field(results, change, message
   (tmp_path / "results.json").write_text(json.dumps(results.to_json() | change))
   with pytest.raises(ValueError, match=r"results\.json: " + message):
     EvalResults.read(tmp_path / "results.json")
+
+
+@pytest.mark.parametrize(
+  ("terrain", "step_height", "ground"),
+  [
+    ("flat", 0.25, "flat ground"),
+    ("stairs", 0.25, "25 cm stairs"),
+    ("stairs", 0.1, "10 cm stairs"),
+  ],
+)
+def test_a_velocity_eval_names_the_ground_it_ran_on(terrain, step_height, ground, tmp_path):
+  """The report's heading and the figure's title say flat ground for a flat run (M1), not the
+  --step-height it did not use."""
+  from faststair.eval.figures import plot_velocity, velocity_title
+  from faststair.eval.report import _section_eval
+
+  ex = VelocityEval(
+    vx_range=(0.3, 1.0), resample_s=3.0, terrain=terrain, policies=VELOCITY.experiment.policies
+  )
+  run = _results(ex, vx_range=(0.3, 1.0), resample_s=3.0, terrain=terrain, step_height=step_height)
+  assert ex.ground(run.setup) == ground
+  assert velocity_title(run) == f"Velocity tracking, v_x ~ U(0.3, 1.0) every 3 s, {ground}"
+  lines = _section_eval(run, tmp_path / "results.json", tmp_path)
+  assert f"### Velocity tracking, v_x ~ U(0.3, 1.0) every 3 s, {ground}" in lines
+  plot_velocity(run, tmp_path / "velocity.png")
+  assert (tmp_path / "velocity.png").stat().st_size > 0

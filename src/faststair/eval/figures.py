@@ -57,16 +57,21 @@ def plot_foothold(results: EvalResults, out: Path) -> None:
   _grouped_bars(results, "mean_m", 1.0, "mean planar foothold error [m]", "Foothold tracking", out)
 
 
-def plot_velocity(results: EvalResults, out: Path) -> None:
+def velocity_title(results: EvalResults) -> str:
+  """``Velocity tracking, v_x ~ U(0.3, 1.0) every 3 s, flat ground``."""
   velocity = results.experiment
-  policies = velocity.policies
+  return (
+    f"Velocity tracking, v_x ~ U{velocity.vx_range} every {velocity.resample_s:g} s, "
+    f"{velocity.ground(results.setup)}"
+  )
+
+
+def plot_velocity(results: EvalResults, out: Path) -> None:
+  policies = results.experiment.policies
   fig, ax = plt.subplots(figsize=(7, 4))
   ax.boxplot([res.mae for res in policies.values()], tick_labels=list(policies), showfliers=True)
   ax.set_ylabel("velocity-tracking MAE [m/s]")
-  ax.set_title(
-    f"Velocity tracking, v_x ~ U{velocity.vx_range} every {velocity.resample_s:g} s, "
-    f"{100 * results.setup.step_height:.0f} cm stairs"
-  )
+  ax.set_title(velocity_title(results))
   fig.tight_layout()
   fig.savefig(out, dpi=110)
   plt.close(fig)

@@ -68,9 +68,8 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
       cells = (_fmt(r.by_speed[s].success_ratio, pct=True) for s in speeds)
       lines.append(f"| {name} | " + " | ".join(cells) + " |")
   elif isinstance(ex, VelocityEval):
-    ground = "flat ground" if ex.terrain == "flat" else f"{100 * setup.step_height:.0f} cm stairs"
     lines += [
-      f"### Velocity tracking, v_x ~ U{ex.vx_range} every {ex.resample_s:g} s, {ground}",
+      f"### Velocity tracking, v_x ~ U{ex.vx_range} every {ex.resample_s:g} s, {ex.ground(setup)}",
       "",
       "| policy | median MAE [m/s] | mean MAE [m/s] | fell | trials |",
       "|---|---|---|---|---|",

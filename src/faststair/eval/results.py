@@ -230,6 +230,10 @@ class VelocityEval:
   """The staircase of the settings' step height and tread, or flat ground."""
   policies: Mapping[str, VelocityRun]
 
+  def ground(self, setup: EvalSetup) -> str:
+    """Where it ran, in words: ``flat ground`` or ``25 cm stairs``."""
+    return "flat ground" if self.terrain == "flat" else f"{100 * setup.step_height:.0f} cm stairs"
+
   def conditions(self) -> dict:
     return {
       "vx_range": list(self.vx_range),
