@@ -32,6 +32,7 @@ COMMANDS: dict[str, str | dict[str, str]] = {
   "chunk": {
     "run": "faststair.rl.chunk:ChunkRunArgs",
     "commit": "faststair.rl.chunk:ChunkCommitArgs",
+    "adopt": "faststair.rl.chunk:ChunkAdoptArgs",
     "card": "faststair.rl.chunk:ChunkCardArgs",
   },
   "export": "faststair.rl.export:ExportArgs",
