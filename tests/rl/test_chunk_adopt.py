@@ -58,22 +58,23 @@ def test_a_lineage_is_adopted_chunk_by_chunk_and_a_sibling_is_refused(weight5_at
   assert [p.name for p in stage.glob("model_*.pt")] == [f"model_{FORK}.pt"]
   assert read_progress(stage / "progress.csv")[-1].iteration == FORK
 
-  # The yaw-rate arm continues it: 3151..3372, with its own levers, from the committed 3150.
+  # The yaw-rate arm continues it, with its own levers, from the committed 3150.
   yaw = ARMS / "fork_yaw" / "pretrain"
+  yaw_rows = read_progress(yaw / "progress.csv")
+  end = yaw_rows[-1].iteration
   adopt_run(_args(yaw, committed, walk={"yaw_rate_tracking": True}))
   _, second = read_reports(stage / "chunks.json")
-  assert (second.first_iteration, second.last_iteration) == (FORK + 1, 3372)
+  assert (second.first_iteration, second.last_iteration) == (FORK + 1, end)
   assert second.resumed_from == f"model_{FORK}.pt" and second.recipe.init_std is None
   assert second.recipe.walk.yaw_rate_tracking and second.adopted_from == yaw.as_posix()
-  yaw_rows = read_progress(yaw / "progress.csv")
   assert second.chunk_env_steps == yaw_rows[-1].env_steps - yaw_rows[FORK].env_steps
-  assert [p.name for p in stage.glob("model_*.pt")] == ["model_3372.pt"]
+  assert [p.name for p in stage.glob("model_*.pt")] == [f"model_{end}.pt"]
   card = (stage / "MODEL_CARD.md").read_text()
-  assert f"| {FORK + 1}-3372 |" in card and f"adopted from `{yaw.as_posix()}`" in card
+  assert f"| {FORK + 1}-{end} |" in card and f"adopted from `{yaw.as_posix()}`" in card
 
   # The weight-5 arm after the fork is another run: its rows past 3150 are not the committed.
   before = (stage / "chunks.json").read_text()
-  with pytest.raises(FastStairInputError, match="does not continue .*model_3372.pt"):
+  with pytest.raises(FastStairInputError, match=f"does not continue .*model_{end}.pt"):
     adopt_run(_args(ARMS / "fork_phase5" / "pretrain", committed))
   assert (stage / "chunks.json").read_text() == before
 

@@ -1,4 +1,4 @@
-seed: 2695
+seed: 3412
 num_steps_per_env: 24
 max_iterations: 100000
 obs_groups:

@@ -1,4 +1,4 @@
-seed: 3193
+seed: 3415
 num_steps_per_env: 24
 max_iterations: 100000
 obs_groups:

@@ -1410,7 +1410,7 @@ events:
     interval_range_s: null
     is_global_time: false
     min_step_count_between_reset: 0
-seed: 3193
+seed: 3415
 sim:
   nconmax: 96
   njmax: 1500
