@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 import torch
-import yaml
 
 from faststair.rl.chunk import ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
+from faststair.rl.params import read_params
 from faststair.rl.ppo_settings import PpoSettings
 from faststair.rl.precision import resolve_update_precision
 from faststair.rl.progress import read_progress
@@ -49,27 +49,6 @@ def _chunk(tmp_path, out: str, iterations: int, bench_steps: int, options=()) ->
   )
   assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
   return done.stdout
-
-
-class _ResolvedLoader(yaml.SafeLoader):
-  """mjlab's dumped configs tag tuples and callables as Python objects: read them as plain
-  sequences, mappings and strings."""
-
-
-_ResolvedLoader.add_multi_constructor(
-  "tag:yaml.org,2002:python/",
-  lambda loader, _suffix, node: (
-    loader.construct_sequence(node)
-    if isinstance(node, yaml.SequenceNode)
-    else loader.construct_mapping(node)
-    if isinstance(node, yaml.MappingNode)
-    else loader.construct_scalar(node)
-  ),
-)
-
-
-def _read_resolved(path: Path) -> dict:
-  return yaml.load(path.read_text(), Loader=_ResolvedLoader)  # noqa: S506 - a safe loader
 
 
 @pytest.fixture(scope="module")
@@ -136,10 +115,10 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
     init_std=None, output_init_gain=None, update_precision=took, disturbance_scale=0.5,
     gait_contact_weight=0.5, ppo=PpoSettings(mini_batches=2, learning_rate=2e-4),
   )  # fmt: skip
-  params = tmp / "work" / "run" / "pretrain" / "params"
-  env_yaml = _read_resolved(params / "env.yaml")
+  stage = tmp / "work" / "run" / "pretrain"
+  env_yaml = read_params(stage, "env")
   assert env_yaml["rewards"][GAIT_CONTACT_TERM]["weight"] == 0.5
-  agent = _read_resolved(params / "agent.yaml")["algorithm"]
+  agent = read_params(stage, "agent")["algorithm"]
   assert (agent["num_mini_batches"], agent["learning_rate"]) == (2, 2e-4)
   assert agent["update_precision"] == took
   # The rate asked for replaced the one the checkpoint recorded; the first resumed update

@@ -23,7 +23,7 @@ LEVERS = dict(feet_phase_weight=5.0, phase_travel_std=0.5, penalty_curriculum=0.
 
 def _args(stage_dir: Path, checkpoints: Path, **kw) -> ChunkAdoptArgs:
   walk = WalkLevers(rough_with_level=True, **LEVERS, **kw.pop("walk", {}))
-  options = dict(engine="mujoco", num_envs=512, disturbance_scale=0.0, init_std=1.0)
+  options = dict(engine="mujoco", disturbance_scale=0.0, init_std=1.0)
   options |= dict(update_precision="bf16", walk=walk) | kw
   return ChunkAdoptArgs(stage_dir=stage_dir, checkpoints=checkpoints, **options)
 
@@ -37,6 +37,7 @@ def weight5_at_fork(tmp_path) -> Path:
   run.mkdir(parents=True)
   shutil.copy2(src / "contract.json", run)
   shutil.copy2(src / "progress.csv", run)
+  shutil.copytree(src / "params", run / "params")
   (row,) = [r for r in read_progress(src / "progress.csv") if r.iteration == FORK]
   state = load_checkpoint(next(src.glob("model_*.pt")))
   state["iter"] = FORK
@@ -55,6 +56,7 @@ def test_a_lineage_is_adopted_chunk_by_chunk_and_a_sibling_is_refused(weight5_at
   assert first.env_steps == first.chunk_env_steps == rows[FORK].env_steps
   assert first.recipe.init_std == 1.0 and first.recipe.walk.feet_phase_weight == 5.0
   assert first.adopted_from == weight5_at_fork.as_posix() and first.device == "cpu"
+  assert first.num_envs == 512  # from the run's params/env.yaml, not an option
   assert [p.name for p in stage.glob("model_*.pt")] == [f"model_{FORK}.pt"]
   assert read_progress(stage / "progress.csv")[-1].iteration == FORK
 
@@ -87,4 +89,7 @@ def test_bad_adoptions_are_named_before_anything_is_written(weight5_at_fork, tmp
     adopt_run(_args(weight5_at_fork, committed, to_iteration=7))
   with pytest.raises(FastStairInputError, match="no contract.json"):
     adopt_run(_args(tmp_path, committed))
+  shutil.rmtree(weight5_at_fork / "params")
+  with pytest.raises(FastStairInputError, match=r"has no params/env.yaml"):
+    adopt_run(_args(weight5_at_fork, committed))
   assert not committed.exists()

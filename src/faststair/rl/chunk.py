@@ -304,13 +304,14 @@ class ChunkCommitArgs:
 
 
 @dataclass(kw_only=True)
-class ChunkAdoptArgs(RunOptions, EnvCount, MotionClips):
+class ChunkAdoptArgs(RunOptions, MotionClips):
   """Take iterations that ``faststair train`` ran in a run directory (the walking protocol's
   arms, docs/learning.md) into the committed run as its stage's next chunk: the run's checkpoint,
   compacted, its progress.csv up to it, and a report whose recipe is the options given here.
   Nothing in a run directory records its run options, so give them as ``train`` took them for
-  those iterations (the report names the run it came from). Refused, nothing changed, when the
-  run does not continue the committed checkpoint (its progress differs up to it)."""
+  those iterations (the report names the run it came from); its envs are read from its
+  ``params/env.yaml``. Refused, nothing changed, when the run does not continue the committed
+  checkpoint (its progress differs up to it)."""
 
   stage_dir: tyro.conf.Positional[Path]
   """The run's stage directory (``RUN_DIR/<stage>``: checkpoints, progress.csv, contract.json)."""
@@ -636,6 +637,7 @@ def adopt_run(args: ChunkAdoptArgs) -> Path:
   import tempfile
 
   from faststair.rl.checkpoints import write_compact
+  from faststair.rl.params import read_params
   from faststair.rl.progress import write_progress
 
   args.check()
@@ -648,6 +650,7 @@ def adopt_run(args: ChunkAdoptArgs) -> Path:
   for path in (contract_path(run), run / PROGRESS_FILE):
     if not path.is_file():
       raise InputFileNotFound(f"{run} is not a training run's stage directory: no {path.name}")
+  num_envs = int(read_params(run, "env")["scene"]["num_envs"])
   if args.to_iteration is None:
     ckpt = newest(run)
     if ckpt is None:
@@ -685,7 +688,7 @@ def adopt_run(args: ChunkAdoptArgs) -> Path:
     last_iteration=last,
     env_steps=chunk[-1].env_steps,
     chunk_env_steps=chunk[-1].env_steps - steps_before,
-    num_envs=args.num_envs,
+    num_envs=num_envs,
     minutes=round(train_s / 60.0, 1),
     wall_s=train_s,
     train_s=train_s,
