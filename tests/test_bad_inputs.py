@@ -103,6 +103,11 @@ CASES = [
   (["sim2sim", "--policy", "{onnx}", "--video", "{dir}/v.webm"], "the video is an MP4, name it"),
   (["sim2sim", "--policy", "{onnx}", "--video", "{file}/v.mp4"], "afile is a file, not a direc"),
   (["plot", "episode", "--checkpoint", "{wrong}"], "weights do not match its policy contract"),
+  (["pipeline", "--device", "cpu", "--max-minutes", "0"], "--max-minutes must be > 0, got 0"),
+  (
+    ["pipeline", "--preset", "cpu", "--device", "cpu", "--disturbance-scale", "2"],
+    r"--disturbance-scale must be in \[0, 1\], got 2",
+  ),
   (["train", "pretrain", "--device", "cpu", "--threads", "0"], r"--threads must be in \[1, "),
   (["train", "pretrain", "--device", "cpu", "--threads", "999"], r"--threads must be in \[1, "),
   (

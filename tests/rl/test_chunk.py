@@ -20,6 +20,7 @@ from faststair.rl.precision import resolve_update_precision
 from faststair.rl.progress import read_progress
 from faststair.rl.train import TrainPretrainArgs
 from faststair.tasks.stairs_env_cfg import GAIT_CONTACT_TERM
+from faststair.tasks.walk_levers import WalkLevers
 
 REPO = Path(__file__).resolve().parents[2]
 RETURN_LIMIT = 16 * 2**20  # a device call returns at most 8 files of 16 MiB each
@@ -87,10 +88,12 @@ def test_a_chunk_returns_what_the_runbook_promises(flow):
   assert report.env_steps == report.chunk_env_steps == 2 * 24 * 4
   assert report.throughput_vs_mjlab > 0 and report.planner_ms_per_step > 0
   assert report.resumed_from is None and report.device == "cpu"
-  # The options it trained with: none given, so the defaults; it built its actor (std 1.0).
+  # The options it trained with: none given, so the defaults (the walk levers the recipe's);
+  # it built its actor (std 1.0).
   assert report.recipe == ChunkRecipe(
-    init_std=1.0, output_init_gain=1.0, update_precision="fp32", disturbance_scale=1.0
-  )
+    init_std=1.0, output_init_gain=1.0, update_precision="fp32", disturbance_scale=1.0,
+    walk=WalkLevers(),
+  )  # fmt: skip
   rows = read_progress(tmp / "out1" / "progress.csv")
   assert [r.iteration for r in rows] == [0, 1] and rows[-1].env_steps == 192
   assert "[faststair chunk] pretrain: iterations 0..1" in log1
@@ -114,6 +117,7 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert report.recipe == ChunkRecipe(
     init_std=None, output_init_gain=None, update_precision=took, disturbance_scale=0.5,
     gait_contact_weight=0.5, ppo=PpoSettings(mini_batches=2, learning_rate=2e-4),
+    walk=WalkLevers(),
   )  # fmt: skip
   stage = tmp / "work" / "run" / "pretrain"
   env_yaml = read_params(stage, "env")
@@ -139,10 +143,12 @@ def test_the_next_chunk_resumes_from_the_committed_one(flow, figure):
   assert "iterations: 4 (checkpoint `model_3.pt`), env steps: 384" in card
   assert "engine of the latest chunk: `mujoco` (MuJoCo C in threads" in card  # a CPU chunk
   assert "| 0-1 |" in card and "| 2-3 |" in card
-  assert "new actor: init std 1, output gain 1; update fp32; disturbances x1 |" in card
+  assert (
+    "new actor: init std 1, output gain 1; update fp32; disturbances x1; walk levers recipe |"
+  ) in card
   assert (
     f"actor from the checkpoint; update {took}; disturbances x0.5; gait contact 0.5; "
-    "PPO mini_batches=2, learning_rate=0.0002 |"
+    "PPO mini_batches=2, learning_rate=0.0002; walk levers recipe |"
   ) in card
   # Four panels (16 x 3 in at 80 dpi), each with its curve drawn.
   px = figure(stage / "curve.png", size=(1280, 240), colours=("C0",))
@@ -244,9 +250,14 @@ def test_a_report_from_before_the_options_were_recorded_reads_without_them(tmp_p
     json.dumps({"chunks": [{**legacy, "recipe": {**recipe, "disturbance_scale": 0.5}}]})
   )
   (report,) = read_reports(path)
+  # It names no walk levers: written before they existed, when every one was off.
+  assert report.recipe.walk == WalkLevers.off()
   assert report.recipe.summary() == (
-    "new actor: init std 0.3, output gain 0.01; update bf16; disturbances x0.5"
+    "new actor: init std 0.3, output gain 0.01; update bf16; disturbances x0.5; walk levers "
+    "the recipe but feet_phase_weight=0, penalty_curriculum=None, rough_with_level=False, "
+    "phase_travel_std=None, yaw_rate_tracking=False"
   )
+  assert "walk" not in report.recipe.to_json()  # and writes back as it was
   assert ChunkReport.from_json(report.to_json()) == report
   for bad, message in (
     ({"update_precision": "fp16"}, r"chunks.0.recipe.update_precision must be one of"),

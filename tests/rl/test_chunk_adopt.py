@@ -4,6 +4,7 @@ weight-5 fork and the yaw-rate fork share their rows up to iteration 3150, where
 from the other."""
 
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -22,7 +23,7 @@ LEVERS = dict(feet_phase_weight=5.0, phase_travel_std=0.5, penalty_curriculum=0.
 
 
 def _args(stage_dir: Path, checkpoints: Path, **kw) -> ChunkAdoptArgs:
-  walk = WalkLevers(rough_with_level=True, **LEVERS, **kw.pop("walk", {}))
+  walk = replace(WalkLevers.off(), rough_with_level=True, **LEVERS, **kw.pop("walk", {}))
   options = dict(engine="mujoco", disturbance_scale=0.0, init_std=1.0)
   options |= dict(update_precision="bf16", walk=walk) | kw
   return ChunkAdoptArgs(stage_dir=stage_dir, checkpoints=checkpoints, **options)

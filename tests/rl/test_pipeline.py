@@ -134,7 +134,7 @@ def test_a_missing_summary_field_names_the_file_and_the_field(field, tmp_path):
 @pytest.mark.parametrize(
   ("field", "value", "message"),
   [
-    ("preset", "huge", r"preset must be one of \['smoke', 'paper'\], got 'huge'"),
+    ("preset", "huge", r"preset must be one of \['smoke', 'cpu', 'paper'\], got 'huge'"),
     ("budgets", {"pretrain": 1.5}, r"budgets.pretrain must be an integer >= 0, got 1.5"),
     ("stages", {"pretrain": ""}, r"stages.pretrain must be a non-empty string"),
     ("budgets", {"pretrain": 1}, r"stages \['expert-low'\] have no entry in budgets"),
@@ -152,3 +152,38 @@ def test_iterations_for_a_stage_the_run_does_not_train_are_named(tmp_path):
   with pytest.raises(FastStairInputError, match=r"does not train \['amp'\]"):
     PipelineArgs(run_dir=tmp_path, device="cpu", iterations={"amp": 2}).run()
   assert not any(tmp_path.iterdir())  # refused before any stage ran
+
+
+def test_a_time_budget_stops_the_run_inside_a_stage_and_the_same_command_resumes(tmp_path, capsys):
+  """--max-minutes shorter than a stage: that stage writes a checkpoint short of its budget and
+  the run ends there, before the next stage or the export; without it, the run goes on."""
+  budget = {"pretrain": 3, "expert-low": 1, "expert-high": 1, "lora": 1}
+  args = dict(run_dir=tmp_path, device="cpu", iterations=budget)
+  finals = PipelineArgs(max_minutes=0.01, **args).run()
+  out = capsys.readouterr().out
+  assert list(finals) == ["pretrain"] and finals["pretrain"].name != "model_2.pt"
+  assert "--max-minutes 0.01 reached in stage pretrain" in out
+  assert "run the same command to continue" in out
+  assert not (tmp_path / "expert-low").exists() and not (tmp_path / "policy.onnx").exists()
+  assert not (tmp_path / "pipeline.json").exists()
+  again = PipelineArgs(**args).run()
+  assert again["pretrain"].name == "model_2.pt" and (tmp_path / "policy.onnx").is_file()
+  assert "resuming pretrain from" in capsys.readouterr().out
+
+
+def test_every_preset_trains_the_recipe_and_cpu_leaves_out_the_perturbations():
+  """The presets differ in scale only: each stage gets the run's options as given (the walk
+  levers and PPO at their defaults, the recipe), and the CPU preset's disturbance scale 0
+  stands in only where --disturbance-scale is not given."""
+  from faststair.rl.pipeline import PRESETS
+  from faststair.tasks.walk_levers import WalkLevers
+
+  assert set(PRESETS) == {"smoke", "cpu", "paper"}
+  assert (PRESETS["cpu"].num_envs, PRESETS["paper"].num_envs) == (512, 4096)
+  given = PipelineArgs(disturbance_scale=0.5)
+  for name, preset in PRESETS.items():
+    options = preset.run_options(PipelineArgs())
+    assert options["walk"] == WalkLevers() and options["init_std"] is None, name
+    want = 0.0 if name == "cpu" else 1.0
+    assert options["disturbance_scale"] == want, name
+    assert preset.run_options(given)["disturbance_scale"] == 0.5, name

@@ -19,6 +19,7 @@ from faststair.perception.map_obs import relative_map
 from faststair.robots import robot_spec
 from faststair.tasks.stages import PRETRAIN
 from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+from faststair.tasks.walk_levers import WalkLevers
 from faststair.terrain.generators import SUB_TERRAINS
 from faststair.utils.frames import yaw_to_world_xy
 
@@ -30,9 +31,12 @@ ENGINES = ("mjlab", "mujoco")
 
 @pytest.fixture(scope="module", params=ENGINES)
 def env(one_staircase_cfg, request):
-  """The training config (stage 1) on 17 x 30 cm stairs, actor noise and dropout off so its
-  map can be compared with a fresh cast, no pushes; on each engine."""
-  cfg = one_staircase_cfg(0.17, play=False, num_envs=NUM_ENVS, tread=0.30, num_cols=2)
+  """The training config (stage 1 with the recipe's walk levers, as `train` builds it) on
+  17 x 30 cm stairs, actor noise and dropout off so its map can be compared with a fresh cast,
+  no pushes; on each engine."""
+  cfg = WalkLevers().apply(
+    one_staircase_cfg(0.17, play=False, num_envs=NUM_ENVS, tread=0.30, num_cols=2)
+  )
   cfg.observations["actor"].enable_corruption = False
   cfg.observations["actor"].terms["elevation_map"].params["drop_prob"] = 0.0
   for name in ("push_robot", "force_impulse"):

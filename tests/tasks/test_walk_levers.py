@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 import torch
 
@@ -11,23 +13,28 @@ from faststair.tasks.walk_levers import FEET_PHASE_TERM, PENALTY_CURRICULUM_TERM
 from faststair.utils.errors import FastStairInputError
 
 
+def off(**levers) -> WalkLevers:
+  """`levers` on, every other lever off (the recipe before the walking protocol)."""
+  return replace(WalkLevers.off(), **levers)
+
+
 @pytest.mark.parametrize(
   ("levers", "message"),
   [
-    (WalkLevers(feet_phase_weight=-1.0), "--walk.feet-phase-weight must be in \\[0, 10\\]"),
-    (WalkLevers(feet_phase_weight=11.0), "got 11.0"),
-    (WalkLevers(penalty_curriculum=0.0), "--walk.penalty-curriculum must be in \\(0, 1\\]"),
-    (WalkLevers(penalty_curriculum=1.5), "got 1.5"),
-    (WalkLevers(reference_init=0.0), "--walk.reference-init must be in \\(0, 1\\]"),
-    (WalkLevers(reference_init=0.5, motions="/nonexistent"), "--walk.motions /nonexistent is not"),
-    (WalkLevers(baseline_scale=0.0), "--walk.baseline-scale must be in \\(0, 2\\], got 0.0"),
-    (WalkLevers(baseline_scale=float("nan")), "--walk.baseline-scale must be in"),
+    (off(feet_phase_weight=-1.0), "--walk.feet-phase-weight must be in \\[0, 10\\]"),
+    (off(feet_phase_weight=11.0), "got 11.0"),
+    (off(penalty_curriculum=0.0), "--walk.penalty-curriculum must be in \\(0, 1\\]"),
+    (off(penalty_curriculum=1.5), "got 1.5"),
+    (off(reference_init=0.0), "--walk.reference-init must be in \\(0, 1\\]"),
+    (off(reference_init=0.5, motions="/nonexistent"), "--walk.motions /nonexistent is not"),
+    (off(baseline_scale=0.0), "--walk.baseline-scale must be in \\(0, 2\\], got 0.0"),
+    (off(baseline_scale=float("nan")), "--walk.baseline-scale must be in"),
     (
-      WalkLevers(feet_phase_weight=1.0, phase_travel_std=0.0),
+      off(feet_phase_weight=1.0, phase_travel_std=0.0),
       "--walk.phase-travel-std must be in \\(0, 2\\] m/s, got 0.0",
     ),
-    (WalkLevers(feet_phase_weight=1.0, phase_travel_std=2.5), "got 2.5"),
-    (WalkLevers(phase_travel_std=0.5), "gates the feet-phase term, which is off"),
+    (off(feet_phase_weight=1.0, phase_travel_std=2.5), "got 2.5"),
+    (WalkLevers(phase_travel_std=3.0), "--walk.phase-travel-std must be in"),
   ],
 )
 def test_bad_levers_are_refused_by_name(levers, message):
@@ -44,14 +51,48 @@ def test_penalty_scale_by_hand():
 
 def test_levers_off_leave_the_task_as_it_is():
   from faststair.robots import robot_spec
+  from faststair.tasks import mdp
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
   cfg = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   rewards, curriculum = set(cfg.rewards), set(cfg.curriculum)
-  WalkLevers().apply(cfg)
+  angular = cfg.rewards["track_angular_velocity"].func
+  WalkLevers.off().apply(cfg)
   assert set(cfg.rewards) == rewards and set(cfg.curriculum) == curriculum
+  assert cfg.rewards["track_angular_velocity"].func is angular is not mdp.track_yaw_rate_exp
   assert not cfg.scene.terrain.terrain_generator.sub_terrains["rough"].scale_with_difficulty
-  assert WalkLevers().summary() == "recipe"
+  # The gate alone has no term to gate: nothing is added, and it is no error.
+  off(phase_travel_std=0.5).apply(cfg)
+  assert set(cfg.rewards) == rewards
+
+
+def test_the_recipe_is_the_adopted_levers():
+  """The defaults are what the walking protocol adopted (docs/learning.md): the feet-phase term
+  at holosoma's 5 gated on travel at 0.5 m/s, the 0.1x penalty curriculum, rough bumps with
+  the level and yaw-rate tracking; reference-state init and the baseline scale stay off."""
+  from faststair.robots import robot_spec
+  from faststair.tasks import mdp
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  recipe = WalkLevers()
+  assert recipe == off(
+    feet_phase_weight=5.0, phase_travel_std=0.5, penalty_curriculum=0.1, rough_with_level=True,
+    yaw_rate_tracking=True,
+  )  # fmt: skip
+  assert recipe.summary() == "recipe"
+  assert WalkLevers.off().summary() == (
+    "feet_phase_weight=0, penalty_curriculum=None, rough_with_level=False, "
+    "phase_travel_std=None, yaw_rate_tracking=False"
+  )
+  cfg = recipe.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
+  phase = cfg.rewards[FEET_PHASE_TERM]
+  assert phase.func is mdp.feet_phase_travel_exp and phase.weight == 5.0
+  assert phase.params == {"travel_std": 0.5}
+  assert cfg.rewards["track_angular_velocity"].func is mdp.track_yaw_rate_exp
+  assert cfg.curriculum[PENALTY_CURRICULUM_TERM].params == {"start": 0.1}
+  assert cfg.scene.terrain.terrain_generator.sub_terrains["rough"].scale_with_difficulty
+  # A file written before the levers existed names none of them: every lever was off.
+  assert WalkLevers.from_json({}) == WalkLevers.off()
 
 
 def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
@@ -59,7 +100,7 @@ def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
   from faststair.robots import robot_spec
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  levers = WalkLevers(feet_phase_weight=2.0, penalty_curriculum=0.1, rough_with_level=True)
+  levers = off(feet_phase_weight=2.0, penalty_curriculum=0.1, rough_with_level=True)
   cfg = levers.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
   assert cfg.rewards[FEET_PHASE_TERM].weight == 2.0
   assert cfg.scene.terrain.terrain_generator.sub_terrains["rough"].scale_with_difficulty
@@ -104,15 +145,15 @@ def test_baseline_scale_scales_mjlabs_terms_only():
 
   base = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   before = {n: t.weight for n, t in base.rewards.items()}
-  cfg = WalkLevers(baseline_scale=0.5, feet_phase_weight=1.0).apply(base)
+  cfg = off(baseline_scale=0.5, feet_phase_weight=1.0).apply(base)
   assert cfg.rewards["track_angular_velocity"].weight == before["track_angular_velocity"] / 2
   for name, weight in before.items():
     want = weight if name in TABLE_I else 0.5 * weight
     assert cfg.rewards[name].weight == want, name
   assert cfg.rewards["track_linear_velocity"].weight == 1.0  # Table I's
   assert cfg.rewards[FEET_PHASE_TERM].weight == 1.0
-  assert WalkLevers.from_json(WalkLevers(baseline_scale=0.5).to_json()).baseline_scale == 0.5
-  assert WalkLevers(baseline_scale=0.5).summary() == "baseline_scale=0.5"
+  assert WalkLevers.from_json(off(baseline_scale=0.5).to_json()).baseline_scale == 0.5
+  assert replace(WalkLevers(), baseline_scale=0.5).summary() == "baseline_scale=0.5"
 
 
 def test_the_travel_gate_replaces_the_feet_phase_kernel():
@@ -120,13 +161,14 @@ def test_the_travel_gate_replaces_the_feet_phase_kernel():
   from faststair.tasks import mdp
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
 
-  levers = WalkLevers(feet_phase_weight=1.0, phase_travel_std=0.25)
+  levers = off(feet_phase_weight=1.0, phase_travel_std=0.25)
   cfg = levers.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
   term = cfg.rewards[FEET_PHASE_TERM]
   assert term.func is mdp.feet_phase_travel_exp and term.params == {"travel_std": 0.25}
   assert term.weight == 1.0
   assert WalkLevers.from_json(levers.to_json()) == levers
-  assert levers.summary() == "feet_phase_weight=1, phase_travel_std=0.25"
+  # The summary names what differs from the recipe.
+  assert replace(WalkLevers(), phase_travel_std=0.25).summary() == "phase_travel_std=0.25"
 
 
 def test_yaw_rate_tracking_swaps_only_the_angular_kernel():
@@ -137,21 +179,21 @@ def test_yaw_rate_tracking_swaps_only_the_angular_kernel():
   base = stairs_env_cfg(robot_spec("g1"), PRETRAIN)
   before = base.rewards["track_angular_velocity"]
   weight, params = before.weight, dict(before.params)
-  levers = WalkLevers(yaw_rate_tracking=True)
+  levers = off(yaw_rate_tracking=True)
   cfg = levers.apply(base)
   term = cfg.rewards["track_angular_velocity"]
   assert term.func is mdp.track_yaw_rate_exp
   assert term.weight == weight == 2.0 and term.params == params  # mjlab's weight and std
   assert WalkLevers.from_json(levers.to_json()) == levers
-  assert levers.summary() == "yaw_rate_tracking=True"
+  assert replace(WalkLevers(), yaw_rate_tracking=False).summary() == "yaw_rate_tracking=False"
 
 
 def test_levers_round_trip_through_json(tmp_path):
-  levers = WalkLevers(feet_phase_weight=1.5, penalty_curriculum=0.1)
+  levers = off(feet_phase_weight=1.5, penalty_curriculum=0.1)
   assert WalkLevers.from_json(levers.to_json()) == levers
-  rsi = WalkLevers(reference_init=0.3, motions=tmp_path)
+  rsi = off(reference_init=0.3, motions=tmp_path)
   assert WalkLevers.from_json(rsi.to_json()) == rsi
-  assert levers.summary() == "feet_phase_weight=1.5, penalty_curriculum=0.1"
+  assert replace(WalkLevers(), feet_phase_weight=1.5).summary() == "feet_phase_weight=1.5"
 
 
 def test_reference_init_is_the_last_reset_event(tmp_path):
@@ -159,9 +201,7 @@ def test_reference_init_is_the_last_reset_event(tmp_path):
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
   from faststair.tasks.walk_levers import REFERENCE_INIT_TERM
 
-  cfg = WalkLevers(reference_init=0.25, motions=tmp_path).apply(
-    stairs_env_cfg(robot_spec("g1"), PRETRAIN)
-  )
+  cfg = off(reference_init=0.25, motions=tmp_path).apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
   resets = [name for name, term in cfg.events.items() if term.mode == "reset"]
   assert resets[-1] == REFERENCE_INIT_TERM and "reset_base" in resets[:-1]
   params = cfg.events[REFERENCE_INIT_TERM].params

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from faststair.rl.run_options import MotionClips, RunDir, RunOptions
+from faststair.rl.run_options import MotionClips, RunDir, RunOptions, TimeBudget
 from faststair.tasks.stages import BASELINES, STAGE_SPECS, STAGES
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.fields import FieldError, Fields, read_json, reading
@@ -24,11 +24,27 @@ from faststair.utils.io import write_json_atomic
 PIPELINE_FILE = "pipeline.json"
 
 
+PresetName = Literal["smoke", "cpu", "paper"]
+
+
 @dataclass(kw_only=True, frozen=True)
 class Preset:
+  """A pipeline's scale. The recipe (the task's terms, the walk levers, PPO) is the same in
+  every preset: the options' defaults."""
+
   num_envs: int
   iterations: dict[str, int]
   """PPO iterations per stage (24 env steps per environment each)."""
+  disturbance_scale: float = 1.0
+  """The pushes' and impulses' scale where ``--disturbance-scale`` is not given."""
+
+  def run_options(self, args: RunOptions) -> dict[str, Any]:
+    """The run options every stage of a run at this scale trains with: `args`', with this
+    preset's disturbance scale where ``--disturbance-scale`` was not given."""
+    options = args.run_options()
+    if args.disturbance_scale is None:
+      options["disturbance_scale"] = self.disturbance_scale
+    return options
 
 
 PRESETS: dict[str, Preset] = {
@@ -43,6 +59,24 @@ PRESETS: dict[str, Preset] = {
       "baseline": 2,
       "stage1-only": 2,
       "amp": 2,
+    },
+  ),
+  # The CPU engine's scale: the recipe the walking protocol trained, at its 512 envs and without
+  # the perturbations, which a CPU's sample budget cannot afford (docs/learning.md). Stage 1's
+  # 6000 iterations are 74 M env steps (the protocol's G1 met M1 at 41 M); the later stages
+  # and the comparison policies keep the paper preset's iterations. Days on a 2-core machine:
+  # run it in --max-minutes chunks, each resuming where the last one stopped.
+  "cpu": Preset(
+    num_envs=512,
+    disturbance_scale=0.0,
+    iterations={
+      "pretrain": 6000,
+      "expert-low": 3000,
+      "expert-high": 3000,
+      "lora": 2000,
+      "baseline": 14000,
+      "stage1-only": 14000,
+      "amp": 14000,
     },
   ),
   # The paper's scale: 4096 environments. The paper gives no iteration counts; these budgets
@@ -65,12 +99,14 @@ PRESETS: dict[str, Preset] = {
 
 
 @dataclass(kw_only=True)
-class PipelineArgs(RunOptions, RunDir, MotionClips):
+class PipelineArgs(RunOptions, RunDir, MotionClips, TimeBudget):
   """Run the three training stages in order (resuming where a previous run stopped) and export.
   `faststair train`'s run options (`RunOptions`) apply to every stage."""
 
-  preset: Literal["smoke", "paper"] = "smoke"
-  """smoke: a few iterations on 8 envs (CPU, minutes); paper: 4096 envs, full budgets."""
+  preset: PresetName = "smoke"
+  """smoke: a few iterations on 8 envs (minutes); cpu: the CPU engine's 512 envs, no
+  perturbations, in --max-minutes chunks (days on 2 cores); paper: 4096 envs, full budgets
+  (a GPU). The recipe is the same in each."""
   iterations: dict[str, int] = field(default_factory=dict)
   """Override a preset's iterations per stage, e.g. --iterations pretrain 100 lora 50."""
   with_baselines: bool = False
@@ -85,7 +121,7 @@ class PipelineArgs(RunOptions, RunDir, MotionClips):
 class PipelineSummary:
   """What a finished `faststair pipeline` run trained and exported (``RUN_DIR/pipeline.json``)."""
 
-  preset: Literal["smoke", "paper"]
+  preset: PresetName
   budgets: Mapping[str, int]
   """PPO iterations per stage: the preset's, with ``--iterations``' overrides."""
   stages: Mapping[str, str]
@@ -133,9 +169,14 @@ class PipelineSummary:
 
 
 def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
+  """Train each stage of the run in order (resuming), export stage 3, then the comparison
+  policies; returns each stage's final checkpoint. With ``--max-minutes`` a stage the budget
+  stops short ends the run there, with what it trained so far (the same command resumes)."""
+  from faststair.rl.checkpoints import latest_checkpoint
   from faststair.rl.export import export_policy
   from faststair.rl.train import stage_train_args, train_stage
 
+  args.check_budget()
   args.check()
   preset = PRESETS[args.preset]
   order = STAGES + (BASELINES if args.with_baselines else ())
@@ -150,6 +191,7 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
   elif args.motions is not None:
     raise FastStairInputError(f"--motions {args.motions} is read with --with-baselines only")
   budgets = {s: n for s, n in {**preset.iterations, **args.iterations}.items() if s in order}
+  options = preset.run_options(args)
   finals: dict[str, Path] = {}
   policy: Path | None = None
   for stage in order:
@@ -158,14 +200,25 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
     train_args = stage_train_args(
       spec,
       args.motions,
-      **args.run_options(),
+      **options,
       num_envs=preset.num_envs,
       iterations=budgets[stage],
       run_dir=args.run_dir,
       resume=True,
       save_interval=max(1, min(50, budgets[stage] // 4)),
+      max_minutes=args.max_minutes,
     )
     finals[stage] = train_stage(spec, train_args, {s: finals[s] for s in spec.init_from})
+    reached = latest_checkpoint(args.run_dir / stage)
+    done = 0 if reached is None else reached.iteration + 1  # model_<N>.pt: iterations 0..N
+    if done < budgets[stage]:
+      # Stopped by --max-minutes: the next stage must not start from an unfinished one.
+      print(
+        f"[faststair pipeline] --max-minutes {args.max_minutes:g} reached in stage {stage} "
+        f"({done} of {budgets[stage]} iterations); run the same command to continue",
+        flush=True,
+      )
+      return finals
     if stage == STAGES[-1]:
       # Stage 3 is the one deployed, exported (and the summary written) before any
       # comparison policy trains: a baseline that fails loses nothing of FastStair's.

@@ -32,7 +32,8 @@ class FastStairPpoAlgorithmCfg(RslRlPpoAlgorithmCfg):
   ratio, the KL and the weights in fp32 (docs/learning.md gives the measurements); the run's
   ``--update-precision`` as resolved on its device (auto is never written here)."""
   learning_rate_min: float = 1e-5
-  """The adaptive schedule's lowest step size (rsl_rl's own floor: 1e-5)."""
+  """The adaptive schedule's lowest step size (rsl_rl's own floor: 1e-5; `stairs_ppo_cfg`
+  sets the recipe's)."""
   symmetry_cfg: dict | None = None
   """rsl_rl's symmetry extension (``data_augmentation_func``, ``use_data_augmentation``,
   ``use_mirror_loss``, ``mirror_loss_coeff``), set by ``--ppo.symmetry``; None: off."""
@@ -85,6 +86,10 @@ def stairs_ppo_cfg(
       num_learning_epochs=5,
       num_mini_batches=4,
       learning_rate=1.0e-3 if not spec.init_from else 3.0e-4,
+      # A stage trained from scratch keeps its step size >= 1e-4: at rsl_rl's 1e-5 floor the
+      # adaptive schedule held stage 1 at 3-5e-5 from iteration 200 on, and the policy froze
+      # standing (docs/learning.md, the walking protocol's exploration lever).
+      learning_rate_min=1.0e-4 if not spec.init_from else 1.0e-5,
       schedule="adaptive",
       gamma=0.99**ratio,
       lam=0.95**ratio,

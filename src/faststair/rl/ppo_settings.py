@@ -47,8 +47,9 @@ class PpoSettings:
   """adaptive (the recipe) or fixed: the learning rate stays where the run starts it (the
   given one, else a resume's recorded one)."""
   learning_rate_min: float | None = None
-  """The adaptive schedule's lowest step size, in [1e-5, 1e-2] (the recipe: rsl_rl's 1e-5); a
-  floor such as 1e-4 keeps a policy from freezing at the schedule's low end."""
+  """The adaptive schedule's lowest step size, in [1e-5, 1e-2] (the recipe: 1e-4 for a stage
+  trained from scratch, which keeps it from freezing at the schedule's low end; rsl_rl's 1e-5
+  for a fine-tuning one)."""
   entropy_coef: float | None = None
   """Weight of the entropy bonus in PPO's loss, in [0, 1] (the recipe: 0.01 from scratch, 0.005
   fine-tuning): the pull that holds the action std up where the advantages do not set it."""

@@ -19,6 +19,8 @@ from faststair.tasks.stages import StageSpec, check_disturbance_scale, check_gai
 from faststair.tasks.walk_levers import WalkLevers
 from faststair.utils.errors import FastStairInputError
 
+RECIPE_DISTURBANCE_SCALE = 1.0
+"""The recipe's `--disturbance-scale`: the paper's perturbations at full strength."""
 MAX_INIT_SCALE = 10.0
 """Largest `--init-std` and `--output-init-gain` taken (the recipe's are 1)."""
 
@@ -49,9 +51,10 @@ class RunOptions:
   output_init_gain: float = 1.0
   """Scale of a fresh actor's last-layer weights (bias zeroed when not 1): 0.01 starts the
   policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
-  disturbance_scale: float = 1.0
-  """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). 1 is the recipe's
-  (mjlab's kicks, FastStair's impulses); less is a lever for small sample budgets
+  disturbance_scale: float | None = None
+  """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). None: the recipe's, 1
+  (mjlab's kicks and FastStair's impulses: the paper's perturbations), or under `faststair
+  pipeline` its preset's (cpu: 0). Less is a lever for small sample budgets
   (docs/learning.md). A run option: a resume may change it, and the resolved env config
   records it."""
   gait_contact_weight: float = 0.0
@@ -60,8 +63,8 @@ class RunOptions:
   term: a lever for a policy that stands instead of stepping (docs/learning.md). A run option:
   a resume may change it, and the resolved env config records it."""
   walk: WalkLevers = WalkLevers()
-  """Task levers of the walking protocol (run options, each off by default: the recipe;
-  docs/learning.md)."""
+  """Task levers of the walking protocol (run options; the defaults are the recipe, the levers
+  it adopted: docs/learning.md)."""
   update_precision: UpdatePrecision = "fp32"
   """Arithmetic of the PPO update's matrix products: fp32, bf16 (autocast; losses, KL
   and weights stay fp32), or auto: bf16 where the device has native bfloat16 (AVX-512
@@ -77,10 +80,16 @@ class RunOptions:
     """Each option's value, one line naming the first bad one (before anything is built)."""
     check_init_scale(self.init_std, "--init-std")
     check_init_scale(self.output_init_gain, "--output-init-gain")
-    check_disturbance_scale(self.disturbance_scale)
+    if self.disturbance_scale is not None:
+      check_disturbance_scale(self.disturbance_scale)
     check_gait_contact_weight(self.gait_contact_weight)
     self.walk.check_inputs()
     self.ppo.check()
+
+  @property
+  def disturbances(self) -> float:
+    """`disturbance_scale` as it takes effect (None: the recipe's 1)."""
+    return RECIPE_DISTURBANCE_SCALE if self.disturbance_scale is None else self.disturbance_scale
 
   def run_options(self) -> dict[str, Any]:
     """These options by name, for the `TrainArgs` a command builds from them."""
@@ -93,6 +102,22 @@ class EnvCount:
 
   num_envs: int = 4096
   """Parallel environments (the paper: 4096)."""
+
+
+@dataclass(kw_only=True)
+class TimeBudget:
+  """A training command's wall-time budget (`faststair train`, `faststair pipeline`; `chunk
+  run` takes its --minutes instead)."""
+
+  max_minutes: float | None = None
+  """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
+  before the next iteration would overrun it; ``--resume`` (the pipeline: the same command)
+  continues it in the next job. None: no limit."""
+
+  def check_budget(self) -> None:
+    """One line naming a budget that is not > 0 (before anything is built)."""
+    if self.max_minutes is not None and not self.max_minutes > 0:
+      raise FastStairInputError(f"--max-minutes must be > 0, got {self.max_minutes}")
 
 
 @dataclass(kw_only=True)

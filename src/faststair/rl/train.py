@@ -35,7 +35,7 @@ from faststair.rl.launch import (
 )
 from faststair.rl.precision import Precision, check_update_precision, resolve_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
-from faststair.rl.run_options import EnvCount, MotionClips, RunDir, RunOptions
+from faststair.rl.run_options import EnvCount, MotionClips, RunDir, RunOptions, TimeBudget
 from faststair.robots import robot_spec
 from faststair.tasks.stages import (
   AMP,
@@ -58,7 +58,7 @@ if TYPE_CHECKING:
 
 
 @dataclass(kw_only=True)
-class TrainArgs(RunOptions, RunDir, EnvCount):
+class TrainArgs(RunOptions, RunDir, EnvCount, TimeBudget):
   """Options shared by every training stage: the run's (`RunOptions`, the envs, the run
   directory) and these."""
 
@@ -72,9 +72,6 @@ class TrainArgs(RunOptions, RunDir, EnvCount):
   """GPUs, as mjlab's train takes them: indices into CUDA_VISIBLE_DEVICES, all, or None (the
   CPU). More than one trains data-parallel, one torchrunx worker per GPU (each with
   --num-envs envs). auto: --device decides, one process."""
-  max_minutes: float | None = None
-  """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
-  before the next iteration would overrun it; ``--resume`` continues it in the next job."""
 
   def check_stage_inputs(self) -> None:
     """The options a stage adds to these, checked before anything is built (none here)."""
@@ -241,8 +238,7 @@ def _check_inputs(
   from faststair.utils.checks import require_dir_path
 
   stage = spec.name
-  if args.max_minutes is not None and not args.max_minutes > 0:
-    raise FastStairInputError(f"--max-minutes must be > 0, got {args.max_minutes}")
+  args.check_budget()
   args.check()
   args.check_stage_inputs()
   if args.num_envs < 1 or args.iterations < 1 or args.save_interval < 1:
@@ -388,7 +384,7 @@ def _stage_cfgs(
 
   rank, _, _ = worker_rank()
   robot = checked.robot
-  env_cfg = scale_disturbances(stairs_env_cfg(robot, spec), args.disturbance_scale)
+  env_cfg = scale_disturbances(stairs_env_cfg(robot, spec), args.disturbances)
   env_cfg = add_gait_contact_reward(env_cfg, args.gait_contact_weight)
   env_cfg = args.walk.apply(env_cfg)
   env_cfg.scene.num_envs = args.num_envs
