@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from faststair.rl.chunk import ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
+from faststair.rl.chunk import LEGACY_PPO, ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
 from faststair.rl.params import read_params
 from faststair.rl.ppo_settings import PpoSettings
@@ -250,14 +250,16 @@ def test_a_report_from_before_the_options_were_recorded_reads_without_them(tmp_p
     json.dumps({"chunks": [{**legacy, "recipe": {**recipe, "disturbance_scale": 0.5}}]})
   )
   (report,) = read_reports(path)
-  # It names no walk levers: written before they existed, when every one was off.
-  assert report.recipe.walk == WalkLevers.off()
+  # It names no walk levers and no PPO settings: written before they existed, when every lever
+  # was off and the learning-rate floor rsl_rl's 1e-5.
+  assert report.recipe.walk == WalkLevers.off() and report.recipe.ppo == LEGACY_PPO
   assert report.recipe.summary() == (
-    "new actor: init std 0.3, output gain 0.01; update bf16; disturbances x0.5; walk levers "
+    "new actor: init std 0.3, output gain 0.01; update bf16; disturbances x0.5; "
+    "PPO learning_rate_min=1e-05; walk levers "
     "the recipe but feet_phase_weight=0, penalty_curriculum=None, rough_with_level=False, "
     "phase_travel_std=None, yaw_rate_tracking=False"
   )
-  assert "walk" not in report.recipe.to_json()  # and writes back as it was
+  assert {"walk", "ppo"}.isdisjoint(report.recipe.to_json())  # and writes back as it was
   assert ChunkReport.from_json(report.to_json()) == report
   for bad, message in (
     ({"update_precision": "fp16"}, r"chunks.0.recipe.update_precision must be one of"),

@@ -94,3 +94,21 @@ def test_symmetry_trains_through_rsl_rl_with_the_task_mirror(tmp_path):
   assert "use_data_augmentation: true" in agent and "use_mirror_loss: false" in agent
   assert "data_augmentation_func: faststair.rl.symmetry:g1_symmetry_augmentation" in agent
   assert (tmp_path / "pretrain" / "model_1.pt").is_file()
+
+
+def test_the_recipes_floor_is_1e_4_from_scratch_and_a_lower_start_names_it():
+  """Stage 1 (trained from scratch) keeps its adaptive step size >= 1e-4, a fine-tuning stage
+  rsl_rl's 1e-5; a starting rate below the recipe's floor is refused naming the floor as the
+  recipe's, and passes with a floor at or below it."""
+  from faststair.rl.ppo_cfg import stairs_ppo_cfg
+  from faststair.tasks.stages import STAGE_SPECS
+
+  assert stairs_ppo_cfg(STAGE_SPECS["pretrain"]).algorithm.learning_rate_min == 1e-4
+  assert stairs_ppo_cfg(STAGE_SPECS["expert-low"]).algorithm.learning_rate_min == 1e-5
+  floor = r"learning-rate-min 0.0001 \(the recipe's floor\) is above .* 5e-05"
+  with pytest.raises(FastStairInputError, match=floor):
+    PpoSettings(learning_rate=5e-5).apply(stairs_ppo_cfg(STAGE_SPECS["pretrain"]))
+  cfg = PpoSettings(learning_rate=5e-5, learning_rate_min=2e-5).apply(
+    stairs_ppo_cfg(STAGE_SPECS["pretrain"])
+  )
+  assert (cfg.algorithm.learning_rate, cfg.algorithm.learning_rate_min) == (5e-5, 2e-5)

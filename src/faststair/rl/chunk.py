@@ -52,6 +52,9 @@ AFTER_STOP_S = 30.0
 the compact copy): the training's own budget is the chunk's minus these."""
 MAX_COMMITTED_BYTES = 10_000_000
 """A committed file's limit (and under what a job's output may hold)."""
+LEGACY_PPO = PpoSettings(learning_rate_min=1e-5)
+"""What a report that recorded no PPO settings trained with: the recipe before the walking
+protocol's 1e-4 floor (rsl_rl's 1e-5 for every stage; every other setting the recipe's)."""
 
 
 @dataclass(kw_only=True)
@@ -71,7 +74,7 @@ class ChunkRecipe:
   gait_contact_weight: float = 0.0
   """`--gait-contact-weight` (chunks before it recorded none: 0, the recipe)."""
   ppo: PpoSettings = PpoSettings()
-  """`--ppo.*` (chunks before them recorded none: the recipe's)."""
+  """`--ppo.*` (chunks before them recorded none: the recipe's then, `LEGACY_PPO`)."""
   walk: WalkLevers = WalkLevers.off()
   """`--walk.*` (chunks before them recorded none: every lever off, the recipe then)."""
   motions: Path | None = None
@@ -106,7 +109,7 @@ class ChunkRecipe:
     data = asdict(self)
     if self.gait_contact_weight == 0.0:
       del data["gait_contact_weight"]
-    if self.ppo == PpoSettings():
+    if self.ppo == LEGACY_PPO:
       del data["ppo"]
     if self.walk == WalkLevers.off():
       del data["walk"]
@@ -127,7 +130,7 @@ class ChunkRecipe:
       update_precision=f.choice("update_precision", PRECISIONS),
       disturbance_scale=f.number("disturbance_scale"),
       gait_contact_weight=f.number("gait_contact_weight") if "gait_contact_weight" in f else 0.0,
-      ppo=PpoSettings.from_json(f.raw("ppo"), f.name("ppo")) if "ppo" in f else PpoSettings(),
+      ppo=PpoSettings.from_json(f.raw("ppo"), f.name("ppo")) if "ppo" in f else LEGACY_PPO,
       walk=(
         WalkLevers.from_json(f.raw("walk"), f.name("walk")) if "walk" in f else WalkLevers.off()
       ),

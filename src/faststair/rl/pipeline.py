@@ -29,8 +29,8 @@ PresetName = Literal["smoke", "cpu", "paper"]
 
 @dataclass(kw_only=True, frozen=True)
 class Preset:
-  """A pipeline's scale. The recipe (the task's terms, the walk levers, PPO) is the same in
-  every preset: the options' defaults."""
+  """A pipeline's scale: its envs, iterations and perturbations. The task's terms, the walk
+  levers and PPO are the same in every preset: the options' defaults."""
 
   num_envs: int
   iterations: dict[str, int]
@@ -106,7 +106,7 @@ class PipelineArgs(RunOptions, RunDir, MotionClips, TimeBudget):
   preset: PresetName = "smoke"
   """smoke: a few iterations on 8 envs (minutes); cpu: the CPU engine's 512 envs, no
   perturbations, in --max-minutes chunks (days on 2 cores); paper: 4096 envs, full budgets
-  (a GPU). The recipe is the same in each."""
+  (a GPU). The terms, walk levers and PPO are the same in each."""
   iterations: dict[str, int] = field(default_factory=dict)
   """Override a preset's iterations per stage, e.g. --iterations pretrain 100 lora 50."""
   with_baselines: bool = False
@@ -211,7 +211,7 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
     finals[stage] = train_stage(spec, train_args, {s: finals[s] for s in spec.init_from})
     reached = latest_checkpoint(args.run_dir / stage)
     done = 0 if reached is None else reached.iteration + 1  # model_<N>.pt: iterations 0..N
-    if done < budgets[stage]:
+    if args.max_minutes is not None and done < budgets[stage]:
       # Stopped by --max-minutes: the next stage must not start from an unfinished one.
       print(
         f"[faststair pipeline] --max-minutes {args.max_minutes:g} reached in stage {stage} "

@@ -137,9 +137,11 @@ class PpoSettings:
     if alg.schedule == "fixed":
       alg.desired_kl = None  # rsl_rl then skips the KL estimate it would only log
     if alg.learning_rate < alg.learning_rate_min and alg.schedule == "adaptive":
+      floor = "" if self.learning_rate_min is not None else " (the recipe's floor)"
       raise FastStairInputError(
-        f"--ppo.learning-rate-min {alg.learning_rate_min} is above this stage's starting "
-        f"learning rate {alg.learning_rate} (give --ppo.learning-rate too)"
+        f"--ppo.learning-rate-min {alg.learning_rate_min}{floor} is above this stage's starting "
+        f"learning rate {alg.learning_rate}: give --ppo.learning-rate-min at or below it, or a "
+        "higher --ppo.learning-rate"
       )
     samples = None if num_envs is None else num_envs * cfg.num_steps_per_env
     if samples is not None and alg.num_mini_batches > samples:

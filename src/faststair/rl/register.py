@@ -37,6 +37,7 @@ def register_all() -> None:
   from faststair.robots.registry import ROBOTS
   from faststair.tasks.stages import STAGE_SPECS
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.tasks.walk_levers import WalkLevers
 
   known = set(list_tasks())
   for robot_name, make_robot in ROBOTS.items():
@@ -52,7 +53,10 @@ def register_all() -> None:
     for spec in STAGE_SPECS.values():
       if task_id(spec.name, robot_name) in known:
         continue
-      train, play = stairs_env_cfg(robot, spec), stairs_env_cfg(robot, spec, play=True)
+      # The recipe's walk levers, as `faststair train` adds them (the play task needs no
+      # rewards or curricula).
+      train = WalkLevers().apply(stairs_env_cfg(robot, spec))
+      play = stairs_env_cfg(robot, spec, play=True)
       rl = stairs_ppo_cfg(spec, robot_name, robot.control_dt)
       register_mjlab_task(task_id(spec.name, robot_name), train, play, rl, FastStairRunner)
       play_id = task_id(spec.name, robot_name, play=True)

@@ -20,7 +20,8 @@ from faststair.tasks.walk_levers import WalkLevers
 from faststair.utils.errors import FastStairInputError
 
 RECIPE_DISTURBANCE_SCALE = 1.0
-"""The recipe's `--disturbance-scale`: the paper's perturbations at full strength."""
+"""The recipe's `--disturbance-scale`: mjlab's kicks and FastStair's impulses at full strength
+(the paper's Sec. IV-B names external forces and impulses but gives no sizes)."""
 MAX_INIT_SCALE = 10.0
 """Largest `--init-std` and `--output-init-gain` taken (the recipe's are 1)."""
 
@@ -53,7 +54,7 @@ class RunOptions:
   policy at the default pose (docs/learning.md). A resume keeps the checkpoint's weights."""
   disturbance_scale: float | None = None
   """Scale of the pushes' and impulses' magnitudes, in [0, 1] (0: none). None: the recipe's, 1
-  (mjlab's kicks and FastStair's impulses: the paper's perturbations), or under `faststair
+  (mjlab's kicks and FastStair's impulses, for the paper's perturbations), or under `faststair
   pipeline` its preset's (cpu: 0). Less is a lever for small sample budgets
   (docs/learning.md). A run option: a resume may change it, and the resolved env config
   records it."""

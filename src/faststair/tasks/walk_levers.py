@@ -6,7 +6,10 @@ run` and every `pipeline` preset train what the CPU run showed to walk. `WalkLev
 recipe before them (every lever off), the control of the protocol's first round and what a chunk
 report written before the levers existed means. None is a Table I term: Table I's weights stay
 the paper's, and these are the baseline's additions (the paper takes its baseline reward from
-its group's gait-adaptive work, which drives the stepping phase).
+its group's gait-adaptive work, which drives the stepping phase). Two of them act on the
+weights in force: the penalty curriculum scales every negative weight, Table I's included, from
+0.1x while the robots fall early to Table I's value once they live whole episodes, and yaw-rate
+tracking keeps mjlab's term name (`track_angular_velocity`) for a yaw-only kernel.
 """
 
 from __future__ import annotations
