@@ -47,6 +47,20 @@ class Preset:
     return options
 
 
+FULL_ITERATIONS = {
+  "pretrain": 6000,
+  "expert-low": 3000,
+  "expert-high": 3000,
+  "lora": 2000,
+  "baseline": 14000,
+  "stage1-only": 14000,
+  "amp": 14000,
+}
+"""The cpu and paper presets' iterations per stage. The paper gives no iteration counts; at
+4096 envs these give stage 1 ~590 M env steps (24 x 4096 per iteration), each expert ~295 M
+and the LoRA fine-tuning ~200 M: ~1.4 G env steps in all. Each comparison policy gets as many
+env steps as the whole chain (14,000 iterations), so none is behind on samples."""
+
 PRESETS: dict[str, Preset] = {
   # A CPU smoke run of the whole chain: a couple of minutes on a 2-core machine.
   "smoke": Preset(
@@ -69,31 +83,12 @@ PRESETS: dict[str, Preset] = {
   "cpu": Preset(
     num_envs=512,
     disturbance_scale=0.0,
-    iterations={
-      "pretrain": 6000,
-      "expert-low": 3000,
-      "expert-high": 3000,
-      "lora": 2000,
-      "baseline": 14000,
-      "stage1-only": 14000,
-      "amp": 14000,
-    },
+    iterations=FULL_ITERATIONS,
   ),
-  # The paper's scale: 4096 environments. The paper gives no iteration counts; these budgets
-  # give stage 1 ~590 M env steps (24 x 4096 per iteration), each expert ~295 M and the LoRA
-  # fine-tuning ~200 M: ~1.4 G env steps in all. Each comparison policy gets as many env steps
-  # as the whole chain (14,000 iterations), so none is behind on samples.
+  # The paper's scale: 4096 environments, the full budgets.
   "paper": Preset(
     num_envs=4096,
-    iterations={
-      "pretrain": 6000,
-      "expert-low": 3000,
-      "expert-high": 3000,
-      "lora": 2000,
-      "baseline": 14000,
-      "stage1-only": 14000,
-      "amp": 14000,
-    },
+    iterations=FULL_ITERATIONS,
   ),
 }
 
