@@ -49,6 +49,33 @@ def test_penalty_scale_by_hand():
   assert penalty_scale(15.0, 20.0, 0.25) == pytest.approx(1.0)  # capped at the full weight
 
 
+def test_penalty_curriculum_ages_count_only_this_processes_steps():
+  """A resume restores `common_step_counter` (millions of steps): the random ages that
+  rsl_rl's runner gives the episodes at the start must still not count as survival."""
+  from types import SimpleNamespace
+
+  from faststair.tasks.mdp.curriculums import penalty_curriculum
+
+  term_w = SimpleNamespace(weight=-2.0)
+  rm = SimpleNamespace(active_terms=["t"], get_term_cfg=lambda name: term_w)
+  env = SimpleNamespace(
+    reward_manager=rm,
+    common_step_counter=0,
+    episode_length_buf=torch.zeros(4),
+    step_dt=0.02,
+    max_episode_length_s=20.0,
+    max_episode_length=1000,
+  )
+  term = penalty_curriculum(SimpleNamespace(params={"start": 0.1}), env)
+  env.common_step_counter = 3_000_000  # the runner's load
+  env.episode_length_buf = torch.full((4,), 900.0)  # init_at_random_ep_len
+  assert float(term(env, None, start=0.1)["penalty_scale"]) == pytest.approx(0.1)
+  assert term_w.weight == pytest.approx(-0.2)
+  env.common_step_counter += 250  # 250 steps later: ages are at most 250 steps (5 s)
+  assert float(term(env, None, start=0.1)["penalty_scale"]) == pytest.approx(0.1 + 0.9 * 0.5)
+  assert term_w.weight == pytest.approx(-2.0 * 0.55)
+
+
 def test_levers_off_leave_the_task_as_it_is():
   from faststair.robots import robot_spec
   from faststair.tasks import mdp

@@ -42,12 +42,21 @@ class penalty_curriculum(ManagerTermBase):  # noqa: N801 - mjlab names terms as 
       for name in rm.active_terms
       if rm.get_term_cfg(name).weight < 0.0
     ]
+    self._counter_seen = env.common_step_counter
+    self._steps_here = 0  # env steps this process took: the oldest its episodes can be
     self._apply(env, cfg.params.get("start", 0.1))
 
   def _apply(self, env: ManagerBasedRlEnv, start: float) -> float:
     # rsl_rl's runner starts the episodes at random ages (`init_at_random_ep_len`): an episode
     # is no older than this process's training, so those first ages do not count as survival.
-    age = env.episode_length_buf.clamp(max=env.common_step_counter)
+    # The process's steps are not `common_step_counter`, which a resume restores from the
+    # checkpoint: two calls (resets) are at most one episode apart, as every env times out,
+    # so a larger jump of the counter is that restore, not steps taken here.
+    delta = env.common_step_counter - self._counter_seen
+    if 0 <= delta <= env.max_episode_length:
+      self._steps_here += delta
+    self._counter_seen = env.common_step_counter
+    age = env.episode_length_buf.clamp(max=self._steps_here)
     age_s = float(age.float().mean()) * env.step_dt
     scale = penalty_scale(age_s, env.max_episode_length_s, start)
     for term_cfg, base in self._terms:
