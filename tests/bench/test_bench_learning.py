@@ -6,7 +6,9 @@ import json
 import pytest
 
 from faststair.bench.learning import BenchLearningArgs, bench_learning, separation
+from faststair.tasks.names import PENALTY_CURRICULUM_TERM
 from faststair.tasks.stages import PRETRAIN
+from faststair.tasks.walk_levers import WalkLevers
 
 
 def test_learned_arm_updates_and_control_stays_frozen(tmp_path, figure):
@@ -69,10 +71,13 @@ def test_stage1_preset_is_train_pretrain_and_wiring_changes_only_what_it_documen
 
   robot = robot_spec("g1")
   env_cfg, agent_cfg = wiring_preset(robot, PRESET_DEFAULTS["stage1"])
-  assert _plain(asdict(env_cfg)) == _plain(asdict(stairs_env_cfg(robot, PRETRAIN)))
+  # `train pretrain`'s task: stage 1 with the walking recipe's levers.
+  full = WalkLevers().apply(stairs_env_cfg(robot, PRETRAIN))
+  assert _plain(asdict(env_cfg)) == _plain(asdict(full))
   assert asdict(agent_cfg) == asdict(stairs_ppo_cfg(PRETRAIN, "g1"))
   wiring, _ = wiring_preset(robot, PRESET_DEFAULTS["wiring"])
-  full = stairs_env_cfg(robot, PRETRAIN)
+  assert PENALTY_CURRICULUM_TERM in full.curriculum
+  assert PENALTY_CURRICULUM_TERM not in wiring.curriculum  # returns on one scale per arm
   # Table I's weights (and mjlab's reward set) are the stage's.
   assert {n: t.weight for n, t in wiring.rewards.items()} == {
     n: t.weight for n, t in full.rewards.items()

@@ -154,8 +154,9 @@ def test_the_clips_reach_every_command_that_trains_amp(tmp_path):
   """`chunk run amp --motions` and `pipeline --with-baselines --motions` hand the clips to the
   stage's `TrainAmpArgs`; a bad directory, or clips for a stage that takes none, is refused
   before any file is touched."""
-  from faststair.rl.chunk import ChunkRecipe, ChunkRunArgs
+  from faststair.rl.chunk import ChunkRunArgs
   from faststair.rl.pipeline import PipelineArgs
+  from faststair.rl.recipe import ChunkRecipe
   from faststair.rl.train import TrainAmpArgs, TrainArgs, stage_train_args
   from faststair.tasks.stages import AMP, PRETRAIN
 

@@ -12,12 +12,13 @@ from pathlib import Path
 import pytest
 import torch
 
-from faststair.rl.chunk import LEGACY_PPO, ChunkRecipe, ChunkReport, ChunkRunArgs, commit_chunk
+from faststair.rl.chunk import ChunkReport, ChunkRunArgs, commit_chunk
 from faststair.rl.contract import PolicyContract
 from faststair.rl.params import read_params
 from faststair.rl.ppo_settings import PpoSettings
 from faststair.rl.precision import resolve_update_precision
 from faststair.rl.progress import read_progress
+from faststair.rl.recipe import LEGACY_PPO, ChunkRecipe
 from faststair.rl.train import TrainPretrainArgs
 from faststair.tasks.stairs_env_cfg import GAIT_CONTACT_TERM
 from faststair.tasks.walk_levers import WalkLevers

@@ -13,6 +13,7 @@ import torch
 from faststair.rl.checkpoints import INFOS_KEY, load_checkpoint
 from faststair.rl.chunk import ChunkAdoptArgs, adopt_run, read_reports
 from faststair.rl.progress import read_progress
+from faststair.rl.recipe import ChunkRecipe, Launch, RunLaunches
 from faststair.tasks.walk_levers import WalkLevers
 from faststair.utils.errors import FastStairInputError
 
@@ -23,7 +24,7 @@ LEVERS = dict(feet_phase_weight=5.0, phase_travel_std=0.5, penalty_curriculum=0.
 
 
 def _args(stage_dir: Path, checkpoints: Path, **kw) -> ChunkAdoptArgs:
-  walk = replace(WalkLevers.off(), rough_with_level=True, **LEVERS, **kw.pop("walk", {}))
+  walk = replace(WalkLevers.off(), rough_with_level=True, **(LEVERS | kw.pop("walk", {})))
   options = dict(engine="mujoco", disturbance_scale=0.0, init_std=1.0)
   options |= dict(update_precision="bf16", walk=walk) | kw
   return ChunkAdoptArgs(stage_dir=stage_dir, checkpoints=checkpoints, **options)
@@ -94,3 +95,54 @@ def test_bad_adoptions_are_named_before_anything_is_written(weight5_at_fork, tmp
   with pytest.raises(FastStairInputError, match=r"has no params/env.yaml"):
     adopt_run(_args(weight5_at_fork, committed))
   assert not committed.exists()
+
+
+def _launch(first: int, args: ChunkAdoptArgs, *, fresh: bool) -> Launch:
+  recipe = ChunkRecipe.of(args, fresh_actor=fresh, precision="bf16")
+  return Launch(first_iteration=first, num_envs=512, recipe=recipe)
+
+
+def test_a_run_that_recorded_its_launches_is_adopted_with_their_recipe(weight5_at_fork, tmp_path):
+  """`train` records each launch's options (params/launches.json): options given otherwise are
+  refused, each named with the run's value, and ``--update-precision auto`` takes the run's."""
+  committed = tmp_path / "checkpoints"
+  trained = _args(weight5_at_fork, committed)
+  RunLaunches.append(weight5_at_fork, _launch(0, trained, fresh=True))
+  RunLaunches.append(weight5_at_fork, _launch(2000, trained, fresh=False))  # a resume
+  with pytest.raises(
+    FastStairInputError, match=r"--walk\.feet-phase-weight 0 \(5\).*give the run's options"
+  ):
+    adopt_run(_args(weight5_at_fork, committed, walk={"feet_phase_weight": 0.0}))
+  assert not committed.exists()
+  adopt_run(_args(weight5_at_fork, committed, update_precision="auto"))
+  (report,) = read_reports(committed / "pretrain" / "chunks.json")
+  assert report.recipe == _launch(0, trained, fresh=True).recipe and report.num_envs == 512
+  assert report.recipe.update_precision == "bf16" and report.recipe.init_std == 1.0
+
+
+def test_iterations_two_launches_trained_otherwise_are_refused(weight5_at_fork, tmp_path):
+  committed = tmp_path / "checkpoints"
+  trained = _args(weight5_at_fork, committed)
+  RunLaunches.append(weight5_at_fork, _launch(0, trained, fresh=True))
+  later = _launch(3000, replace(trained, disturbance_scale=0.5), fresh=False)
+  RunLaunches.append(weight5_at_fork, later)
+  with pytest.raises(
+    FastStairInputError, match=r"launch at iteration 3000 changed it.*--to-iteration 2999 first"
+  ):
+    adopt_run(_args(weight5_at_fork, committed))
+  assert not committed.exists()
+
+
+def test_iterations_before_the_launch_record_are_adopted_with_the_options_given(
+  weight5_at_fork, tmp_path
+):
+  """A run started before `train` recorded its launches, then resumed by one that does: its
+  iterations before the record take the options given, as any such run's do."""
+  committed = tmp_path / "checkpoints"
+  trained = _args(weight5_at_fork, committed)
+  RunLaunches.append(weight5_at_fork, _launch(FORK + 1, trained, fresh=False))
+  with pytest.raises(FastStairInputError, match=r"--update-precision auto: .*up to iteration"):
+    adopt_run(_args(weight5_at_fork, committed, update_precision="auto"))
+  adopt_run(_args(weight5_at_fork, committed, walk={"feet_phase_weight": 1.0}))
+  (report,) = read_reports(committed / "pretrain" / "chunks.json")
+  assert report.recipe.walk.feet_phase_weight == 1.0 and report.recipe.init_std == 1.0

@@ -3,6 +3,7 @@ ONNX export parity on both sides of the switch; pipeline.json as a type (`Pipeli
 
 import json
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from faststair.rl.contract import DualExpertActor, PolicyContract, load_policy
 from faststair.rl.export import ExpertSwitch, PolicyMetadata, export_policy
 from faststair.rl.pipeline import PipelineArgs, PipelineSummary
 from faststair.rl.train import TrainLoraArgs
+from faststair.utils.clock import process_started_monotonic
 
 BUDGET = {"pretrain": 2, "expert-low": 1, "expert-high": 1, "lora": 1}
 
@@ -169,6 +171,37 @@ def test_a_time_budget_stops_the_run_inside_a_stage_and_the_same_command_resumes
   again = PipelineArgs(**args).run()
   assert again["pretrain"].name == "model_2.pt" and (tmp_path / "policy.onnx").is_file()
   assert "resuming pretrain from" in capsys.readouterr().out
+
+
+def test_a_budget_too_short_for_the_next_stage_ends_the_run_before_it(
+  tmp_path, monkeypatch, capsys
+):
+  """Stage 1 finishes inside --max-minutes and the next stage starts; after it, (on the
+  pipeline's clock) less time is left than a stage's start-up and one iteration: the stage after
+  is not started (`train` would build its envs and run an iteration past the budget before its
+  first check)."""
+  import re
+
+  import faststair.rl.pipeline as pipeline
+
+  offset = [0.0]
+  monkeypatch.setattr(pipeline, "_now", lambda: time.monotonic() + offset[0])
+  real, costs = pipeline._start_cost_s, []
+
+  def then_late(stage_dir, wall_s, iterations):
+    costs.append(real(stage_dir, wall_s, iterations))
+    if len(costs) == 2:  # expert-low done: 1 s of the 30 minutes left
+      offset[0] = 60.0 * 30 - (time.monotonic() - process_started_monotonic()) - 1.0
+    return costs[-1]
+
+  monkeypatch.setattr(pipeline, "_start_cost_s", then_late)
+  budget = {"pretrain": 1, "expert-low": 1, "expert-high": 1, "lora": 1}
+  finals = PipelineArgs(run_dir=tmp_path, device="cpu", iterations=budget, max_minutes=30).run()
+  out = capsys.readouterr().out
+  assert list(finals) == ["pretrain", "expert-low"]
+  (needed,) = re.findall(r"[01] s left, stage expert-high needs ~(\d+) s", out)
+  assert 0 < int(needed) == round(costs[-1]) < 1500  # its own start-up, not the 30 min jump
+  assert not (tmp_path / "expert-high").exists() and not (tmp_path / "policy.onnx").exists()
 
 
 def test_every_preset_trains_the_recipe_and_cpu_leaves_out_the_perturbations():

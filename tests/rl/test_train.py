@@ -5,6 +5,7 @@ import torch
 
 from faststair.rl.checkpoints import latest_checkpoint
 from faststair.rl.contract import MlpActor, PolicyContract
+from faststair.rl.recipe import RunLaunches
 from faststair.rl.train import TrainPretrainArgs
 
 
@@ -90,6 +91,10 @@ def test_max_minutes_writes_a_checkpoint_stops_and_resumes(tmp_path, capsys):
   out = capsys.readouterr().out
   assert "resuming pretrain from" in out and "Learning iteration 1/2" in out
   assert latest_checkpoint(tmp_path / "pretrain").iteration == 1
+  # Each launch recorded with its options (what `chunk adopt` checks): the fresh actor's std.
+  start, resume = RunLaunches.read(tmp_path / "pretrain").launches
+  assert (start.first_iteration, resume.first_iteration) == (0, 1) and start.num_envs == 4
+  assert start.recipe.init_std == 1.0 and resume.recipe.init_std is None
   with pytest.raises(ValueError, match="--max-minutes must be > 0, got 0"):
     TrainPretrainArgs(iterations=1, max_minutes=0, **args).run()
 

@@ -35,6 +35,8 @@ def off(**levers) -> WalkLevers:
     ),
     (off(feet_phase_weight=1.0, phase_travel_std=2.5), "got 2.5"),
     (WalkLevers(phase_travel_std=3.0), "--walk.phase-travel-std must be in"),
+    (WalkLevers(feet_phase_apex=0.02), "--walk.feet-phase-apex must be in \\[0.03, 0.25\\] m"),
+    (WalkLevers(feet_phase_apex=float("nan")), "--walk.feet-phase-apex must be in"),
   ],
 )
 def test_bad_levers_are_refused_by_name(levers, message):
@@ -114,12 +116,30 @@ def test_the_recipe_is_the_adopted_levers():
   cfg = recipe.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
   phase = cfg.rewards[FEET_PHASE_TERM]
   assert phase.func is mdp.feet_phase_travel_exp and phase.weight == 5.0
-  assert phase.params == {"travel_std": 0.5}
+  assert phase.params == {"travel_std": 0.5, "apex": 0.09}
   assert cfg.rewards["track_angular_velocity"].func is mdp.track_yaw_rate_exp
   assert cfg.curriculum[PENALTY_CURRICULUM_TERM].params == {"start": 0.1}
   assert cfg.scene.terrain.terrain_generator.sub_terrains["rough"].scale_with_difficulty
   # A file written before the levers existed names none of them: every lever was off.
   assert WalkLevers.from_json({}) == WalkLevers.off()
+
+
+def test_the_swing_apex_reaches_the_feet_phase_term_and_reads_back():
+  from faststair.robots import robot_spec
+  from faststair.tasks import mdp
+  from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+
+  higher = replace(WalkLevers(), feet_phase_apex=0.12)
+  assert higher.summary() == "feet_phase_apex=0.12"
+  cfg = higher.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
+  assert cfg.rewards[FEET_PHASE_TERM].params == {"travel_std": 0.5, "apex": 0.12}
+  ungated = replace(higher, phase_travel_std=None).apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
+  term = ungated.rewards[FEET_PHASE_TERM]
+  assert term.func is mdp.feet_phase_height_exp and term.params == {"apex": 0.12}
+  assert WalkLevers.from_json(higher.to_json()) == higher
+  # A record from before the apex was a lever trained the 9 cm bump.
+  legacy = {k: v for k, v in WalkLevers().to_json().items() if k != "feet_phase_apex"}
+  assert WalkLevers.from_json(legacy) == WalkLevers()
 
 
 def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():
@@ -191,8 +211,8 @@ def test_the_travel_gate_replaces_the_feet_phase_kernel():
   levers = off(feet_phase_weight=1.0, phase_travel_std=0.25)
   cfg = levers.apply(stairs_env_cfg(robot_spec("g1"), PRETRAIN))
   term = cfg.rewards[FEET_PHASE_TERM]
-  assert term.func is mdp.feet_phase_travel_exp and term.params == {"travel_std": 0.25}
-  assert term.weight == 1.0
+  assert term.func is mdp.feet_phase_travel_exp and term.weight == 1.0
+  assert term.params == {"travel_std": 0.25, "apex": 0.09}
   assert WalkLevers.from_json(levers.to_json()) == levers
   # The summary names what differs from the recipe.
   assert replace(WalkLevers(), phase_travel_std=0.25).summary() == "phase_travel_std=0.25"

@@ -141,14 +141,19 @@ def _bench_robot(robot, args: BenchEnvArgs, device: str, engine: str) -> RobotTh
   engine, the engine ratio FastStair on mujoco / on mjlab."""
   from faststair.tasks.stages import PRETRAIN
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.tasks.walk_levers import WalkLevers
 
   ours = f"FastStair-Pretrain-{robot.name.upper()}"
+
+  def ours_cfg():  # stage 1 as `train` builds it by default: with the recipe's walk levers
+    return WalkLevers().apply(stairs_env_cfg(robot, PRETRAIN))
+
   runs = [
     (robot.velocity_task_id, lambda: robot.velocity_env_cfg(False), "mjlab"),
-    (ours, lambda: stairs_env_cfg(robot, PRETRAIN), "mjlab"),
+    (ours, ours_cfg, "mjlab"),
   ]
   if engine == "mujoco":
-    runs.append((f"{ours} (mujoco)", lambda: stairs_env_cfg(robot, PRETRAIN), "mujoco"))
+    runs.append((f"{ours} (mujoco)", ours_cfg, "mujoco"))
   results = {}
   for name, make, on in runs:
     cfg = make()

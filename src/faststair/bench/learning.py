@@ -22,7 +22,7 @@ import math
 import statistics
 import time
 from collections import deque
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
@@ -113,6 +113,10 @@ class Preset:
   clip_reward_at_zero: bool = False
   """legged_gym's ``only_positive_rewards``: the total reward of a step is max(r, 0), so a
   robot never earns by ending its episode early."""
+  penalty_curriculum: bool = False
+  """Keep the walking recipe's penalty curriculum (`WalkLevers.penalty_curriculum`). Off in the
+  wiring check: it scales an arm's penalties by that arm's own episode lengths, so the learned
+  arm's and the frozen control's returns would be scored under different weights."""
 
 
 PRESET_DEFAULTS = {
@@ -129,6 +133,7 @@ PRESET_DEFAULTS = {
     init_std=1.0,
     episode_length_s=20.0,
     pushes=True,
+    penalty_curriculum=True,
   ),
 }
 
@@ -142,8 +147,13 @@ def wiring_preset(robot, preset: Preset):
   from faststair.rl.ppo_cfg import stairs_ppo_cfg
   from faststair.tasks.stages import PRETRAIN
   from faststair.tasks.stairs_env_cfg import stairs_env_cfg
+  from faststair.tasks.walk_levers import WalkLevers
 
-  env_cfg = stairs_env_cfg(robot, PRETRAIN)
+  # Stage 1 as `train` builds it by default (the recipe's walk levers), then reduced.
+  levers = WalkLevers()
+  if not preset.penalty_curriculum:
+    levers = replace(levers, penalty_curriculum=None)
+  env_cfg = levers.apply(stairs_env_cfg(robot, PRETRAIN))
   agent_cfg = stairs_ppo_cfg(PRETRAIN, robot.name, robot.control_dt)
   if preset.flat:
     gen = env_cfg.scene.terrain.terrain_generator

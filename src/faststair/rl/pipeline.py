@@ -10,6 +10,7 @@ The run ends with the unified policy exported to ``RUN_DIR/policy.onnx`` and a
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,11 +18,15 @@ from typing import Any, Literal
 
 from faststair.rl.run_options import MotionClips, RunDir, RunOptions, TimeBudget
 from faststair.tasks.stages import BASELINES, STAGE_SPECS, STAGES
+from faststair.utils.clock import process_started_monotonic
 from faststair.utils.errors import FastStairInputError
 from faststair.utils.fields import FieldError, Fields, read_json, reading
 from faststair.utils.io import write_json_atomic
 
 PIPELINE_FILE = "pipeline.json"
+
+_now = time.monotonic
+"""The pipeline's clock for its --max-minutes decisions (a test advances it)."""
 
 
 PresetName = Literal["smoke", "cpu", "paper"]
@@ -166,9 +171,10 @@ class PipelineSummary:
 def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
   """Train each stage of the run in order (resuming), export stage 3, then the comparison
   policies; returns each stage's final checkpoint. With ``--max-minutes`` a stage the budget
-  stops short ends the run there, with what it trained so far (the same command resumes)."""
-  from faststair.rl.checkpoints import latest_checkpoint
+  stops short ends the run there, with what it trained so far, and so does a next stage that
+  the time left could not build and run an iteration of (the same command resumes)."""
   from faststair.rl.export import export_policy
+  from faststair.rl.hooks import BudgetHook
   from faststair.rl.train import stage_train_args, train_stage
 
   args.check_budget()
@@ -189,9 +195,25 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
   options = preset.run_options(args)
   finals: dict[str, Path] = {}
   policy: Path | None = None
+  started = process_started_monotonic()  # where `train`'s --max-minutes budget counts from
+  start_cost_s: float | None = None  # a stage's env build and first iteration, as the last took
   for stage in order:
     spec = STAGE_SPECS[stage]  # `order`: names from STAGES and BASELINES
+    before = _iterations_done(args.run_dir / stage)
+    if args.max_minutes is not None and start_cost_s is not None and before < budgets[stage]:
+      # `train` checks its budget after each iteration, so a stage started with less time left
+      # than its start-up and one iteration would overrun it: the run ends before it instead.
+      left_s = 60.0 * args.max_minutes - (_now() - started)
+      if left_s < BudgetHook.MARGIN * start_cost_s:
+        print(
+          f"[faststair pipeline] --max-minutes {args.max_minutes:g}: {max(left_s, 0):.0f} s "
+          f"left, stage {stage} needs ~{start_cost_s:.0f} s to build its envs and run an "
+          "iteration; run the same command to continue",
+          flush=True,
+        )
+        return finals
     print(f"[faststair pipeline] stage {stage}: {budgets[stage]} iterations", flush=True)
+    stage_started = _now()
     train_args = stage_train_args(
       spec,
       args.motions,
@@ -204,8 +226,9 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
       max_minutes=args.max_minutes,
     )
     finals[stage] = train_stage(spec, train_args, {s: finals[s] for s in spec.init_from})
-    reached = latest_checkpoint(args.run_dir / stage)
-    done = 0 if reached is None else reached.iteration + 1  # model_<N>.pt: iterations 0..N
+    done = _iterations_done(args.run_dir / stage)
+    if done > before:
+      start_cost_s = _start_cost_s(args.run_dir / stage, _now() - stage_started, done - before)
     if args.max_minutes is not None and done < budgets[stage]:
       # Stopped by --max-minutes: the next stage must not start from an unfinished one.
       print(
@@ -227,3 +250,22 @@ def run_pipeline(args: PipelineArgs) -> dict[str, Path]:
       ).write(args.run_dir)
   print(f"[faststair pipeline] done: {policy}")
   return finals
+
+
+def _iterations_done(stage_dir: Path) -> int:
+  """Iterations a stage directory holds: ``model_<N>.pt`` is iterations 0..N; 0 with none."""
+  from faststair.rl.checkpoints import latest_checkpoint
+
+  reached = latest_checkpoint(stage_dir)
+  return 0 if reached is None else reached.iteration + 1
+
+
+def _start_cost_s(stage_dir: Path, wall_s: float, iterations: int) -> float:
+  """What starting a stage costs [s], from one that just ran `iterations` in `wall_s`: its
+  wall time less all but one of its iterations (each as long as its last, progress.csv's
+  collect + learn), i.e. its env build, the resume and one iteration."""
+  from faststair.rl.progress import PROGRESS_FILE, read_progress
+
+  rows = read_progress(stage_dir / PROGRESS_FILE)
+  iteration_s = rows[-1].collect_s + rows[-1].learn_s if rows else 0.0
+  return max(wall_s - (iterations - 1) * iteration_s, iteration_s)

@@ -112,8 +112,9 @@ class TimeBudget:
 
   max_minutes: float | None = None
   """Wall-time budget [min], start-up included: the trainer writes a checkpoint and stops
-  before the next iteration would overrun it; ``--resume`` (the pipeline: the same command)
-  continues it in the next job. None: no limit."""
+  before the next iteration would overrun it (the pipeline also leaves a next stage unstarted
+  when the time left would not build its envs and run an iteration); ``--resume`` (the
+  pipeline: the same command) continues it in the next job. None: no limit."""
 
   def check_budget(self) -> None:
     """One line naming a budget that is not > 0 (before anything is built)."""

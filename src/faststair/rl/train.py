@@ -1,9 +1,11 @@
 """`faststair train <stage>`: PPO on the stair task through mjlab's rsl_rl runner.
 
-Each stage writes ``RUN_DIR/<stage>/``: the resolved configs (``params/env.yaml``,
-``params/agent.yaml``), its `PolicyContract` (``contract.json``: what the checkpoints are and what
-a deployment needs), tensorboard events and ``model_<iter>.pt`` checkpoints, written
-atomically. ``--resume`` continues from the newest checkpoint to the requested total.
+Each stage writes ``RUN_DIR/<stage>/``: the resolved configs of its last launch
+(``params/env.yaml``, ``params/agent.yaml``), every launch's run options
+(``params/launches.json``, `RunLaunches`), its `PolicyContract` (``contract.json``: what the
+checkpoints are and what a deployment needs), tensorboard events and ``model_<iter>.pt``
+checkpoints, written atomically. ``--resume`` continues from the newest checkpoint to the
+requested total.
 
 Stage initialisation (paper Sec. III-B): the experts start from the stage-1 checkpoint
 (actor, critic and normalisers; a fresh optimiser); the LoRA stage loads both experts into
@@ -35,6 +37,7 @@ from faststair.rl.launch import (
 )
 from faststair.rl.precision import Precision, check_update_precision, resolve_update_precision
 from faststair.rl.progress import PROGRESS_FILE, restart_at
+from faststair.rl.recipe import ChunkRecipe, Launch, RunLaunches
 from faststair.rl.run_options import EnvCount, MotionClips, RunDir, RunOptions, TimeBudget
 from faststair.robots import robot_spec
 from faststair.tasks.stages import (
@@ -308,6 +311,14 @@ def _train_stage(
   env = make_env(env_cfg, device, engine=engine, threads=args.threads, verbose=args.verbose)
   vec_env = RslRlVecEnvWrapper(env, clip_actions=agent_cfg.clip_actions)
   _write_run_files(spec, checked, stage_dir, env, env_cfg, agent_cfg, inits)
+  if rank == 0:  # what this launch trains its iterations with (`faststair chunk adopt` reads it)
+    # Its actor is its own only from iteration 0 without inits (a resume loads the checkpoint's,
+    # with or without a contract).
+    fresh = start_iter == 0 and not inits
+    recipe = ChunkRecipe.of(args, fresh_actor=fresh, precision=precision)
+    RunLaunches.append(
+      stage_dir, Launch(first_iteration=start_iter, num_envs=args.num_envs, recipe=recipe)
+    )
   budget = BudgetHook(started, 60.0 * args.max_minutes) if args.max_minutes is not None else None
   hooks = [ProgressHook(env, stage_dir, stage), *([budget] if budget is not None else [])]
   hooks += [CheckpointCallback(on_checkpoint)] if on_checkpoint is not None and rank == 0 else []

@@ -38,6 +38,10 @@ MAX_BASELINE_SCALE = 2.0
 """Largest `--walk.baseline-scale` taken."""
 MAX_PHASE_TRAVEL_STD = 2.0
 """Largest `--walk.phase-travel-std` taken [m/s] (the widest command band spans 1.9 m/s)."""
+FEET_PHASE_APEX = 0.09
+"""The feet-phase bump's apex [m] in the recipe: UniLab's and holosoma's G1 ``feet_phase``."""
+FEET_PHASE_APEX_RANGE = (0.03, 0.25)
+"""`--walk.feet-phase-apex` taken [m]: above a sole's contact noise, below the 25 cm riser."""
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -48,8 +52,12 @@ class WalkLevers:
 
   feet_phase_weight: float = 5.0
   """Weight of the feet-phase reward (`feet_phase_height_exp`: the swing sole's height over the
-  ground against a 9 cm bump of the task's gait clock, the stance sole at 0), in [0, 10]; 0
-  leaves the term out. The recipe: 5 (holosoma's; 1, UniLab's, before 2092 iterations)."""
+  ground against a bump of the task's gait clock, `feet_phase_apex` high, the stance sole at
+  0), in [0, 10]; 0 leaves the term out. The recipe: 5 (holosoma's; 1, UniLab's, before 2092
+  iterations)."""
+  feet_phase_apex: float = FEET_PHASE_APEX
+  """Apex [m] of the feet-phase term's swing bump, in [0.03, 0.25] (the recipe: 0.09, UniLab's
+  and holosoma's). A sole that clears a riser of height h at mid-swing needs an apex above h."""
   penalty_curriculum: float | None = 0.1
   """Start factor in (0, 1] of the penalty curriculum (`penalty_curriculum`: every negative
   reward weight scaled from it to 1x as the robots' episodes lengthen); None: off. The recipe:
@@ -88,6 +96,11 @@ class WalkLevers:
       raise FastStairInputError(
         f"--walk.feet-phase-weight must be in [0, {MAX_FEET_PHASE_WEIGHT:g}], "
         f"got {self.feet_phase_weight}"
+      )
+    low, high = FEET_PHASE_APEX_RANGE
+    if not low <= self.feet_phase_apex <= high:
+      raise FastStairInputError(
+        f"--walk.feet-phase-apex must be in [{low:g}, {high:g}] m, got {self.feet_phase_apex}"
       )
     start = self.penalty_curriculum
     if start is not None and not 0.0 < start <= 1.0:
@@ -134,12 +147,16 @@ class WalkLevers:
           term.weight *= self.baseline_scale
     if self.feet_phase_weight > 0.0:
       if self.phase_travel_std is None:
-        phase = RewardTermCfg(func=mdp.feet_phase_height_exp, weight=self.feet_phase_weight)
+        phase = RewardTermCfg(
+          func=mdp.feet_phase_height_exp,
+          weight=self.feet_phase_weight,
+          params={"apex": self.feet_phase_apex},
+        )
       else:
         phase = RewardTermCfg(
           func=mdp.feet_phase_travel_exp,
           weight=self.feet_phase_weight,
-          params={"travel_std": self.phase_travel_std},
+          params={"travel_std": self.phase_travel_std, "apex": self.feet_phase_apex},
         )
       cfg.rewards[FEET_PHASE_TERM] = phase
     if self.yaw_rate_tracking:
@@ -192,6 +209,10 @@ class WalkLevers:
     levers = cls(
       feet_phase_weight=(
         f.number("feet_phase_weight") if "feet_phase_weight" in f else off.feet_phase_weight
+      ),
+      # The apex was the recipe's before it was a lever.
+      feet_phase_apex=(
+        f.number("feet_phase_apex") if "feet_phase_apex" in f else off.feet_phase_apex
       ),
       penalty_curriculum=(
         f.number_or_none("penalty_curriculum") if "penalty_curriculum" in f else None

@@ -16,6 +16,7 @@ from mjlab.tasks.velocity import mdp as vel_mdp
 from mjlab.utils.lab_api.math import quat_apply_inverse, yaw_quat
 
 from faststair.tasks.names import FEET_CONTACT, FOOTHOLD_COMMAND, TWIST_COMMAND
+from faststair.tasks.walk_levers import FEET_PHASE_APEX
 from faststair.utils.frames import world_to_yaw_xy, yaw_of_quat
 
 if TYPE_CHECKING:
@@ -275,7 +276,7 @@ def ground_under_soles_w(
 def feet_phase_height_exp(
   env: ManagerBasedRlEnv,
   command_name: str = FOOTHOLD_COMMAND,
-  apex: float = 0.09,
+  apex: float = FEET_PHASE_APEX,
   sigma: float = 0.008,
 ) -> torch.Tensor:
   """exp(-(e_L^2 + e_R^2) / sigma), e = sole height over the ground - its clock target, in (0, 1].
@@ -330,6 +331,7 @@ def feet_phase_travel_exp(
   travel_std: float,
   command_name: str = FOOTHOLD_COMMAND,
   twist_name: str = TWIST_COMMAND,
+  apex: float = FEET_PHASE_APEX,
 ) -> torch.Tensor:
   """`feet_phase_height_exp` x exp(-||v_cmd,xy - v_xy||^2 / travel_std^2), in (0, 1].
 
@@ -341,5 +343,5 @@ def feet_phase_travel_exp(
   so the clock's stepping pays once the steps carry the base, and the gate's slope pays the
   lean that starts them. Under a zero command the gate is 1 for a robot that stays put.
   """
-  phase = feet_phase_height_exp(env, command_name)
+  phase = feet_phase_height_exp(env, command_name, apex=apex)
   return phase * track_planar_velocity_exp(env, std=travel_std, command_name=twist_name)
