@@ -137,9 +137,10 @@ def test_the_swing_apex_reaches_the_feet_phase_term_and_reads_back():
   term = ungated.rewards[FEET_PHASE_TERM]
   assert term.func is mdp.feet_phase_height_exp and term.params == {"apex": 0.12}
   assert WalkLevers.from_json(higher.to_json()) == higher
-  # A record from before the apex was a lever trained the 9 cm bump.
-  legacy = {k: v for k, v in WalkLevers().to_json().items() if k != "feet_phase_apex"}
-  assert WalkLevers.from_json(legacy) == WalkLevers()
+  # A record from before the apex was a lever trained the 9 cm bump, and writes back unchanged.
+  legacy = WalkLevers().to_json()
+  assert "feet_phase_apex" not in legacy and WalkLevers.from_json(legacy) == WalkLevers()
+  assert higher.to_json()["feet_phase_apex"] == 0.12
 
 
 def test_levers_on_wire_their_terms_and_the_curriculum_scales_only_penalties():

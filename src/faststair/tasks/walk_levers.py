@@ -187,8 +187,12 @@ class WalkLevers:
     return ", ".join(on) or "recipe"
 
   def to_json(self) -> dict:
+    """The levers; the apex only where it is not the 9 cm every record before it trained, so
+    such a record reads and writes back unchanged."""
     data = asdict(self)
     data["motions"] = None if self.motions is None else str(self.motions)
+    if self.feet_phase_apex == FEET_PHASE_APEX:
+      del data["feet_phase_apex"]
     return data
 
   @classmethod
