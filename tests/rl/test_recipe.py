@@ -77,3 +77,6 @@ def test_a_launch_record_reads_back_and_names_a_bad_field(tmp_path):
   with pytest.raises(FastStairInputError, match=r"launches.json: launches.0.num_envs must be"):
     RunLaunches.read(tmp_path)
   assert RunLaunches.read(tmp_path / "none") is None  # a run from before the file
+  path.write_text('{"launches": []}')
+  with pytest.raises(FastStairInputError, match=r"launches is empty"):
+    RunLaunches.read(tmp_path)

@@ -228,6 +228,8 @@ class RunLaunches:
       f.only(("launches",))
       items = f.elements("launches")
       launches = tuple(Launch.from_json(items.obj(key)) for key in items.keys())
+      if not launches:  # `train` writes the file with its first launch
+        raise FieldError(f"{path}: launches is empty")
     return cls(launches=launches)
 
   @property
