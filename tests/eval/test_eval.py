@@ -1,10 +1,13 @@
 """`faststair eval`, `sim2sim` output and `report`: numbers, files and figures, on CPU."""
 
+import re
+
 import numpy as np
 import pytest
 import torch
 
 from faststair.eval.mjlab_eval import (
+  STAIRCASE_EDGE_M,
   EvalFootholdArgs,
   EvalSuccessArgs,
   EvalVelocityArgs,
@@ -53,6 +56,7 @@ def test_success_eval(run, figure):
   res = out["success"].policies
   assert set(res) == {"hold", "hold2"}
   assert list(res["hold"].by_speed) == [0.5, 2.0] and res["hold"].perception == "ground-truth"
+  assert res["hold"].engine == "mujoco"  # --engine auto on a CPU device, as recorded
   # A robot holding its default pose never reaches the far edge in a second (and a robot that
   # does counts: `test_scripted_robots_outcomes`).
   assert all(res[p].by_speed[v].success_ratio == 0.0 for p in res for v in (0.5, 2.0))
@@ -133,7 +137,12 @@ def test_report_gathers_everything(run):
     "MuJoCo sim-to-sim",
   ):
     assert heading in text
-  assert "| hold | 0.0 % | 0.0 % |" in text
+  # Each policy with its engine; each speed's success with the median reach in brackets: a
+  # robot that holds its pose stays within its spawn square (+-0.5 m) of the 5 m staircase.
+  assert re.search(
+    r"\| hold \(MuJoCo C\) \| 0\.0 % \(0\.[0-7] m\) \| 0\.0 % \(0\.[0-7] m\) \|", text
+  )
+  assert "## Evaluation (`faststair eval`)" in text
   assert "![success](eval/success/success.png)" in text
 
 
@@ -161,6 +170,19 @@ def test_outcome_bookkeeping():
   assert success.tolist() == [True, False, False, False]
   assert fell.tolist() == [False, True, False, True]
   assert not alive.any()
+
+
+def test_reach_bookkeeping():
+  from faststair.eval.mjlab_eval import update_reach
+
+  reach = torch.tensor([0.0, 1.0, 2.0])
+  # robot 0 moves out to 0.4 m, 1 comes back in (its farthest stays), 2 is reset this step
+  # (its base is the next episode's, at 0.1 m from the centre: not counted)
+  count = torch.tensor([True, True, False])
+  reach = update_reach(reach, torch.tensor([0.4, 0.7, 0.1]), count)
+  assert reach.tolist() == pytest.approx([0.4, 1.0, 2.0])
+  reach = update_reach(reach, torch.tensor([1.5, 1.2, 3.0]), torch.tensor([True, True, False]))
+  assert reach.tolist() == pytest.approx([1.5, 1.2, 2.0])
 
 
 def _scripted_root(env, step: int, start: torch.Tensor) -> None:
@@ -201,6 +223,11 @@ def test_scripted_robots_outcomes(zero_policy):
   assert calls == 30  # once per control step, in place of the actor
   assert r["success"].tolist() == [True, False, False, False]
   assert r["fell"].tolist() == [False, False, True, False]
+  # The reach: 0 carried to the first step past the edge (+0.25 m a step), 3 held 0.5 m
+  # inside it, 1 in its spawn square (+-0.5 m), 2 fell in its first step before it moved.
+  reach, edge = r["reach_m"], STAIRCASE_EDGE_M
+  assert edge <= reach[0] < edge + 0.3 and reach[3] == pytest.approx(edge - 0.5, abs=1e-3)
+  assert reach[1] < 0.75 and reach[2] < 0.75
 
 
 def test_eval_both_ways(tmp_path, zero_policy):

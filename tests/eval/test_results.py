@@ -43,11 +43,15 @@ SUCCESS = _results(
       "a": SpeedsRun(
         checkpoint="a.pt",
         perception="ground-truth",
+        engine="mujoco",
         by_speed={
-          0.5: SuccessPoint(success_ratio=1.0, fall_ratio=0.0, video="videos/a_0.5mps.mp4"),
-          2.0: SuccessPoint(success_ratio=0.3, fall_ratio=0.6),
+          0.5: SuccessPoint(
+            success_ratio=1.0, fall_ratio=0.0, median_reach_m=5.1, video="videos/a_0.5mps.mp4"
+          ),
+          2.0: SuccessPoint(success_ratio=0.3, fall_ratio=0.6, median_reach_m=2.5),
         },
       ),
+      # "b (camera)": as a file written before the engine and the reach were recorded holds it
       "b (camera)": SpeedsRun(
         checkpoint="b.pt",
         perception="camera",
@@ -70,6 +74,7 @@ VELOCITY = _results(
       "a": VelocityRun(
         checkpoint="a.pt",
         perception="ground-truth",
+        engine="mjlab",
         mae=(0.1, 0.3, 0.2),
         median_mae=0.2,
         mean_mae=0.2,
@@ -108,9 +113,13 @@ def test_the_file_round_trips(results, tmp_path):
   )
   if results.kind == "success":
     assert d["args"]["direction"] == "down"
-    assert set(d["policies"]["a"]) == {"checkpoint", "perception", "0.5", "2"}
+    assert set(d["policies"]["a"]) == {"checkpoint", "perception", "engine", "0.5", "2"}
     assert d["policies"]["a"]["0.5"]["video"] == "videos/a_0.5mps.mp4"
     assert "video" not in d["policies"]["a"]["2"]  # recorded without --video-dir
+    assert d["policies"]["a"]["2"]["median_reach_m"] == 2.5
+    # a policy recorded without them (an older file) writes back without them
+    assert set(d["policies"]["b (camera)"]) == {"checkpoint", "perception", "0.5", "2"}
+    assert set(d["policies"]["b (camera)"]["2"]) == {"success_ratio", "fall_ratio"}
   assert results.setup.num_robots == 10 and results.options["device"] == "cpu"
 
 
@@ -182,12 +191,17 @@ def test_a_missing_field_names_the_file_and_the_field(results, path, field, tmp_
     ),
     (VELOCITY, {"policies": {}}, r"no policy was evaluated"),
     (
+      VELOCITY,
+      {"policies": {"a": VELOCITY.to_json()["policies"]["a"] | {"engine": "physx"}}},
+      r"policies.a.engine must be one of \['mjlab', 'mujoco'\]",
+    ),
+    (
       FOOTHOLD,
       {"args": FOOTHOLD.to_json()["args"] | {"num_robots": 0}},
       r"args.num_robots must be an integer >= 1, got 0",
     ),
   ],
-  ids=["kind", "no-speed", "speed-key", "other-speeds", "no-policy", "num-robots"],
+  ids=["kind", "no-speed", "speed-key", "other-speeds", "no-policy", "engine", "num-robots"],
 )
 def test_a_malformed_field_names_the_file_and_the_field(results, change, message, tmp_path):
   (tmp_path / "results.json").write_text(json.dumps(results.to_json() | change))

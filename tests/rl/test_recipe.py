@@ -1,6 +1,7 @@
 """A run's launches (``params/launches.json``): which launch trained which iterations."""
 
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -80,3 +81,18 @@ def test_a_launch_record_reads_back_and_names_a_bad_field(tmp_path):
   path.write_text('{"launches": []}')
   with pytest.raises(FastStairInputError, match=r"launches is empty"):
     RunLaunches.read(tmp_path)
+
+
+def test_the_same_clips_by_a_relative_path_are_the_same_recipe(tmp_path, monkeypatch):
+  (tmp_path / "clips").mkdir()
+  monkeypatch.chdir(tmp_path)
+
+  def of(motions: Path) -> ChunkRecipe:
+    args = ChunkRunArgs(stage="amp", minutes=1, motions=motions)
+    return ChunkRecipe.of(args, fresh_actor=False, precision="fp32")
+
+  relative, absolute = of(Path("clips")), of(tmp_path / "clips")
+  assert relative.motions == (tmp_path / "clips").resolve()
+  assert relative.differences(absolute) == []
+  other = of(Path("other"))
+  assert relative.differences(other) == [f"--motions {other.motions} ({relative.motions})"]

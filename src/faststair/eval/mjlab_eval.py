@@ -1,13 +1,16 @@
 """`faststair eval success|velocity|foothold`: the paper's simulation experiments (Sec. IV-D, E).
 
-All three run in the training simulator (mjlab) on one pyramid staircase, with N robots started
-near its centre with random headings, observation noise, pushes and curriculum off. A policy
-is any FastStair checkpoint; several (``--policy name=CKPT``) are compared side by side.
+All three run the task on either engine (``--engine``: mjlab, the training simulator, or MuJoCo
+C) on one pyramid staircase, with N robots started near its centre with random headings,
+observation noise, pushes and curriculum off. A policy is any FastStair checkpoint; several
+(``--policy name=CKPT``) are compared side by side; each is recorded with its engine.
 
 - success: commanded forward speed v in {0.5, 1.0, 1.5, 2.0} m/s; a robot succeeds when it
   reaches the staircase's far edge (its base leaves the square the flights span) within the
   episode without falling. ``--direction up`` (default) starts in the pit of an inverted
-  pyramid, so every heading climbs; ``down`` starts on top of a pyramid.
+  pyramid, so every heading climbs; ``down`` starts on top of a pyramid. Besides the ratios,
+  the median reach: how far from the centre the robots' bases got (`update_reach`), which
+  says where a policy that does not cross stops.
 - velocity: the forward command is resampled uniformly in [-0.3, 1.6] m/s every 3 s; per
   robot, the mean absolute error between commanded and measured forward velocity (yaw frame)
   until it falls or the episode ends.
@@ -144,6 +147,13 @@ class EvalFootholdArgs(EvalArgs):
     return run_eval("foothold", self)
 
 
+STAIRCASE_SIZE_M, STAIRCASE_BORDER_M = 12.0, 1.0
+"""The evaluation staircase's square patch and its flat frame: its flights lead from the 2 m
+central platform out to `STAIRCASE_EDGE_M` from the centre."""
+STAIRCASE_EDGE_M = STAIRCASE_SIZE_M / 2 - STAIRCASE_BORDER_M
+"""A robot whose base gets this far from the staircase's centre (max(|x|, |y|)) has crossed."""
+
+
 def eval_env_cfg(
   args: EvalArgs,
   contract: PolicyContract,
@@ -174,7 +184,7 @@ def eval_env_cfg(
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed
   cfg.episode_length_s = args.duration
-  size, border = (12.0, 12.0), 1.0
+  size, border = (STAIRCASE_SIZE_M, STAIRCASE_SIZE_M), STAIRCASE_BORDER_M
   if terrain == "flat":
     size = (48.0, 48.0)
     flat_ground(cfg, size=size)
@@ -197,6 +207,16 @@ def eval_env_cfg(
   # The flights span the square |x|, |y| < size/2 - border around the centre.
   edge = size[0] / 2 - border
   return cfg, edge
+
+
+def rollout_engine(args: EvalArgs, camera: bool) -> Literal["mjlab", "mujoco"]:
+  """The engine that steps a condition: ``--engine`` on the run's device; with ``auto``, the
+  camera-perception variant on MuJoCo Warp (mjlab), the only one that casts its depth rays."""
+  from faststair.engines import resolve_engine
+  from faststair.rl.launch import resolve_device
+
+  engine = "mjlab" if camera and args.engine == "auto" else args.engine
+  return resolve_engine(engine, resolve_device(args.device))
 
 
 def rollout(
@@ -235,12 +255,10 @@ def rollout(
   )
   if video is not None:
     offscreen_video_cfg(cfg, args.video_width, args.video_height)
-  # The camera-perception variant casts its depth rays on MuJoCo Warp (mjlab) only.
-  engine = "mjlab" if camera and args.engine == "auto" else args.engine
   env = make_env(
     cfg,
     device,
-    engine=engine,
+    engine=rollout_engine(args, camera),
     threads=args.threads,
     render_mode=None if video is None else "rgb_array",
   )
@@ -269,6 +287,7 @@ def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray
   alive = torch.ones(n, dtype=torch.bool, device=device)  # first episode still running
   success = torch.zeros(n, dtype=torch.bool, device=device)
   fell = torch.zeros(n, dtype=torch.bool, device=device)
+  reach = torch.zeros(n, device=device)
   abs_err = torch.zeros(n, device=device)
   count = torch.zeros(n, device=device)
   was_down = contact.data.found.bool().clone()
@@ -314,8 +333,13 @@ def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray
         foot_err.append(td_err[~td_err.isnan()])
         late += td_late.sum()
         was_down = down.clone()
-        reached = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values >= edge
-        alive, success, fell = update_outcome(alive, success, fell, reached, terminated, truncated)
+        # The base's distance from the staircase's centre, max(|x|, |y|): the flights are
+        # concentric squares, so it measures the way up (or down) whatever the heading.
+        away = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values
+        reach = update_reach(reach, away, alive & ~(terminated | truncated))
+        alive, success, fell = update_outcome(
+          alive, success, fell, away >= edge, terminated, truncated
+        )
     if writer is not None:  # the clip spans the whole rollout
       writer.close()
   except BaseException:
@@ -325,6 +349,7 @@ def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray
   return {
     "success": success.cpu().numpy(),
     "fell": fell.cpu().numpy(),
+    "reach_m": reach.cpu().numpy(),
     "velocity_mae": (abs_err / count.clamp_min(1)).cpu().numpy(),
     "foothold_error": torch.cat(foot_err).cpu().numpy() if foot_err else np.zeros(0),
     "late_touchdowns": int(late),
@@ -382,6 +407,16 @@ def update_touchdowns(planned, target, swing_left, was_down, down, feet, count):
   # is not another landing on that swing's target. The foot's next swing latches a new one.
   planned = torch.where((touched & ~swing)[..., None], torch.nan, planned)
   return planned, error, touched & ~swing
+
+
+def update_reach(reach, away, count):
+  """`reach` ``[N]`` [m], the farthest each robot's base has been from the staircase's centre
+  in its first episode, after a step that left it `away` ``[N]`` [m] from it. Only robots
+  `count` ``[N]`` (bool: still in their first episode and not reset by this step, whose base is
+  then the next episode's) move it."""
+  import torch
+
+  return torch.where(count, torch.maximum(reach, away), reach)
 
 
 def update_outcome(alive, success, fell, reached, terminated, truncated):
@@ -516,6 +551,7 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
   for (name_, ckpt), camera in ((p, c) for p in policies.items() for c in modes):
     name = f"{name_} (camera)" if camera and args.perception == "both" else name_
     perception = "camera" if camera else "ground-truth"
+    engine = rollout_engine(args, camera)
     if which == "success":
       points = {}
       for v in args.speeds:
@@ -524,11 +560,18 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
         points[float(v)] = SuccessPoint(
           success_ratio=float(r["success"].mean()),
           fall_ratio=float(r["fell"].mean()),
+          median_reach_m=float(np.median(r["reach_m"])),
           video=r["video"],
         )
-        pct = 100 * points[float(v)].success_ratio
-        print(f"[eval success] {name} at {v:g} m/s: {pct:.1f} % of {args.num_robots}")
-      runs[name] = SpeedsRun(checkpoint=str(ckpt), perception=perception, by_speed=points)
+        p = points[float(v)]
+        print(
+          f"[eval success] {name} at {v:g} m/s: {100 * p.success_ratio:.1f} % of "
+          f"{args.num_robots}, {100 * p.fall_ratio:.1f} % fell, median reach "
+          f"{p.median_reach_m:.2f} m of {STAIRCASE_EDGE_M:g}"
+        )
+      runs[name] = SpeedsRun(
+        checkpoint=str(ckpt), perception=perception, engine=engine, by_speed=points
+      )
     elif which == "velocity":
       r = rollout(
         args,
@@ -542,6 +585,7 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
       runs[name] = VelocityRun(
         checkpoint=str(ckpt),
         perception=perception,
+        engine=engine,
         mae=tuple(r["velocity_mae"].tolist()),
         median_mae=float(np.median(r["velocity_mae"])),
         mean_mae=float(np.mean(r["velocity_mae"])),
@@ -568,7 +612,9 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
           f"[eval foothold] {name} at {v:g} m/s: {points[float(v)].mean_m:.3f} m over {e.size} "
           f"touchdowns ({r['late_touchdowns']} late)"
         )
-      runs[name] = SpeedsRun(checkpoint=str(ckpt), perception=perception, by_speed=points)
+      runs[name] = SpeedsRun(
+        checkpoint=str(ckpt), perception=perception, engine=engine, by_speed=points
+      )
   if which == "success":
     experiment = SuccessEval(direction=args.direction, policies=runs)
   elif which == "velocity":

@@ -15,12 +15,16 @@ from pathlib import Path
 import tyro
 
 from faststair.eval.results import (
+  ENGINE_WORDS,
   RESULTS_FILE,
   EvalResults,
   FootholdEval,
   FootholdPoint,
+  SpeedsRun,
   SuccessEval,
+  SuccessPoint,
   VelocityEval,
+  VelocityRun,
   speed_key,
 )
 from faststair.rl.pipeline import PIPELINE_FILE, PipelineSummary
@@ -47,6 +51,16 @@ def _fmt(x, pct=False) -> str:
   return f"{100 * x:.1f} %" if pct else f"{x:.3f}"
 
 
+def _policy_cell(name: str, run: SpeedsRun | VelocityRun) -> str:
+  """The policy's name, and the engine that stepped it where the file records it."""
+  return f"{name} ({ENGINE_WORDS[run.engine]})" if run.engine is not None else name
+
+
+def _success_cell(p: SuccessPoint) -> str:
+  reach = f" ({p.median_reach_m:.1f} m)" if p.median_reach_m is not None else ""
+  return _fmt(p.success_ratio, pct=True) + reach
+
+
 def _foothold_cell(r: FootholdPoint) -> str:
   return f"{_fmt(r.mean_m)} ({r.touchdowns}, {r.late_touchdowns} late)"
 
@@ -65,8 +79,13 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
       "|---|" + "---|" * len(speeds),
     ]
     for name, r in ex.policies.items():
-      cells = (_fmt(r.by_speed[s].success_ratio, pct=True) for s in speeds)
-      lines.append(f"| {name} | " + " | ".join(cells) + " |")
+      cells = (_success_cell(r.by_speed[s]) for s in speeds)
+      lines.append(f"| {_policy_cell(name, r)} | " + " | ".join(cells) + " |")
+    lines += [
+      "",
+      "In brackets, where recorded: the median over the robots of how far their base got from "
+      "the staircase's centre [m] (max(|x|, |y|); the flights end at the edge, the success line).",
+    ]
   elif isinstance(ex, VelocityEval):
     lines += [
       f"### Velocity tracking, v_x ~ U{ex.vx_range} every {ex.resample_s:g} s, {ex.ground(setup)}",
@@ -76,7 +95,8 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
     ]
     for name, r in ex.policies.items():
       lines.append(
-        f"| {name} | {_fmt(r.median_mae)} | {_fmt(r.mean_mae)} | {100 * r.fall_ratio:.1f} % | "
+        f"| {_policy_cell(name, r)} | {_fmt(r.median_mae)} | {_fmt(r.mean_mae)} | "
+        f"{100 * r.fall_ratio:.1f} % | "
         f"{len(r.mae)} |"
       )
   else:
@@ -93,7 +113,7 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
     ]
     for name, r in ex.policies.items():
       cells = (_foothold_cell(r.by_speed[s]) for s in speeds)
-      lines.append(f"| {name} | " + " | ".join(cells) + " |")
+      lines.append(f"| {_policy_cell(name, r)} | " + " | ".join(cells) + " |")
   lines += ["", f"![{res.kind}]({fig})", ""]
   if res.command:
     lines += ["```bash", res.command, "```", ""]
@@ -167,7 +187,7 @@ def write_report(run_dir: Path, out: Path | None = None) -> Path:
       "",
     ]
   if evals:
-    lines += ["## Evaluation in the training simulator (mjlab)", ""]
+    lines += ["## Evaluation (`faststair eval`)", ""]
     for path in evals:
       lines += _section_eval(EvalResults.read(path), path, base)
   if sims:

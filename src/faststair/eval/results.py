@@ -9,10 +9,12 @@ it. The file::
    "args": every option of the run, by field name,
    "policies": {name: {"checkpoint": ..., "perception": ..., <the kind's numbers>}}}
 
-per policy, the kind's numbers are: success, ``{"<v>": {"success_ratio", "fall_ratio"}}``
-per commanded speed v (``f"{v:g}"``); velocity, ``"mae"`` (per robot) and ``"median_mae"``;
-foothold, ``{"<v>": {"mean_m", "touchdowns", "late_touchdowns"}}``. A condition recorded with
-``--video-dir`` also has ``"video"`` (its clip's path), beside its numbers.
+per policy, the kind's numbers are: success, ``{"<v>": {"success_ratio", "fall_ratio",
+"median_reach_m"}}`` per commanded speed v (``f"{v:g}"``); velocity, ``"mae"`` (per robot) and
+``"median_mae"``; foothold, ``{"<v>": {"mean_m", "touchdowns", "late_touchdowns"}}``. Each
+policy also names the ``"engine"`` that stepped it. A condition recorded with ``--video-dir``
+also has ``"video"`` (its clip's path), beside its numbers. Files written before the engine and
+the reach were recorded read without them.
 """
 
 from __future__ import annotations
@@ -30,8 +32,12 @@ from faststair.utils.io import write_json_atomic
 RESULTS_FILE = "results.json"
 EvalKind = Literal["success", "velocity", "foothold"]
 PERCEPTIONS = ("ground-truth", "camera")
-_POLICY_KEYS = ("checkpoint", "perception")
+_POLICY_KEYS = ("checkpoint", "perception", "engine")
 """A success or foothold policy's entries besides its speeds."""
+EngineName = Literal["mjlab", "mujoco"]
+ENGINE_NAMES: tuple[EngineName, ...] = ("mjlab", "mujoco")
+ENGINE_WORDS: dict[EngineName, str] = {"mjlab": "mjlab", "mujoco": "MuJoCo C"}
+"""How the report names each engine."""
 
 
 def speed_key(v: float) -> str:
@@ -71,11 +77,17 @@ class SuccessPoint:
   success_ratio: float
   """Robots that reached the far edge without falling, over all."""
   fall_ratio: float
+  median_reach_m: float | None = None
+  """Median over the robots of the farthest their base got from the staircase's centre in the
+  first episode, max(|x|, |y|) [m] (the far edge: success); None in a file that predates it.
+  Where a policy that does not cross stops: at the pit, on the flight, or near the top."""
   video: str | None = None
   """The condition's clip (``--video-dir``), else None."""
 
   def to_json(self) -> dict:
-    out = {"success_ratio": self.success_ratio, "fall_ratio": self.fall_ratio}
+    out: dict[str, Any] = {"success_ratio": self.success_ratio, "fall_ratio": self.fall_ratio}
+    if self.median_reach_m is not None:
+      out["median_reach_m"] = self.median_reach_m
     return out | ({"video": self.video} if self.video is not None else {})
 
   @classmethod
@@ -83,6 +95,7 @@ class SuccessPoint:
     return cls(
       success_ratio=f.number("success_ratio"),
       fall_ratio=f.number("fall_ratio"),
+      median_reach_m=f.number("median_reach_m") if "median_reach_m" in f else None,
       video=f.text("video") if "video" in f else None,
     )
 
@@ -125,9 +138,12 @@ class SpeedsRun:
   perception: Literal["ground-truth", "camera"]
   by_speed: Mapping[float, SuccessPoint | FootholdPoint]
   """Commanded forward speed [m/s] -> its numbers, in the order run."""
+  engine: EngineName | None = None
+  """The engine that stepped it; None in a file that predates the record."""
 
   def to_json(self) -> dict:
     out: dict[str, Any] = {"checkpoint": self.checkpoint, "perception": self.perception}
+    out |= _engine_json(self.engine)
     return out | {speed_key(v): p.to_json() for v, p in self.by_speed.items()}
 
   @classmethod
@@ -149,6 +165,7 @@ class SpeedsRun:
       checkpoint=f.text("checkpoint"),
       perception=f.choice("perception", PERCEPTIONS),
       by_speed=by_speed,
+      engine=_engine_of(f),
     )
 
 
@@ -165,6 +182,8 @@ class VelocityRun:
   """Mean over robots of `mae` [m/s]."""
   fall_ratio: float
   """Fraction of the robots that fell (a termination other than the time-out) [0, 1]."""
+  engine: EngineName | None = None
+  """The engine that stepped it; None in a file that predates the record."""
   video: str | None = None
   """The condition's clip (``--video-dir``), else None."""
 
@@ -172,6 +191,7 @@ class VelocityRun:
     out = {
       "checkpoint": self.checkpoint,
       "perception": self.perception,
+      **_engine_json(self.engine),
       "mae": list(self.mae),
       "median_mae": self.median_mae,
       "mean_mae": self.mean_mae,
@@ -188,8 +208,17 @@ class VelocityRun:
       median_mae=f.number("median_mae"),
       mean_mae=f.number("mean_mae"),
       fall_ratio=f.number("fall_ratio"),
+      engine=_engine_of(f),
       video=f.text("video") if "video" in f else None,
     )
+
+
+def _engine_json(engine: EngineName | None) -> dict:
+  return {"engine": engine} if engine is not None else {}
+
+
+def _engine_of(f: Fields) -> EngineName | None:
+  return f.choice("engine", ENGINE_NAMES) if "engine" in f else None
 
 
 # --- per kind ----------------------------------------------------------------------------------
