@@ -77,6 +77,22 @@ print([m for m in {HEAVY!r} if m in sys.modules])
   assert res.stdout.strip() == "[]"
 
 
+def test_a_crash_in_native_code_prints_the_python_stack():
+  # A segmentation fault under the CLI (as MuJoCo's narrowphase once gave an AMP chunk) still
+  # names the Python frames it happened under.
+  r = _python(
+    "import ctypes\n"
+    "from faststair.cli import main\n"
+    "main(['--help'])\n"
+    "def crash_in_native_code():\n"
+    "  ctypes.string_at(0)\n"
+    "crash_in_native_code()\n"
+  )
+  assert r.returncode != 0
+  assert "Fatal Python error: Segmentation fault" in r.stderr
+  assert "crash_in_native_code" in r.stderr
+
+
 def test_progress_line_mid_run():
   line = progress_line(
     "pretrain", 11, 3000, start=0, elapsed_s=24.0, env_steps_per_s=8123.4,

@@ -6,6 +6,7 @@ docstrings as help) and whose ``run()`` does the work.
 
 from __future__ import annotations
 
+import faulthandler
 import importlib
 import os
 import sys
@@ -91,6 +92,9 @@ def _usage() -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
+  # A crash in native code (MuJoCo, Warp, torch) kills the process without a Python exception:
+  # faulthandler prints every thread's Python stack to stderr first, the traceback a fix needs.
+  faulthandler.enable()
   argv = list(sys.argv[1:] if argv is None else argv)
   if not argv or argv[0] in ("-h", "--help"):
     print(_usage())

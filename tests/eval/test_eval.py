@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
+from faststair.eval import staircase
 from faststair.eval.mjlab_eval import (
-  STAIRCASE_EDGE_M,
   EvalFootholdArgs,
   EvalSuccessArgs,
   EvalVelocityArgs,
@@ -139,9 +139,9 @@ def test_report_gathers_everything(run):
     assert heading in text
   # Each policy with its engine; each speed's success with the median reach in brackets: a
   # robot that holds its pose stays within its spawn square (+-0.5 m) of the 5 m staircase.
-  assert re.search(
-    r"\| hold \(MuJoCo C\) \| 0\.0 % \(0\.[0-7] m\) \| 0\.0 % \(0\.[0-7] m\) \|", text
-  )
+  cell = r"0\.0 % \(0\.[0-7] m\)"
+  assert re.search(rf"\| hold on MuJoCo C \| {cell} \| {cell} \|", text)
+  assert "In brackets: the median reach" in text and "to 5 m, the success line" in text
   assert "## Evaluation (`faststair eval`)" in text
   assert "![success](eval/success/success.png)" in text
 
@@ -224,8 +224,8 @@ def test_scripted_robots_outcomes(zero_policy):
   assert r["success"].tolist() == [True, False, False, False]
   assert r["fell"].tolist() == [False, False, True, False]
   # The reach: 0 carried to the first step past the edge (+0.25 m a step), 3 held 0.5 m
-  # inside it, 1 in its spawn square (+-0.5 m), 2 fell in its first step before it moved.
-  reach, edge = r["reach_m"], STAIRCASE_EDGE_M
+  # inside it, 1 and 2 (which fell in its first step) in their spawn square (+-0.5 m).
+  reach, edge = r["reach_m"], staircase.EDGE_M
   assert edge <= reach[0] < edge + 0.3 and reach[3] == pytest.approx(edge - 0.5, abs=1e-3)
   assert reach[1] < 0.75 and reach[2] < 0.75
 

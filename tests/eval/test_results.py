@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -233,3 +234,31 @@ def test_a_velocity_eval_names_the_ground_it_ran_on(terrain, step_height, ground
   assert f"### Velocity tracking, v_x ~ U(0.3, 1.0) every 3 s, {ground}" in lines
   plot_velocity(run, tmp_path / "velocity.png")
   assert (tmp_path / "velocity.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+  ("options", "perception", "engine"),
+  [
+    ({"engine": "mjlab", "device": "cpu"}, "ground-truth", "mjlab"),
+    ({"engine": "auto", "device": "cpu"}, "ground-truth", "mujoco"),
+    ({"engine": "auto", "device": "cpu"}, "camera", "mjlab"),  # depth rays: mjlab only
+    ({"engine": "auto", "device": "cuda:0"}, "ground-truth", "mjlab"),
+    ({"engine": "auto", "device": "auto"}, "ground-truth", None),  # it does not say
+    ({"device": "cpu"}, "ground-truth", None),  # from before --engine
+  ],
+)
+def test_a_file_from_before_the_engine_record_names_it_from_its_options(
+  options, perception, engine
+):
+  run = VelocityRun(
+    checkpoint="a.pt", perception=perception, mae=(0.1,), median_mae=0.1, mean_mae=0.1,
+    fall_ratio=0.0,
+  )  # fmt: skip
+  experiment = VelocityEval(
+    vx_range=(0.3, 1.0), resample_s=3.0, terrain="flat", policies={"a": run}
+  )
+  args = {k: v for k, v in ARGS.items() if k != "device"} | options
+  results = _results(experiment, vx_range=[0.3, 1.0], resample_s=3.0, terrain="flat", **args)
+  assert results.engine_of(run) == engine
+  recorded = replace(run, engine="mujoco")
+  assert results.engine_of(recorded) == "mujoco"  # the record wins over the options

@@ -19,6 +19,11 @@ if TYPE_CHECKING:
 Engine = Literal["auto", "mjlab", "mujoco"]
 """``auto``: mujoco on a CPU device, mjlab on CUDA."""
 ENGINES = ("auto", "mjlab", "mujoco")
+EngineName = Literal["mjlab", "mujoco"]
+"""An engine as it ran (``auto`` resolved): what results files record."""
+ENGINE_NAMES: tuple[EngineName, ...] = ("mjlab", "mujoco")
+ENGINE_WORDS: dict[EngineName, str] = {"mjlab": "MuJoCo Warp (mjlab)", "mujoco": "MuJoCo C"}
+"""How reports name each engine."""
 
 EngineOption = Annotated[
   Engine,
@@ -35,7 +40,7 @@ ThreadsOption = Annotated[
 """The ``--threads`` option beside ``--engine``."""
 
 
-def resolve_engine(engine: str, device: str) -> Literal["mjlab", "mujoco"]:
+def resolve_engine(engine: str, device: str) -> EngineName:
   """The engine `engine` names on the resolved `device`; a combination that cannot run is a
   `FastStairInputError` naming it."""
   if engine not in ENGINES:
@@ -65,7 +70,7 @@ def check_threads(threads: int | None) -> int:
   return threads
 
 
-def engine_of(env: ManagerBasedRlEnv) -> Literal["mjlab", "mujoco"]:
+def engine_of(env: ManagerBasedRlEnv) -> EngineName:
   """The engine a built env runs on."""
   from faststair.engines.mujoco_c import MujocoCRlEnv
 

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from faststair.engines import EngineOption, ThreadsOption
+from faststair.eval import staircase
 from faststair.robots.spec import RobotDescription
 from faststair.tasks.names import (
   ACTOR_GROUP,
@@ -147,13 +148,6 @@ class EvalFootholdArgs(EvalArgs):
     return run_eval("foothold", self)
 
 
-STAIRCASE_SIZE_M, STAIRCASE_BORDER_M = 12.0, 1.0
-"""The evaluation staircase's square patch and its flat frame: its flights lead from the 2 m
-central platform out to `STAIRCASE_EDGE_M` from the centre."""
-STAIRCASE_EDGE_M = STAIRCASE_SIZE_M / 2 - STAIRCASE_BORDER_M
-"""A robot whose base gets this far from the staircase's centre (max(|x|, |y|)) has crossed."""
-
-
 def eval_env_cfg(
   args: EvalArgs,
   contract: PolicyContract,
@@ -184,7 +178,7 @@ def eval_env_cfg(
   cfg.scene.num_envs = args.num_robots
   cfg.seed = args.seed
   cfg.episode_length_s = args.duration
-  size, border = (STAIRCASE_SIZE_M, STAIRCASE_SIZE_M), STAIRCASE_BORDER_M
+  size, border = (staircase.SIZE_M, staircase.SIZE_M), staircase.BORDER_M
   if terrain == "flat":
     size = (48.0, 48.0)
     flat_ground(cfg, size=size)
@@ -194,7 +188,7 @@ def eval_env_cfg(
       rise=args.step_height,
       up=up,
       tread=args.tread,
-      platform_width=2.0,
+      platform_width=staircase.PLATFORM_WIDTH_M,
       border_width=border,
       size=size,
     )
@@ -209,16 +203,6 @@ def eval_env_cfg(
   return cfg, edge
 
 
-def rollout_engine(args: EvalArgs, camera: bool) -> Literal["mjlab", "mujoco"]:
-  """The engine that steps a condition: ``--engine`` on the run's device; with ``auto``, the
-  camera-perception variant on MuJoCo Warp (mjlab), the only one that casts its depth rays."""
-  from faststair.engines import resolve_engine
-  from faststair.rl.launch import resolve_device
-
-  engine = "mjlab" if camera and args.engine == "auto" else args.engine
-  return resolve_engine(engine, resolve_device(args.device))
-
-
 def rollout(
   args: EvalArgs,
   checkpoint: Path,
@@ -231,7 +215,8 @@ def rollout(
   video: Path | None = None,
   terrain: Literal["stairs", "flat"] = "stairs",
 ) -> dict[str, np.ndarray]:
-  """Run one condition; per robot: outcome, velocity MAE, foothold errors.
+  """Run one condition; per robot: outcome, reach, velocity MAE, foothold errors; and the
+  engine that stepped it.
 
   `act(env, obs) -> actions`, if given, replaces the checkpoint's actor (whose stage and robot
   still build the task): called once per control step before ``env.step``, it may also write
@@ -255,10 +240,12 @@ def rollout(
   )
   if video is not None:
     offscreen_video_cfg(cfg, args.video_width, args.video_height)
+  # The camera-perception variant casts its depth rays on MuJoCo Warp (mjlab) only.
+  engine = "mjlab" if camera and args.engine == "auto" else args.engine
   env = make_env(
     cfg,
     device,
-    engine=rollout_engine(args, camera),
+    engine=engine,
     threads=args.threads,
     render_mode=None if video is None else "rgb_array",
   )
@@ -274,20 +261,23 @@ def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray
   import torch
   from tensordict import TensorDict
 
+  from faststair.engines import engine_of
   from faststair.utils.video import Mp4Writer
   from faststair.utils.video_options import frame_stride
 
   obs, _ = env.reset()
   robot = env.scene["robot"]
+  engine = engine_of(env)
   twist = env.command_manager.get_term(TWIST_COMMAND)
   foothold = env.command_manager.get_term(FOOTHOLD_COMMAND)
   contact = env.scene[FEET_CONTACT]
   n = env.num_envs
   origin = env.scene.env_origins[:, :2].clone()
+  # from where each robot starts, so one that falls in its first step has its spawn's reach
+  reach = (robot.data.root_link_pos_w[:, :2] - origin).abs().max(dim=1).values
   alive = torch.ones(n, dtype=torch.bool, device=device)  # first episode still running
   success = torch.zeros(n, dtype=torch.bool, device=device)
   fell = torch.zeros(n, dtype=torch.bool, device=device)
-  reach = torch.zeros(n, device=device)
   abs_err = torch.zeros(n, device=device)
   count = torch.zeros(n, device=device)
   was_down = contact.data.found.bool().clone()
@@ -350,6 +340,7 @@ def _rollout(env, device, args, actor, act, edge, video) -> dict[str, np.ndarray
     "success": success.cpu().numpy(),
     "fell": fell.cpu().numpy(),
     "reach_m": reach.cpu().numpy(),
+    "engine": engine,
     "velocity_mae": (abs_err / count.clamp_min(1)).cpu().numpy(),
     "foothold_error": torch.cat(foot_err).cpu().numpy() if foot_err else np.zeros(0),
     "late_touchdowns": int(late),
@@ -413,7 +404,8 @@ def update_reach(reach, away, count):
   """`reach` ``[N]`` [m], the farthest each robot's base has been from the staircase's centre
   in its first episode, after a step that left it `away` ``[N]`` [m] from it. Only robots
   `count` ``[N]`` (bool: still in their first episode and not reset by this step, whose base is
-  then the next episode's) move it."""
+  then the next episode's) move it, so the last step of a fall or a time-out is not counted
+  (at most one control step of travel, 4 cm at 2 m/s)."""
   import torch
 
   return torch.where(count, torch.maximum(reach, away), reach)
@@ -551,12 +543,12 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
   for (name_, ckpt), camera in ((p, c) for p in policies.items() for c in modes):
     name = f"{name_} (camera)" if camera and args.perception == "both" else name_
     perception = "camera" if camera else "ground-truth"
-    engine = rollout_engine(args, camera)
     if which == "success":
       points = {}
       for v in args.speeds:
         clip = video_path(args, name, f"{v:g}mps")
         r = rollout(args, ckpt, up=args.direction == "up", vx=(v, v), camera=camera, video=clip)
+        engine = r["engine"]
         points[float(v)] = SuccessPoint(
           success_ratio=float(r["success"].mean()),
           fall_ratio=float(r["fell"].mean()),
@@ -567,7 +559,7 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
         print(
           f"[eval success] {name} at {v:g} m/s: {100 * p.success_ratio:.1f} % of "
           f"{args.num_robots}, {100 * p.fall_ratio:.1f} % fell, median reach "
-          f"{p.median_reach_m:.2f} m of {STAIRCASE_EDGE_M:g}"
+          f"{p.median_reach_m:.2f} m of {staircase.EDGE_M:g}"
         )
       runs[name] = SpeedsRun(
         checkpoint=str(ckpt), perception=perception, engine=engine, by_speed=points
@@ -585,7 +577,7 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
       runs[name] = VelocityRun(
         checkpoint=str(ckpt),
         perception=perception,
-        engine=engine,
+        engine=r["engine"],
         mae=tuple(r["velocity_mae"].tolist()),
         median_mae=float(np.median(r["velocity_mae"])),
         mean_mae=float(np.mean(r["velocity_mae"])),
@@ -601,6 +593,7 @@ def run_eval(which: str, args: EvalArgs) -> EvalResults:
       points = {}
       for v in args.speeds:
         r = rollout(args, ckpt, vx=(v, v), camera=camera, video=video_path(args, name, f"{v:g}mps"))
+        engine = r["engine"]
         e = r["foothold_error"]
         points[float(v)] = FootholdPoint(
           mean_m=float(e.mean()) if e.size else float("nan"),

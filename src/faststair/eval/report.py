@@ -14,8 +14,9 @@ from pathlib import Path
 
 import tyro
 
+from faststair.engines import ENGINE_WORDS
+from faststair.eval import staircase
 from faststair.eval.results import (
-  ENGINE_WORDS,
   RESULTS_FILE,
   EvalResults,
   FootholdEval,
@@ -51,9 +52,10 @@ def _fmt(x, pct=False) -> str:
   return f"{100 * x:.1f} %" if pct else f"{x:.3f}"
 
 
-def _policy_cell(name: str, run: SpeedsRun | VelocityRun) -> str:
-  """The policy's name, and the engine that stepped it where the file records it."""
-  return f"{name} ({ENGINE_WORDS[run.engine]})" if run.engine is not None else name
+def _policy_cell(res: EvalResults, name: str, run: SpeedsRun | VelocityRun) -> str:
+  """The policy's name, and the engine that stepped it where the file says (`engine_of`)."""
+  engine = res.engine_of(run)
+  return f"{name} on {ENGINE_WORDS[engine]}" if engine is not None else name
 
 
 def _success_cell(p: SuccessPoint) -> str:
@@ -80,12 +82,15 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
     ]
     for name, r in ex.policies.items():
       cells = (_success_cell(r.by_speed[s]) for s in speeds)
-      lines.append(f"| {_policy_cell(name, r)} | " + " | ".join(cells) + " |")
-    lines += [
-      "",
-      "In brackets, where recorded: the median over the robots of how far their base got from "
-      "the staircase's centre [m] (max(|x|, |y|); the flights end at the edge, the success line).",
-    ]
+      lines.append(f"| {_policy_cell(res, name, r)} | " + " | ".join(cells) + " |")
+    if any(p.median_reach_m is not None for r in ex.policies.values() for p in r.by_speed.values()):
+      lines += [
+        "",
+        "In brackets: the median reach, how far from the staircase's centre the robots' bases "
+        f"got in their first episode, max(|x|, |y|) [m]. The flights lead from the central "
+        f"platform's edge, {staircase.PLATFORM_WIDTH_M / 2:g} m out, to {staircase.EDGE_M:g} m, "
+        "the success line.",
+      ]
   elif isinstance(ex, VelocityEval):
     lines += [
       f"### Velocity tracking, v_x ~ U{ex.vx_range} every {ex.resample_s:g} s, {ex.ground(setup)}",
@@ -95,7 +100,7 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
     ]
     for name, r in ex.policies.items():
       lines.append(
-        f"| {_policy_cell(name, r)} | {_fmt(r.median_mae)} | {_fmt(r.mean_mae)} | "
+        f"| {_policy_cell(res, name, r)} | {_fmt(r.median_mae)} | {_fmt(r.mean_mae)} | "
         f"{100 * r.fall_ratio:.1f} % | "
         f"{len(r.mae)} |"
       )
@@ -113,7 +118,7 @@ def _section_eval(res: EvalResults, path: Path, base: Path) -> list[str]:
     ]
     for name, r in ex.policies.items():
       cells = (_foothold_cell(r.by_speed[s]) for s in speeds)
-      lines.append(f"| {_policy_cell(name, r)} | " + " | ".join(cells) + " |")
+      lines.append(f"| {_policy_cell(res, name, r)} | " + " | ".join(cells) + " |")
   lines += ["", f"![{res.kind}]({fig})", ""]
   if res.command:
     lines += ["```bash", res.command, "```", ""]
@@ -134,7 +139,7 @@ def _section_sim2sim(res: Sim2SimResult, path: Path, base: Path) -> list[str]:
     ("fell", f"at {res.fell_at_s:.2f} s" if res.fell else "no"),
   ]
   if res.engine is not None:
-    rows.append(("engine", {"mujoco": "MuJoCo C", "mjlab": "MuJoCo Warp (mjlab)"}[res.engine]))
+    rows.append(("engine", ENGINE_WORDS[res.engine]))
   o = res.outcome
   if isinstance(o, TowerOutcome):
     title = f"### Tower: {o.steps} steps x {100 * o.rise_m:.0f} cm (the paper: 12 s)"

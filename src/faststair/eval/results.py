@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
+from faststair.engines import ENGINE_NAMES, EngineName
 from faststair.utils.fields import FieldError, Fields, read_json, reading
 from faststair.utils.io import write_json_atomic
 
@@ -34,10 +35,6 @@ EvalKind = Literal["success", "velocity", "foothold"]
 PERCEPTIONS = ("ground-truth", "camera")
 _POLICY_KEYS = ("checkpoint", "perception", "engine")
 """A success or foothold policy's entries besides its speeds."""
-EngineName = Literal["mjlab", "mujoco"]
-ENGINE_NAMES: tuple[EngineName, ...] = ("mjlab", "mujoco")
-ENGINE_WORDS: dict[EngineName, str] = {"mjlab": "mjlab", "mujoco": "MuJoCo C"}
-"""How the report names each engine."""
 
 
 def speed_key(v: float) -> str:
@@ -333,7 +330,8 @@ class EvalResults:
   """The kind's conditions and, per policy (in the order run), its numbers."""
   options: Mapping[str, Any]
   """The run's other options (``args`` less `setup`'s and the kind's conditions), as given:
-  the record of how it ran, not read by FastStair."""
+  the record of how it ran, read by FastStair only where a file predates a typed field
+  (`engine_of`)."""
 
   def __post_init__(self) -> None:
     typed = set(EvalSetup.KEYS) | set(self.experiment.KEYS)
@@ -364,6 +362,20 @@ class EvalResults:
   @property
   def policies(self) -> Mapping[str, SpeedsRun | VelocityRun]:
     return self.experiment.policies
+
+  def engine_of(self, run: SpeedsRun | VelocityRun) -> EngineName | None:
+    """The engine that stepped `run` (one of this file's policies): as recorded, or in a file
+    written before the record, as its ``--engine`` and ``--device`` options resolve (auto: the
+    camera variant and a CUDA device on mjlab, a CPU device on mujoco); None where they do
+    not say (``--device auto``, or no such options)."""
+    if run.engine is not None:
+      return run.engine
+    engine, device = self.options.get("engine"), self.options.get("device")
+    if engine in ENGINE_NAMES:
+      return engine
+    if engine != "auto" or not isinstance(device, str) or device == "auto":
+      return None
+    return "mjlab" if run.perception == "camera" or device.startswith("cuda") else "mujoco"
 
   def speeds(self) -> list[float]:
     """The commanded speeds of a success or foothold eval (its first policy's), in order."""

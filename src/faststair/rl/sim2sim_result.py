@@ -12,14 +12,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from faststair.engines import ENGINE_NAMES
 from faststair.utils.fields import FieldError, Fields, read_json, reading
 from faststair.utils.io import write_json_atomic
 
 Scene = Literal["stairs15", "tower"]
 SCENES: tuple[Scene, ...] = ("stairs15", "tower")
 PERCEPTIONS = ("ground-truth", "camera")
-SIM2SIM_ENGINES = ("mujoco", "mjlab")
-"""The engines a run's result names (``--engine auto`` resolves to one of them)."""
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -221,7 +220,7 @@ class Sim2SimResult:
         outcome=outcome,
         video=video,
         map_quality=quality,
-        engine=f.choice("engine", SIM2SIM_ENGINES) if "engine" in f else None,
+        engine=f.choice("engine", ENGINE_NAMES) if "engine" in f else None,
       )
       if f.flag("fell") != result.fell:
         raise FieldError(f"fell is {f.raw('fell')}, but fell_at_s is {result.fell_at_s}")
