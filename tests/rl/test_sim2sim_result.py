@@ -97,7 +97,7 @@ def test_a_missing_field_names_the_file_and_the_field(result, field, tmp_path):
     ("deadline_misses", 1.5, r"deadline_misses must be an integer >= 0, got 1.5"),
     ("fell", True, r"fell is True, but fell_at_s is None"),
     ("perception", "lidar", r"perception must be one of \['ground-truth', 'camera'\]"),
-    ("engine", "warp", r"engine must be one of \['mujoco', 'mjlab'\], got 'warp'"),
+    ("engine", "warp", r"engine must be one of \['mjlab', 'mujoco'\], got 'warp'"),
   ],
 )
 def test_a_malformed_field_names_the_file_and_the_field(field, value, message, tmp_path):
