@@ -94,7 +94,10 @@ def _usage() -> str:
 def main(argv: list[str] | None = None) -> None:
   # A crash in native code (MuJoCo, Warp, torch) kills the process without a Python exception:
   # faulthandler prints every thread's Python stack to stderr first, the traceback a fix needs.
-  faulthandler.enable()
+  # The process's own stderr (file descriptor 2), also where sys.stderr was replaced by an
+  # object without one (a caller's captured stream).
+  if sys.__stderr__ is not None:
+    faulthandler.enable(file=sys.__stderr__)
   argv = list(sys.argv[1:] if argv is None else argv)
   if not argv or argv[0] in ("-h", "--help"):
     print(_usage())
