@@ -26,18 +26,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from faststair.engines import ENGINE_NAMES, EngineName
 from faststair.utils.fields import FieldError, Fields, read_json, reading
 from faststair.utils.io import write_json_atomic
-
-ENGINES = ("mjlab", "mujoco")
-"""The engines a task runs on (`faststair.engines.resolve_engine`'s answers)."""
 
 
 @dataclass(kw_only=True, frozen=True)
 class TaskThroughput:
   """One task's timing."""
 
-  engine: Literal["mjlab", "mujoco"]
+  engine: EngineName
   env_steps_per_s: float
   ms_per_step: float
   """Wall time of one step of every env [ms]."""
@@ -90,7 +88,7 @@ class TaskThroughput:
   @classmethod
   def from_json(cls, f: Fields) -> TaskThroughput:
     return cls(
-      engine=f.choice("engine", ENGINES),
+      engine=f.choice("engine", ENGINE_NAMES),
       env_steps_per_s=f.number("env_steps_per_s"),
       ms_per_step=f.number("ms_per_step"),
       phase_ms_per_step=_numbers(f, "phase_ms_per_step"),
@@ -212,7 +210,7 @@ class BenchEnvResult(RobotThroughput):
   device: str
   num_envs: int
   robot: str
-  engine: Literal["mjlab", "mujoco"]
+  engine: EngineName
   """The engine ``--engine`` resolved to."""
   threads: int | None = None
   """The MuJoCo C engine's threads; None on mjlab."""
@@ -277,7 +275,7 @@ class BenchEnvResult(RobotThroughput):
         device=f.text("device"),
         num_envs=f.integer("num_envs", minimum=1),
         robot=f.text("robot"),
-        engine=f.choice("engine", ENGINES),
+        engine=f.choice("engine", ENGINE_NAMES),
         threads=f.integer("threads", minimum=1) if "threads" in f else None,
         tasks=_tasks(f),
         ratio=f.number("ratio"),

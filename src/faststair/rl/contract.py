@@ -24,8 +24,9 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar
 
+from faststair.engines import ENGINE_NAMES, EngineName
 from faststair.tasks.names import ACTOR_GROUP, CRITIC_GROUP, JOINT_POS_ACTION
 from faststair.tasks.stages import (
   LORA_ALPHA,
@@ -182,7 +183,7 @@ class PolicyContract:
   action_joint_names: tuple[str, ...]
   """The joints the actions drive, in action order."""
   control: ControlRate
-  engine: Literal["mjlab", "mujoco"] = "mjlab"
+  engine: EngineName = "mjlab"
   """The engine it was trained on (mjlab: MuJoCo Warp; mujoco: MuJoCo C). Either engine loads,
   evaluates and exports it: the task, its observations and its physics are the same."""
   clip_actions: float | None = None
@@ -284,7 +285,7 @@ class PolicyContract:
           physics_dt=control.number("physics_dt"),
           decimation=control.integer("decimation", minimum=1),
         ),
-        engine=f.choice("engine", ("mjlab", "mujoco")),
+        engine=f.choice("engine", ENGINE_NAMES),
         clip_actions=f.number_or_none("clip_actions"),
         init_from={k: init_from.text(k) for k in init_from.keys()},
         deployment=dict(f.obj("deployment").d),
